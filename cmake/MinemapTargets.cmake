@@ -1,0 +1,55 @@
+# Helpers that give every minemap target the same standard, warnings and sanitizers.
+
+# -Wrestrict is off: GCC 12 reports false positives inside libstdc++ string concatenation.
+set(MINEMAP_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Werror -Wno-restrict)
+set(MINEMAP_SANITIZER_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer
+                            -fno-sanitize-recover=undefined)
+
+function(minemap_target_defaults target)
+  target_compile_options(${target} PRIVATE ${MINEMAP_WARNINGS})
+  if(MINEMAP_SANITIZE)
+    target_compile_options(${target} PRIVATE ${MINEMAP_SANITIZER_FLAGS})
+    target_link_options(${target} PRIVATE ${MINEMAP_SANITIZER_FLAGS})
+  endif()
+endfunction()
+
+# minemap_module(<name> SOURCES ... DEPS ...) builds the library minemap_<name>,
+# importable as minemap::<name>, with headers included as <minemap/<name>/...>.
+function(minemap_module name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  set(target minemap_${name})
+  if(ARG_SOURCES)
+    add_library(${target} STATIC ${ARG_SOURCES})
+    target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+    target_link_libraries(${target} PUBLIC ${ARG_DEPS})
+    minemap_target_defaults(${target})
+    if(MINEMAP_SANITIZE)
+      target_link_options(${target} INTERFACE ${MINEMAP_SANITIZER_FLAGS})
+    endif()
+  else()
+    add_library(${target} INTERFACE)
+    target_include_directories(${target} INTERFACE ${PROJECT_SOURCE_DIR}/src)
+    target_link_libraries(${target} INTERFACE ${ARG_DEPS})
+  endif()
+  add_library(minemap::${name} ALIAS ${target})
+endfunction()
+
+# minemap_test(<name> SOURCES ... DEPS ... [LABELS ...]) adds one GoogleTest executable
+# whose tests are registered one by one with ctest.
+function(minemap_test name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} minemap_test_support GTest::gtest_main)
+  minemap_target_defaults(${name})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  set(properties TIMEOUT ${ARG_TIMEOUT})
+  if(ARG_LABELS)
+    list(APPEND properties LABELS "${ARG_LABELS}")
+  endif()
+  gtest_discover_tests(${name}
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    PROPERTIES ${properties}
+    DISCOVERY_TIMEOUT 60)
+endfunction()

@@ -1,0 +1,1 @@
+minemap_module(core DEPS spdlog::spdlog)

@@ -1,0 +1,3 @@
+minemap_module(eval
+  SOURCES statistics.cpp trajectory_metrics.cpp
+  DEPS minemap::geometry)

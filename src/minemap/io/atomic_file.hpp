@@ -1,0 +1,23 @@
+#pragma once
+// Outputs are written beside their destination and renamed into place, so a
+// failure never leaves a half-written result.
+
+#include <filesystem>
+#include <functional>
+#include <ostream>
+#include <string_view>
+
+namespace minemap::io {
+
+// Calls write(stream) on a temporary file next to path, then renames it onto path.
+// On any exception the temporary file is removed and the exception propagates.
+void write_atomically(const std::filesystem::path& path,
+                      const std::function<void(std::ostream&)>& write);
+
+void write_text_atomically(const std::filesystem::path& path, std::string_view text);
+
+// Creates the folder (and parents); throws InputError naming it if that fails or
+// a non-folder is in the way.
+void ensure_directory(const std::filesystem::path& directory);
+
+}  // namespace minemap::io

@@ -1,0 +1,174 @@
+#include "minemap/io/camera_config.hpp"
+
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "minemap/core/error.hpp"
+#include "minemap/io/atomic_file.hpp"
+
+namespace minemap::io {
+
+namespace fs = std::filesystem;
+
+RigConfig tum_freiburg1_rig() {
+  RigConfig rig;
+  PinholeCamera& c = rig.depth_camera;
+  c.width = 640;
+  c.height = 480;
+  c.fx = 517.3;
+  c.fy = 516.5;
+  c.cx = 318.6;
+  c.cy = 255.3;
+  c.distortion = {0.2624, -0.9531, -0.0054, 0.0026, 1.1633};
+  rig.depth_scale = 5000.0;
+  return rig;
+}
+
+namespace {
+
+// Reading with a path of keys for messages: "<file>: key 'rgb_camera.fx' ...".
+class Reader {
+ public:
+  Reader(const fs::path& file, cv::FileNode node, std::string prefix)
+      : file_(file), node_(node), prefix_(std::move(prefix)) {}
+
+  [[nodiscard]] bool has(const std::string& key) const { return !node_[key].empty(); }
+  [[nodiscard]] Reader child(const std::string& key) const {
+    require(key);
+    return Reader(file_, node_[key], prefix_ + key + ".");
+  }
+  [[nodiscard]] double number(const std::string& key) const {
+    require(key);
+    const cv::FileNode n = node_[key];
+    if (!n.isReal() && !n.isInt()) fail(key, "is not a number");
+    return static_cast<double>(n);
+  }
+  [[nodiscard]] std::vector<double> numbers(const std::string& key, std::size_t size) const {
+    require(key);
+    const cv::FileNode n = node_[key];
+    if (!n.isSeq() || n.size() != size) fail(key, "must be a list of " + std::to_string(size) + " numbers");
+    std::vector<double> values;
+    for (const cv::FileNode& item : n) {
+      if (!item.isReal() && !item.isInt()) fail(key, "holds a non-number");
+      values.push_back(static_cast<double>(item));
+    }
+    return values;
+  }
+
+ private:
+  void require(const std::string& key) const {
+    if (node_[key].empty()) fail(key, "is missing");
+  }
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw InputError(at_file(file_, "key '" + prefix_ + key + "' " + what));
+  }
+  const fs::path& file_;
+  cv::FileNode node_;
+  std::string prefix_;
+};
+
+PinholeCamera read_camera(const Reader& r) {
+  PinholeCamera c;
+  c.width = static_cast<int>(r.number("width"));
+  c.height = static_cast<int>(r.number("height"));
+  c.fx = r.number("fx");
+  c.fy = r.number("fy");
+  c.cx = r.number("cx");
+  c.cy = r.number("cy");
+  if (r.has("distortion")) {
+    const std::vector<double> d = r.numbers("distortion", 5);
+    c.distortion = {d[0], d[1], d[2], d[3], d[4]};
+  }
+  c.validate();
+  return c;
+}
+
+Rigid3d read_transform(const Reader& r, const fs::path& file, const std::string& name) {
+  const std::vector<double> q = r.numbers("rotation_xyzw", 4);
+  const std::vector<double> t = r.numbers("translation_m", 3);
+  const Eigen::Quaterniond rotation(q[3], q[0], q[1], q[2]);
+  if (std::abs(rotation.norm() - 1.0) > 1e-3) {
+    throw InputError(at_file(file, "key '" + name + ".rotation_xyzw' is not a unit quaternion"));
+  }
+  return Rigid3d(rotation, Eigen::Vector3d(t[0], t[1], t[2]));
+}
+
+void write_camera(cv::FileStorage& fs, const std::string& name, const PinholeCamera& c) {
+  fs << name << "{";
+  fs << "width" << c.width << "height" << c.height << "fx" << c.fx << "fy" << c.fy << "cx" << c.cx
+     << "cy" << c.cy;
+  fs << "distortion" << std::vector<double>{c.distortion.k1, c.distortion.k2, c.distortion.p1,
+                                            c.distortion.p2, c.distortion.k3};
+  fs << "}";
+}
+
+void write_transform(cv::FileStorage& fs, const std::string& name, const Rigid3d& t) {
+  const Eigen::Quaterniond& q = t.rotation();
+  fs << name << "{";
+  fs << "rotation_xyzw" << std::vector<double>{q.x(), q.y(), q.z(), q.w()};
+  fs << "translation_m"
+     << std::vector<double>{t.translation().x(), t.translation().y(), t.translation().z()};
+  fs << "}";
+}
+
+bool is_config_extension(const fs::path& file) {
+  const std::string e = file.extension().string();
+  return e == ".yaml" || e == ".yml" || e == ".json";
+}
+
+}  // namespace
+
+RigConfig read_rig_config(const fs::path& file) {
+  if (!fs::exists(file)) throw InputError(at_file(file, "camera configuration not found"));
+  if (!is_config_extension(file)) {
+    throw InputError(at_file(file, "camera configuration must end in .yaml, .yml or .json"));
+  }
+  cv::FileStorage storage;
+  try {
+    storage.open(file.string(), cv::FileStorage::READ);
+  } catch (const cv::Exception& e) {
+    throw InputError(at_file(file, "cannot parse camera configuration: " + e.err));
+  }
+  if (!storage.isOpened()) throw InputError(at_file(file, "cannot parse camera configuration"));
+  const Reader root(file, storage.root(), "");
+  RigConfig rig;
+  rig.depth_camera = read_camera(root.child("depth_camera"));
+  if (root.has("depth_scale")) rig.depth_scale = root.number("depth_scale");
+  if (!(rig.depth_scale > 0.0)) throw InputError(at_file(file, "key 'depth_scale' must be positive"));
+  if (root.has("rgb_camera")) {
+    rig.rgb_camera = read_camera(root.child("rgb_camera"));
+    rig.rgb_from_depth = read_transform(root.child("rgb_from_depth"), file, "rgb_from_depth");
+  }
+  if (root.has("stereo")) {
+    const Reader stereo = root.child("stereo");
+    rig.stereo = StereoPair{read_camera(stereo.child("left")), read_camera(stereo.child("right")),
+                            read_transform(stereo.child("right_from_left"), file,
+                                           "stereo.right_from_left")};
+  }
+  return rig;
+}
+
+void write_rig_config(const fs::path& file, const RigConfig& rig) {
+  if (!is_config_extension(file)) {
+    throw InputError(at_file(file, "camera configuration must end in .yaml, .yml or .json"));
+  }
+  cv::FileStorage storage(file.extension() == ".json" ? ".json" : ".yaml",
+                          cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  storage << "depth_scale" << rig.depth_scale;
+  write_camera(storage, "depth_camera", rig.depth_camera);
+  if (rig.rgb_camera) {
+    write_camera(storage, "rgb_camera", *rig.rgb_camera);
+    write_transform(storage, "rgb_from_depth", rig.rgb_from_depth);
+  }
+  if (rig.stereo) {
+    storage << "stereo" << "{";
+    write_camera(storage, "left", rig.stereo->left);
+    write_camera(storage, "right", rig.stereo->right);
+    write_transform(storage, "right_from_left", rig.stereo->right_from_left);
+    storage << "}";
+  }
+  write_text_atomically(file, storage.releaseAndGetString());
+}
+
+}  // namespace minemap::io

@@ -1,0 +1,41 @@
+#pragma once
+// The camera/rig configuration file (YAML or JSON, see docs/camera-config.md):
+// the depth camera, an optional separate RGB camera with its extrinsic, the depth
+// scale, and an optional rectified stereo pair.
+
+#include <filesystem>
+#include <optional>
+
+#include "minemap/geometry/camera.hpp"
+#include "minemap/geometry/rigid3.hpp"
+
+namespace minemap::io {
+
+struct StereoPair {
+  PinholeCamera left;
+  PinholeCamera right;
+  Rigid3d right_from_left;  // baseline = |translation|
+};
+
+struct RigConfig {
+  PinholeCamera depth_camera;                // the camera the depth image is in
+  std::optional<PinholeCamera> rgb_camera;   // absent: RGB is registered to depth
+  Rigid3d rgb_from_depth;                    // used only with rgb_camera
+  double depth_scale = 5000.0;               // PNG units per metre
+  std::optional<StereoPair> stereo;
+
+  // The camera whose pixels the RGB image holds.
+  [[nodiscard]] const PinholeCamera& color_camera() const {
+    return rgb_camera ? *rgb_camera : depth_camera;
+  }
+};
+
+// TUM Freiburg-1 (fx 517.3, fy 516.5, cx 318.6, cy 255.3, depth scale 5000, with
+// TUM's published distortion), depth registered to RGB.
+[[nodiscard]] RigConfig tum_freiburg1_rig();
+
+// By extension: .yaml/.yml or .json. Throws InputError naming the file and key.
+[[nodiscard]] RigConfig read_rig_config(const std::filesystem::path& file);
+void write_rig_config(const std::filesystem::path& file, const RigConfig& rig);
+
+}  // namespace minemap::io

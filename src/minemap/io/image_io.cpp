@@ -1,0 +1,84 @@
+#include "minemap/io/image_io.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <iterator>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+#include "minemap/core/error.hpp"
+#include "minemap/io/atomic_file.hpp"
+
+namespace minemap::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// cv::imread cannot tell "missing" from "corrupt", and prints to stderr; decode
+// from memory instead so each case gets its own message.
+cv::Mat decode(const fs::path& file, int flags) {
+  if (!fs::exists(file)) throw InputError(at_file(file, "image not found"));
+  std::ifstream stream(file, std::ios::binary);
+  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(stream)),
+                                         std::istreambuf_iterator<char>());
+  if (bytes.empty()) throw InputError(at_file(file, "image file is empty"));
+  cv::Mat image;
+  try {
+    image = cv::imdecode(bytes, flags);
+  } catch (const cv::Exception& e) {
+    throw InputError(at_file(file, "cannot decode image (corrupt or truncated)"));
+  }
+  if (image.empty()) throw InputError(at_file(file, "cannot decode image (corrupt or truncated)"));
+  return image;
+}
+
+}  // namespace
+
+cv::Mat read_color_image(const fs::path& file) { return decode(file, cv::IMREAD_COLOR); }
+
+cv::Mat read_gray_image(const fs::path& file) { return decode(file, cv::IMREAD_GRAYSCALE); }
+
+cv::Mat read_depth_png(const fs::path& file, double depth_scale) {
+  const cv::Mat raw = decode(file, cv::IMREAD_UNCHANGED);
+  if (raw.channels() != 1) {
+    throw InputError(at_file(file, "depth image has " + std::to_string(raw.channels()) +
+                                       " channels, expected 1"));
+  }
+  if (raw.depth() != CV_16U) {
+    throw InputError(at_file(file, raw.depth() == CV_8U
+                                       ? "depth image is 8-bit, expected 16-bit"
+                                       : "depth image is not 16-bit unsigned"));
+  }
+  cv::Mat depth_m;
+  raw.convertTo(depth_m, CV_32F, 1.0 / depth_scale);
+  return depth_m;
+}
+
+cv::Mat depth_to_u16(const cv::Mat& depth_m, double depth_scale) {
+  CV_Assert(depth_m.type() == CV_32FC1);
+  cv::Mat raw(depth_m.size(), CV_16UC1);
+  for (int v = 0; v < depth_m.rows; ++v) {
+    const float* in = depth_m.ptr<float>(v);
+    auto* out = raw.ptr<std::uint16_t>(v);
+    for (int u = 0; u < depth_m.cols; ++u) {
+      const double scaled = std::isfinite(in[u]) && in[u] > 0.0f ? in[u] * depth_scale + 0.5 : 0.0;
+      out[u] = static_cast<std::uint16_t>(std::min(scaled, 65535.0));
+    }
+  }
+  return raw;
+}
+
+void write_image(const fs::path& file, const cv::Mat& image) {
+  std::vector<unsigned char> bytes;
+  const std::string extension = file.extension().string();
+  if (!cv::imencode(extension, image, bytes)) {
+    throw InputError(at_file(file, "cannot encode image as " + extension));
+  }
+  write_atomically(file, [&](std::ostream& out) {
+    out.write(reinterpret_cast<const char*>(bytes.data()), std::ssize(bytes));
+  });
+}
+
+}  // namespace minemap::io

@@ -1,0 +1,3 @@
+minemap_module(report
+  SOURCES figure.cpp
+  DEPS minemap::io opencv_imgproc)

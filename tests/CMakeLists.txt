@@ -1,0 +1,15 @@
+include(GoogleTest)
+
+# Shared helpers: the path of ../shared/data and the skip-or-fail rule for it.
+add_library(minemap_test_support INTERFACE)
+target_include_directories(minemap_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(minemap_test_support INTERFACE
+  MINEMAP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
+  MINEMAP_CLI_PATH="$<TARGET_FILE:minemap>")
+target_link_libraries(minemap_test_support INTERFACE GTest::gtest)
+
+add_subdirectory(geometry)
+add_subdirectory(io)
+add_subdirectory(cloud)
+add_subdirectory(eval)
+add_subdirectory(e2e)

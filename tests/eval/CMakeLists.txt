@@ -1,0 +1,1 @@
+minemap_test(eval_tests SOURCES trajectory_metrics_test.cpp DEPS minemap::eval minemap::io)
