@@ -1,8 +1,10 @@
 # Benchmarks (`make bench`): speed targets live here, never in timed tests.
+# minemap_bench(<name> SOURCES ... DEPS ...)
 function(minemap_bench name)
-  add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE minemap::cloud minemap::io benchmark::benchmark)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} benchmark::benchmark)
   minemap_target_defaults(${name})
 endfunction()
 
-minemap_bench(bench_cloud bench_cloud.cpp)
+minemap_bench(bench_cloud SOURCES bench_cloud.cpp DEPS minemap::cloud minemap::io)

@@ -1,7 +1,6 @@
-# One folder per pipeline stage; each builds the library minemap::<folder>.
-add_subdirectory(core)
-add_subdirectory(geometry)
-add_subdirectory(io)
-add_subdirectory(cloud)
-add_subdirectory(eval)
-add_subdirectory(report)
+# One folder per pipeline stage, in pipeline order; each builds minemap::<folder>.
+foreach(module core geometry io cloud eval report sim calib depth slam occupancy feasible)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()
