@@ -57,10 +57,13 @@ PointCloud apply_filters(PointCloud cloud, const FilterOptions& f) {
 }
 
 void add_filter_options(CLI::App& sub, FilterOptions& f) {
-  sub.add_option("--voxel", f.voxel_m, "Voxel-grid downsampling size [m] (0: off)")->check(CLI::NonNegativeNumber);
-  sub.add_option("--outlier-neighbors", f.outlier_neighbors, "Statistical outlier removal: k (0: off)")
+  sub.add_option("--voxel", f.voxel_m, "Voxel-grid downsampling size [m] (0: off)")
       ->check(CLI::NonNegativeNumber);
-  sub.add_option("--outlier-std", f.outlier_std, "Statistical outlier removal: std ratio")->capture_default_str();
+  sub.add_option("--outlier-neighbors", f.outlier_neighbors,
+                 "Statistical outlier removal: k (0: off)")
+      ->check(CLI::NonNegativeNumber);
+  sub.add_option("--outlier-std", f.outlier_std, "Statistical outlier removal: std ratio")
+      ->capture_default_str();
   sub.add_flag("--ascii", f.ascii, "Write ASCII instead of binary");
 }
 
@@ -75,34 +78,40 @@ struct FuseOptions {
 void run_fuse(const FuseOptions& o) {
   const io::RigConfig rig = rig_or_tum_default(o.camera);
   const io::TumDataset dataset = io::TumDataset::open(o.dataset, {0.02, rig.depth_scale});
-  const Trajectory trajectory = o.trajectory.empty()
-                                    ? dataset.groundtruth().value_or(Trajectory{})
-                                    : io::read_tum_trajectory(o.trajectory);
+  const Trajectory trajectory = o.trajectory.empty() ? dataset.groundtruth().value_or(Trajectory{})
+                                                     : io::read_tum_trajectory(o.trajectory);
   if (trajectory.empty()) {
-    throw InputError(at_file(o.dataset, "no --trajectory given and the dataset has no groundtruth.txt"));
+    throw InputError(
+        at_file(o.dataset, "no --trajectory given and the dataset has no groundtruth.txt"));
   }
   const cloud::BackprojectionConfig config{o.min_depth_m, o.max_depth_m, o.stride};
-  const cloud::RgbAlignment alignment{cloud::RayGrid(rig.depth_camera), rig.color_camera(), rig.rgb_from_depth};
+  const cloud::RgbAlignment alignment{cloud::RayGrid(rig.depth_camera), rig.color_camera(),
+                                      rig.rgb_from_depth};
   PointCloud fused;
   std::size_t used = 0;
   const auto start = std::chrono::steady_clock::now();
   for (std::size_t i = 0; i < dataset.size(); i += static_cast<std::size_t>(o.every)) {
-    const std::optional<Rigid3d> world_from_camera = pose_at(trajectory, dataset.timestamp(i), o.max_gap_s);
+    const std::optional<Rigid3d> world_from_camera =
+        pose_at(trajectory, dataset.timestamp(i), o.max_gap_s);
     if (!world_from_camera) continue;
     const io::RgbdFrame frame = dataset.load(i);
-    PointCloud points = rig.rgb_camera ? cloud::colorize_from_rgb(frame.depth_m, frame.rgb, alignment, config)
-                                       : cloud::backproject_colored(frame.depth_m, frame.rgb, alignment.depth_rays, config);
+    PointCloud points =
+        rig.rgb_camera
+            ? cloud::colorize_from_rgb(frame.depth_m, frame.rgb, alignment, config)
+            : cloud::backproject_colored(frame.depth_m, frame.rgb, alignment.depth_rays, config);
     fused.append(transformed(points, *world_from_camera));
-    if (o.filters.voxel_m > 0.0 && fused.size() > 20'000'000) fused = cloud::voxel_downsample(fused, o.filters.voxel_m);
+    if (o.filters.voxel_m > 0.0 && fused.size() > 20'000'000)
+      fused = cloud::voxel_downsample(fused, o.filters.voxel_m);
     ++used;
   }
   if (used == 0) throw InputError(at_file(o.dataset, "no frame has a pose in the trajectory"));
   const std::size_t raw = fused.size();
   fused = apply_filters(std::move(fused), o.filters);
   write_cloud(o.out, fused, o.filters.ascii);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  spdlog::info("fused {} of {} frames: {} points, {} after filters, {:.2f} s -> {}", used, dataset.size(), raw,
-               fused.size(), seconds, o.out);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  spdlog::info("fused {} of {} frames: {} points, {} after filters, {:.2f} s -> {}", used,
+               dataset.size(), raw, fused.size(), seconds, o.out);
 }
 
 struct ConvertOptions {
@@ -120,25 +129,37 @@ void run_convert(const ConvertOptions& o) {
 }  // namespace
 
 void add_cloud_command(CLI::App& root, Action& action) {
-  CLI::App* cloud = root.add_subcommand("cloud", "Dense point clouds: fuse RGB-D frames, convert, filter");
+  CLI::App* cloud =
+      root.add_subcommand("cloud", "Dense point clouds: fuse RGB-D frames, convert, filter");
   cloud->require_subcommand(1);
 
   auto fuse = std::make_shared<FuseOptions>();
-  CLI::App* f = cloud->add_subcommand("fuse", "Back-project every frame of a TUM dataset with its pose");
-  f->add_option("--dataset", fuse->dataset, "TUM RGB-D folder")->required()->check(CLI::ExistingDirectory);
+  CLI::App* f =
+      cloud->add_subcommand("fuse", "Back-project every frame of a TUM dataset with its pose");
+  f->add_option("--dataset", fuse->dataset, "TUM RGB-D folder")
+      ->required()
+      ->check(CLI::ExistingDirectory);
   f->add_option("--camera", fuse->camera, "Camera/rig file (default: TUM Freiburg-1)");
-  f->add_option("--trajectory", fuse->trajectory, "Poses, TUM format (default: the dataset's groundtruth.txt)");
+  f->add_option("--trajectory", fuse->trajectory,
+                "Poses, TUM format (default: the dataset's groundtruth.txt)");
   f->add_option("--out", fuse->out, "Output cloud (.ply or .pcd)")->required();
-  f->add_option("--every", fuse->every, "Use every N-th frame")->capture_default_str()->check(CLI::PositiveNumber);
-  f->add_option("--stride", fuse->stride, "Use every N-th pixel")->capture_default_str()->check(CLI::PositiveNumber);
+  f->add_option("--every", fuse->every, "Use every N-th frame")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  f->add_option("--stride", fuse->stride, "Use every N-th pixel")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   f->add_option("--min-depth", fuse->min_depth_m, "Minimum depth [m]")->capture_default_str();
   f->add_option("--max-depth", fuse->max_depth_m, "Maximum depth [m]")->capture_default_str();
   add_filter_options(*f, fuse->filters);
   f->callback([fuse, &action] { action = [fuse] { run_fuse(*fuse); }; });
 
   auto convert = std::make_shared<ConvertOptions>();
-  CLI::App* c = cloud->add_subcommand("convert", "Convert between PLY and PCD, optionally filtering");
-  c->add_option("input", convert->input, "Input cloud (.ply or .pcd)")->required()->check(CLI::ExistingFile);
+  CLI::App* c =
+      cloud->add_subcommand("convert", "Convert between PLY and PCD, optionally filtering");
+  c->add_option("input", convert->input, "Input cloud (.ply or .pcd)")
+      ->required()
+      ->check(CLI::ExistingFile);
   c->add_option("output", convert->out, "Output cloud (.ply or .pcd)")->required();
   add_filter_options(*c, convert->filters);
   c->callback([convert, &action] { action = [convert] { run_convert(*convert); }; });

@@ -60,8 +60,9 @@ Trajectory demo_trajectory(int frames) {
   for (int i = 0; i < frames; ++i) {
     const double t = i / 30.0;
     const double yaw = 0.05 * std::sin(2.0 * t);
-    const Eigen::Quaterniond q = Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())) *
-                                 Eigen::Quaterniond(world_from_optical);
+    const Eigen::Quaterniond q =
+        Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())) *
+        Eigen::Quaterniond(world_from_optical);
     trajectory.push_back({t, Rigid3d(q, Eigen::Vector3d(1.0 * t, 0.3 * std::sin(t), 1.5))});
   }
   return trajectory;
@@ -81,33 +82,40 @@ void run_demo(const DemoOptions& o) {
   PointCloud fused;
   for (std::size_t i = 0; i < groundtruth.size(); i += 5) {
     const cv::Mat depth = render_box_roadway(camera, groundtruth[i].world_from_camera);
-    fused.append(transformed(cloud::backproject(depth, rays, {0.1f, 8.0f, 2}), groundtruth[i].world_from_camera));
+    fused.append(transformed(cloud::backproject(depth, rays, {0.1f, 8.0f, 2}),
+                             groundtruth[i].world_from_camera));
   }
   const PointCloud downsampled = cloud::voxel_downsample(fused, 0.05);
   io::write_ply(out / "dense_cloud.ply", downsampled);
-  spdlog::info("cloud: {} points fused, {} after 0.05 m voxel filter", fused.size(), downsampled.size());
+  spdlog::info("cloud: {} points fused, {} after 0.05 m voxel filter", fused.size(),
+               downsampled.size());
 
   // Stage: trajectory evaluation of a perturbed estimate (a stand-in until SLAM exists).
   std::mt19937 rng(o.seed);
   std::normal_distribution<double> noise(0.0, 0.01);
   Trajectory estimate = groundtruth;
   for (StampedPose& p : estimate) {
-    p.world_from_camera = Rigid3d(p.world_from_camera.rotation(),
-                                  p.world_from_camera.translation() + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+    p.world_from_camera = Rigid3d(
+        p.world_from_camera.rotation(),
+        p.world_from_camera.translation() + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
   }
   io::write_tum_trajectory(out / "estimate_perturbed.txt", estimate);
-  const eval::PoseErrorResult ape =
-      eval::compute_ape(groundtruth, estimate, {{}, eval::Alignment::kSe3, -1, eval::PoseRelation::kTranslation});
-  spdlog::info("eval: APE rmse {:.4f} m over {} poses (1 cm noise added)", ape.statistics.rmse, ape.statistics.pairs);
+  const eval::PoseErrorResult ape = eval::compute_ape(
+      groundtruth, estimate, {{}, eval::Alignment::kSe3, -1, eval::PoseRelation::kTranslation});
+  spdlog::info("eval: APE rmse {:.4f} m over {} poses (1 cm noise added)", ape.statistics.rmse,
+               ape.statistics.pairs);
 
-  const std::vector<std::string> missing = {"calib (ChArUco calibration)", "depth (stereo + filters)",
-                                            "sim (mine roadway simulator)", "slam (RGB-D SLAM)",
-                                            "occupancy (octree map)", "feasible (vehicle queries)"};
+  const std::vector<std::string> missing = {
+      "calib (ChArUco calibration)", "depth (stereo + filters)", "sim (mine roadway simulator)",
+      "slam (RGB-D SLAM)",           "occupancy (octree map)",   "feasible (vehicle queries)"};
   const nlohmann::json report = {
       {"stages_run", {"cloud", "eval"}},
       {"stages_missing", missing},
       {"cloud", {{"fused_points", fused.size()}, {"voxel_points", downsampled.size()}}},
-      {"ape", {{"rmse", ape.statistics.rmse}, {"mean", ape.statistics.mean}, {"pairs", ape.statistics.pairs}}}};
+      {"ape",
+       {{"rmse", ape.statistics.rmse},
+        {"mean", ape.statistics.mean},
+        {"pairs", ape.statistics.pairs}}}};
   io::write_text_atomically(out / "report.json", report.dump(2) + "\n");
   for (const std::string& stage : missing) spdlog::warn("stage not implemented yet: {}", stage);
   spdlog::info("report: {}", (out / "report.json").string());
@@ -117,9 +125,12 @@ void run_demo(const DemoOptions& o) {
 
 void add_demo_command(CLI::App& root, Action& action) {
   auto options = std::make_shared<DemoOptions>();
-  CLI::App* demo = root.add_subcommand("demo", "Run the pipeline on generated data and write a report");
+  CLI::App* demo =
+      root.add_subcommand("demo", "Run the pipeline on generated data and write a report");
   demo->add_option("--out", options->out, "Output folder")->capture_default_str();
-  demo->add_option("--frames", options->frames, "Frames to generate")->capture_default_str()->check(CLI::Range(10, 10000));
+  demo->add_option("--frames", options->frames, "Frames to generate")
+      ->capture_default_str()
+      ->check(CLI::Range(10, 10000));
   demo->add_option("--seed", options->seed, "Random seed")->capture_default_str();
   demo->callback([options, &action] { action = [options] { run_demo(*options); }; });
 }

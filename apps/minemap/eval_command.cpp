@@ -26,8 +26,9 @@ struct EvalOptions {
   bool all_pairs = false, json = false;
 };
 
-const std::map<std::string, eval::Alignment> kAlignments = {
-    {"none", eval::Alignment::kNone}, {"se3", eval::Alignment::kSe3}, {"sim3", eval::Alignment::kSim3}};
+const std::map<std::string, eval::Alignment> kAlignments = {{"none", eval::Alignment::kNone},
+                                                            {"se3", eval::Alignment::kSe3},
+                                                            {"sim3", eval::Alignment::kSim3}};
 const std::map<std::string, eval::PoseRelation> kRelations = {
     {"trans", eval::PoseRelation::kTranslation},
     {"rot", eval::PoseRelation::kRotationChordal},
@@ -55,12 +56,18 @@ void write_plot(const EvalOptions& o, const eval::PoseErrorResult& r) {
     error.points.emplace_back(r.timestamps_s[i] - r.timestamps_s.front(), r.errors[i]);
   }
   const std::string axis_a(1, o.plane[0]), axis_b(1, o.plane[1]);
-  report::write_figure(
-      o.plot_file,
-      {{"Trajectory, " + o.plane + " plane", axis_a + " [m]", axis_b + " [m]", {reference, estimate}, true},
-       {std::string(o.relative ? "RPE" : "APE") + " over time (rmse " +
-            std::to_string(r.statistics.rmse).substr(0, 7) + ")",
-        "t [s]", "error (" + o.relation + ")", {error}, false}});
+  report::write_figure(o.plot_file,
+                       {{"Trajectory, " + o.plane + " plane",
+                         axis_a + " [m]",
+                         axis_b + " [m]",
+                         {reference, estimate},
+                         true},
+                        {std::string(o.relative ? "RPE" : "APE") + " over time (rmse " +
+                             std::to_string(r.statistics.rmse).substr(0, 7) + ")",
+                         "t [s]",
+                         "error (" + o.relation + ")",
+                         {error},
+                         false}});
 }
 
 void run_eval(const EvalOptions& o) {
@@ -79,8 +86,9 @@ void run_eval(const EvalOptions& o) {
     config.all_pairs = o.all_pairs;
     result = eval::compute_rpe(reference, estimate, config);
   } else {
-    result = eval::compute_ape(reference, estimate,
-                               {association, kAlignments.at(o.align), o.n_to_align, kRelations.at(o.relation)});
+    result = eval::compute_ape(
+        reference, estimate,
+        {association, kAlignments.at(o.align), o.n_to_align, kRelations.at(o.relation)});
   }
   if (!o.plot_file.empty()) write_plot(o, result);
   const eval::ErrorStatistics& s = result.statistics;
@@ -95,37 +103,54 @@ void run_eval(const EvalOptions& o) {
   }
   std::printf("%s w.r.t. %s, alignment %s (%zu pairs)\n", o.relative ? "RPE" : "APE",
               o.relation.c_str(), o.align.c_str(), s.pairs);
-  std::printf("  rmse   %.6f\n  mean   %.6f\n  median %.6f\n  std    %.6f\n  min    %.6f\n"
-              "  max    %.6f\n  sse    %.6f\n",
-              s.rmse, s.mean, s.median, s.std, s.min, s.max, s.sse);
+  std::printf(
+      "  rmse   %.6f\n  mean   %.6f\n  median %.6f\n  std    %.6f\n  min    %.6f\n"
+      "  max    %.6f\n  sse    %.6f\n",
+      s.rmse, s.mean, s.median, s.std, s.min, s.max, s.sse);
   if (o.align == "sim3") std::printf("  scale  %.6f\n", result.alignment.scale);
 }
 
 void add_metric(CLI::App& eval, Action& action, bool relative) {
   auto options = std::make_shared<EvalOptions>();
   options->relative = relative;
-  CLI::App* sub = eval.add_subcommand(relative ? "rpe" : "ape",
-                                      relative ? "Relative pose error (evo_rpe)" : "Absolute pose error (evo_ape)");
-  sub->add_option("reference", options->reference_file, "Ground truth, TUM format")->required()->check(CLI::ExistingFile);
-  sub->add_option("estimate", options->estimate_file, "Estimate, TUM format")->required()->check(CLI::ExistingFile);
-  sub->add_option("--t-max-diff", options->max_difference_s, "Maximum time difference for association [s]")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--t-offset", options->offset_s, "Offset added to the estimate's timestamps [s]")->capture_default_str();
+  CLI::App* sub =
+      eval.add_subcommand(relative ? "rpe" : "ape", relative ? "Relative pose error (evo_rpe)"
+                                                             : "Absolute pose error (evo_ape)");
+  sub->add_option("reference", options->reference_file, "Ground truth, TUM format")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("estimate", options->estimate_file, "Estimate, TUM format")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("--t-max-diff", options->max_difference_s,
+                  "Maximum time difference for association [s]")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--t-offset", options->offset_s, "Offset added to the estimate's timestamps [s]")
+      ->capture_default_str();
   sub->add_option("--align", options->align, "Alignment of the estimate: none, se3 or sim3")
-      ->capture_default_str()->check(CLI::IsMember({"none", "se3", "sim3"}));
-  sub->add_option("--n-to-align", options->n_to_align, "Align on the first N pairs only (default all)");
-  sub->add_option("--relation", options->relation, "Pose relation: trans, rot, angle_deg, angle_rad, full")
-      ->capture_default_str()->check(CLI::IsMember({"trans", "rot", "angle_deg", "angle_rad", "full"}));
+      ->capture_default_str()
+      ->check(CLI::IsMember({"none", "se3", "sim3"}));
+  sub->add_option("--n-to-align", options->n_to_align,
+                  "Align on the first N pairs only (default all)");
+  sub->add_option("--relation", options->relation,
+                  "Pose relation: trans, rot, angle_deg, angle_rad, full")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"trans", "rot", "angle_deg", "angle_rad", "full"}));
   if (relative) {
-    sub->add_option("--delta", options->delta, "Distance between the poses of a pair")->capture_default_str()
+    sub->add_option("--delta", options->delta, "Distance between the poses of a pair")
+        ->capture_default_str()
         ->check(CLI::PositiveNumber);
-    sub->add_option("--delta-unit", options->delta_unit, "f (frames) or m (metres)")->capture_default_str()
+    sub->add_option("--delta-unit", options->delta_unit, "f (frames) or m (metres)")
+        ->capture_default_str()
         ->check(CLI::IsMember({"f", "m"}));
-    sub->add_flag("--all-pairs", options->all_pairs, "Use overlapping pairs starting at every pose");
+    sub->add_flag("--all-pairs", options->all_pairs,
+                  "Use overlapping pairs starting at every pose");
   }
   sub->add_flag("--json", options->json, "Print one JSON object with the statistics");
   sub->add_option("--plot", options->plot_file, "Write a plot (.png or .svg)");
-  sub->add_option("--plot-plane", options->plane, "Plane of the top view")->capture_default_str()
+  sub->add_option("--plot-plane", options->plane, "Plane of the top view")
+      ->capture_default_str()
       ->check(CLI::IsMember({"xy", "xz", "yz"}));
   sub->callback([options, &action] { action = [options] { run_eval(*options); }; });
 }

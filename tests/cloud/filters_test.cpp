@@ -12,7 +12,8 @@ namespace {
 
 TEST(VoxelFilter, CentroidAndMeanColourPerVoxel) {
   PointCloud cloud;
-  cloud.points = {{0.01f, 0.01f, 0.01f}, {0.03f, 0.03f, 0.03f}, {0.11f, 0.01f, 0.01f}, {-0.01f, 0.0f, 0.0f}};
+  cloud.points = {
+      {0.01f, 0.01f, 0.01f}, {0.03f, 0.03f, 0.03f}, {0.11f, 0.01f, 0.01f}, {-0.01f, 0.0f, 0.0f}};
   cloud.colors = {{0, 0, 0}, {100, 200, 50}, {7, 7, 7}, {1, 2, 3}};
   const PointCloud out = voxel_downsample(cloud, 0.05);
   ASSERT_EQ(out.size(), 3u);  // (-1,0,0), (0,0,0) and (2,0,0)
@@ -30,7 +31,8 @@ TEST(VoxelFilter, CentroidAndMeanColourPerVoxel) {
 TEST(VoxelFilter, DensePlaneKeepsOnePointPerCell) {
   PointCloud cloud;
   for (int i = 0; i < 200; ++i) {
-    for (int j = 0; j < 200; ++j) cloud.points.emplace_back(i * 0.005f + 0.0025f, j * 0.005f + 0.0025f, 1.0f);
+    for (int j = 0; j < 200; ++j)
+      cloud.points.emplace_back(i * 0.005f + 0.0025f, j * 0.005f + 0.0025f, 1.0f);
   }
   EXPECT_EQ(voxel_downsample(cloud, 0.1).size(), 100u);  // 1 m x 1 m at 0.1 m
 }
@@ -62,7 +64,8 @@ TEST(NearestNeighbors, MatchesBruteForce) {
     const auto five = index.nearest(query, 5);
     ASSERT_EQ(five.size(), 5u);
     EXPECT_NEAR(five[0].distance_m, best, 1e-6f);
-    for (std::size_t i = 1; i < five.size(); ++i) EXPECT_LE(five[i - 1].distance_m, five[i].distance_m);
+    for (std::size_t i = 1; i < five.size(); ++i)
+      EXPECT_LE(five[i - 1].distance_m, five[i].distance_m);
   }
 }
 

@@ -10,8 +10,8 @@ namespace {
 TEST(Backprojection, FrontoParallelPlaneWithoutDistortion) {
   const PinholeCamera camera{64, 48, 50.0, 55.0, 31.5, 23.5, {}};
   cv::Mat depth(48, 64, CV_32FC1, cv::Scalar(2.0f));
-  depth.at<float>(0, 0) = 0.0f;                                        // no return
-  depth.at<float>(1, 0) = std::numeric_limits<float>::quiet_NaN();     // invalid
+  depth.at<float>(0, 0) = 0.0f;                                     // no return
+  depth.at<float>(1, 0) = std::numeric_limits<float>::quiet_NaN();  // invalid
   const PointCloud cloud = backproject(depth, RayGrid(camera));
   ASSERT_EQ(cloud.size(), 64u * 48u - 2u);
   for (const auto& p : cloud.points) EXPECT_FLOAT_EQ(p.z(), 2.0f);
@@ -22,7 +22,8 @@ TEST(Backprojection, FrontoParallelPlaneWithoutDistortion) {
 }
 
 TEST(Backprojection, DistortedPointsReprojectToTheirPixels) {
-  const PinholeCamera camera{640, 480, 517.3, 516.5, 318.6, 255.3, {0.2624, -0.9531, -0.0054, 0.0026, 1.1633}};
+  const PinholeCamera camera{
+      640, 480, 517.3, 516.5, 318.6, 255.3, {0.2624, -0.9531, -0.0054, 0.0026, 1.1633}};
   cv::Mat depth(480, 640, CV_32FC1, cv::Scalar(1.5f));
   const PointCloud cloud = backproject(depth, RayGrid(camera), {0.0f, 10.0f, 16});
   ASSERT_EQ(cloud.size(), 40u * 30u);

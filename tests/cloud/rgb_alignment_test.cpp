@@ -16,7 +16,8 @@ struct Scene {
   static cv::Mat make_ramp() {
     cv::Mat image(80, 100, CV_8UC3);
     for (int v = 0; v < 80; ++v) {
-      for (int u = 0; u < 100; ++u) image.at<cv::Vec3b>(v, u) = cv::Vec3b(0, static_cast<uchar>(v), static_cast<uchar>(2 * u));
+      for (int u = 0; u < 100; ++u)
+        image.at<cv::Vec3b>(v, u) = cv::Vec3b(0, static_cast<uchar>(v), static_cast<uchar>(2 * u));
     }
     return image;
   }
@@ -52,9 +53,12 @@ TEST(RgbAlignment, RegisteredDepthKeepsTheNearestSurface) {
   s.depth.at<float>(30, 40) = 1.0f;
   const cv::Mat registered = register_depth_to_rgb(s.depth, s.alignment());
   ASSERT_EQ(registered.size(), cv::Size(100, 80));
-  const Eigen::Vector3d near_rgb = s.rgb_from_depth * s.depth_camera.unproject(Eigen::Vector2d(40, 30), 1.0);
+  const Eigen::Vector3d near_rgb =
+      s.rgb_from_depth * s.depth_camera.unproject(Eigen::Vector2d(40, 30), 1.0);
   const Eigen::Vector2d pixel = *s.rgb_camera.project(near_rgb);
-  EXPECT_FLOAT_EQ(registered.at<float>(static_cast<int>(std::lround(pixel.y())), static_cast<int>(std::lround(pixel.x()))), 1.0f);
+  EXPECT_FLOAT_EQ(registered.at<float>(static_cast<int>(std::lround(pixel.y())),
+                                       static_cast<int>(std::lround(pixel.x()))),
+                  1.0f);
   EXPECT_FLOAT_EQ(registered.at<float>(40, 50), 2.0f);
 }
 

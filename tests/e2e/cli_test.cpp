@@ -1,5 +1,7 @@
 // The CLI as a user meets it: exit codes, one-line errors, JSON, plots, outputs.
 
+#include "support/cli.hpp"
+
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -7,7 +9,6 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "minemap/io/ply.hpp"
-#include "support/cli.hpp"
 #include "support/test_data.hpp"
 
 namespace minemap::test {
@@ -28,7 +29,8 @@ TEST(Cli, BadTrajectoryGivesOneLineErrorNamingFileAndLine) {
   const auto dir = scratch_dir();
   write(dir / "gt.txt", "1 0 0 0 0 0 0 1\n2 0 0 0 0 0 0 1\n3 0 0 0 0 0 0 1\n");
   write(dir / "bad.txt", "1 0 0 0 0 0 0 1\n2 0 0 0 0 0 nan 1\n");
-  const CliResult r = run_cli("eval ape " + (dir / "gt.txt").string() + " " + (dir / "bad.txt").string());
+  const CliResult r =
+      run_cli("eval ape " + (dir / "gt.txt").string() + " " + (dir / "bad.txt").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("bad.txt:2"), std::string::npos) << r.output;
   EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
@@ -49,9 +51,10 @@ TEST(Cli, EvalApeJsonAndPlotOnRealData) {
   EXPECT_NEAR(j["rmse"].get<double>(), 0.0099, 0.0006);
   const cv::Mat plot = cv::imread((dir / "ape.png").string());
   EXPECT_FALSE(plot.empty());
-  const CliResult svg = run_cli("eval rpe " + (folder / "groundtruth.txt").string() + " " +
-                                (folder / "estimates/orb_slam2_rgbd/CameraTrajectory.txt").string() +
-                                " --delta 1 --delta-unit m --plot " + (dir / "rpe.svg").string());
+  const CliResult svg =
+      run_cli("eval rpe " + (folder / "groundtruth.txt").string() + " " +
+              (folder / "estimates/orb_slam2_rgbd/CameraTrajectory.txt").string() +
+              " --delta 1 --delta-unit m --plot " + (dir / "rpe.svg").string());
   ASSERT_EQ(svg.exit_code, 0) << svg.output;
   EXPECT_TRUE(std::filesystem::file_size(dir / "rpe.svg") > 1000);
 }
@@ -59,21 +62,25 @@ TEST(Cli, EvalApeJsonAndPlotOnRealData) {
 TEST(Cli, CloudFuseOnRealFreiburg1Rpy) {
   MINEMAP_REQUIRE_DATA(folder, "tum_rgbd_freiburg1_rpy");
   const auto dir = scratch_dir();
-  const CliResult r = run_cli("cloud fuse --dataset " + folder.string() + " --every 30 --stride 4 --voxel 0.02 --out " +
-                              (dir / "cloud.ply").string());
+  const CliResult r =
+      run_cli("cloud fuse --dataset " + folder.string() +
+              " --every 30 --stride 4 --voxel 0.02 --out " + (dir / "cloud.ply").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const PointCloud cloud = io::read_ply(dir / "cloud.ply");
   EXPECT_GT(cloud.size(), 10000u);
   EXPECT_TRUE(cloud.has_colors());
-  const CliResult c = run_cli("cloud convert " + (dir / "cloud.ply").string() + " " + (dir / "cloud.pcd").string());
+  const CliResult c =
+      run_cli("cloud convert " + (dir / "cloud.ply").string() + " " + (dir / "cloud.pcd").string());
   EXPECT_EQ(c.exit_code, 0) << c.output;
 }
 
 TEST(Cli, CloudConvertOfTruncatedFileFailsAndWritesNothing) {
   const auto dir = scratch_dir();
-  write(dir / "t.ply", "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\n"
-                       "property float z\nend_header\n1 2 3\n");
-  const CliResult r = run_cli("cloud convert " + (dir / "t.ply").string() + " " + (dir / "out.ply").string());
+  write(dir / "t.ply",
+        "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\n"
+        "property float z\nend_header\n1 2 3\n");
+  const CliResult r =
+      run_cli("cloud convert " + (dir / "t.ply").string() + " " + (dir / "out.ply").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("t.ply"), std::string::npos);
   EXPECT_FALSE(std::filesystem::exists(dir / "out.ply"));

@@ -16,20 +16,24 @@ Trajectory synthetic_reference(int n) {
   Trajectory t;
   for (int i = 0; i < n; ++i) {
     const double s = i / 30.0;
-    const Eigen::Quaterniond q(Eigen::AngleAxisd(0.3 * std::sin(s), Eigen::Vector3d::UnitZ()) *
-                               Eigen::AngleAxisd(0.2 * std::cos(0.7 * s), Eigen::Vector3d::UnitX()));
+    const Eigen::Quaterniond q(
+        Eigen::AngleAxisd(0.3 * std::sin(s), Eigen::Vector3d::UnitZ()) *
+        Eigen::AngleAxisd(0.2 * std::cos(0.7 * s), Eigen::Vector3d::UnitX()));
     t.push_back({100.0 + s, Rigid3d(q, Eigen::Vector3d(s, std::sin(s), 0.3 * std::cos(2 * s)))});
   }
   return t;
 }
 
-Trajectory transformed_copy(const Trajectory& t, const Similarity3d& sim, double noise_m, unsigned seed) {
+Trajectory transformed_copy(const Trajectory& t, const Similarity3d& sim, double noise_m,
+                            unsigned seed) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> n(0.0, noise_m);
   Trajectory out;
   for (const StampedPose& p : t) {
     const Rigid3d moved = sim.apply(p.world_from_camera);
-    out.push_back({p.timestamp_s, Rigid3d(moved.rotation(), moved.translation() + Eigen::Vector3d(n(rng), n(rng), n(rng)))});
+    out.push_back(
+        {p.timestamp_s,
+         Rigid3d(moved.rotation(), moved.translation() + Eigen::Vector3d(n(rng), n(rng), n(rng)))});
   }
   return out;
 }
@@ -50,11 +54,13 @@ TEST(ErrorStatistics, MatchesNumpyDefinitions) {
 TEST(Ape, Se3AlignmentRemovesAKnownRigidOffsetExactly) {
   const Trajectory reference = synthetic_reference(300);
   Similarity3d offset;
-  offset.rotation = Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.3, 1, -0.2).normalized()).toRotationMatrix();
+  offset.rotation =
+      Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.3, 1, -0.2).normalized()).toRotationMatrix();
   offset.translation = Eigen::Vector3d(5, -2, 1);
   const Trajectory estimate = transformed_copy(reference, offset, 0.0, 1);
   EXPECT_GT(compute_ape(reference, estimate, {}).statistics.rmse, 1.0);
-  const PoseErrorResult aligned = compute_ape(reference, estimate, {{}, Alignment::kSe3, -1, PoseRelation::kTranslation});
+  const PoseErrorResult aligned =
+      compute_ape(reference, estimate, {{}, Alignment::kSe3, -1, PoseRelation::kTranslation});
   EXPECT_LT(aligned.statistics.rmse, 1e-9);
   EXPECT_EQ(aligned.statistics.pairs, 300u);
   const PoseErrorResult rotation =
@@ -70,8 +76,10 @@ TEST(Ape, Sim3RecoversScaleAndNoiseLevel) {
   offset.scale = 0.37;  // monocular-like scale
   const double sigma = 0.01;
   const Trajectory estimate = transformed_copy(reference, offset, sigma * 0.37, 2);
-  const PoseErrorResult se3 = compute_ape(reference, estimate, {{}, Alignment::kSe3, -1, PoseRelation::kTranslation});
-  const PoseErrorResult sim3 = compute_ape(reference, estimate, {{}, Alignment::kSim3, -1, PoseRelation::kTranslation});
+  const PoseErrorResult se3 =
+      compute_ape(reference, estimate, {{}, Alignment::kSe3, -1, PoseRelation::kTranslation});
+  const PoseErrorResult sim3 =
+      compute_ape(reference, estimate, {{}, Alignment::kSim3, -1, PoseRelation::kTranslation});
   EXPECT_GT(se3.statistics.rmse, 0.1);
   EXPECT_NEAR(1.0 / sim3.alignment.scale, 0.37, 0.37 * 0.01);
   // Isotropic 3D noise of std sigma: RMSE of the norm is sigma * sqrt(3).
@@ -100,10 +108,12 @@ TEST(Ape, NToAlignUsesOnlyTheFirstPairs) {
   Trajectory estimate = reference;
   // Second half drifts by 1 m: aligning on the first 100 poses leaves it visible.
   for (std::size_t i = 150; i < estimate.size(); ++i) {
-    estimate[i].world_from_camera = Rigid3d(estimate[i].world_from_camera.rotation(),
-                                            estimate[i].world_from_camera.translation() + Eigen::Vector3d(1, 0, 0));
+    estimate[i].world_from_camera =
+        Rigid3d(estimate[i].world_from_camera.rotation(),
+                estimate[i].world_from_camera.translation() + Eigen::Vector3d(1, 0, 0));
   }
-  const PoseErrorResult first = compute_ape(reference, estimate, {{}, Alignment::kSe3, 100, PoseRelation::kTranslation});
+  const PoseErrorResult first =
+      compute_ape(reference, estimate, {{}, Alignment::kSe3, 100, PoseRelation::kTranslation});
   EXPECT_NEAR(first.statistics.max, 1.0, 1e-9);
   EXPECT_NEAR(first.statistics.min, 0.0, 1e-9);
 }
@@ -113,13 +123,15 @@ TEST(Rpe, ConstantOffsetHasNoRelativeErrorAndDriftShowsPerDelta) {
   Similarity3d offset;
   offset.translation = Eigen::Vector3d(10, 0, 0);
   offset.rotation = Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  EXPECT_LT(compute_rpe(reference, transformed_copy(reference, offset, 0.0, 3), {}).statistics.max, 1e-9);
+  EXPECT_LT(compute_rpe(reference, transformed_copy(reference, offset, 0.0, 3), {}).statistics.max,
+            1e-9);
 
   // A drift of 1 mm per frame along world x, no rotation error.
   Trajectory drifting = reference;
   for (std::size_t i = 0; i < drifting.size(); ++i) {
-    drifting[i].world_from_camera = Rigid3d(drifting[i].world_from_camera.rotation(),
-                                            drifting[i].world_from_camera.translation() + Eigen::Vector3d(0.001 * i, 0, 0));
+    drifting[i].world_from_camera =
+        Rigid3d(drifting[i].world_from_camera.rotation(),
+                drifting[i].world_from_camera.translation() + Eigen::Vector3d(0.001 * i, 0, 0));
   }
   RpeConfig config;
   config.delta = 10;
@@ -139,8 +151,10 @@ TEST(Rpe, ConstantOffsetHasNoRelativeErrorAndDriftShowsPerDelta) {
 TEST(Ape, RealOrbSlam2OnFreiburg1Xyz) {
   MINEMAP_REQUIRE_DATA(folder, "tum_rgbd_freiburg1_xyz");
   const Trajectory reference = io::read_tum_trajectory(folder / "groundtruth.txt");
-  const Trajectory estimate = io::read_tum_trajectory(folder / "estimates/orb_slam2_rgbd/CameraTrajectory.txt");
-  const PoseErrorResult r = compute_ape(reference, estimate, {{}, Alignment::kSe3, -1, PoseRelation::kTranslation});
+  const Trajectory estimate =
+      io::read_tum_trajectory(folder / "estimates/orb_slam2_rgbd/CameraTrajectory.txt");
+  const PoseErrorResult r =
+      compute_ape(reference, estimate, {{}, Alignment::kSe3, -1, PoseRelation::kTranslation});
   // The data scout's independent check: 0.0099 m over ~790 pairs.
   EXPECT_NEAR(r.statistics.rmse, 0.0099, 0.0006);
   EXPECT_GE(r.statistics.pairs, 780u);

@@ -29,7 +29,8 @@ TEST(PinholeCamera, ProjectUnprojectRoundTripWithDistortion) {
 TEST(PinholeCamera, DistortionJacobianMatchesNumerical) {
   const PinholeCamera camera = distorted_camera();
   const double h = 1e-7;
-  for (const Eigen::Vector2d& n : {Eigen::Vector2d(0.1, -0.2), Eigen::Vector2d(-0.5, 0.35), Eigen::Vector2d(0, 0)}) {
+  for (const Eigen::Vector2d& n :
+       {Eigen::Vector2d(0.1, -0.2), Eigen::Vector2d(-0.5, 0.35), Eigen::Vector2d(0, 0)}) {
     const Eigen::Matrix2d analytic = camera.distortion_jacobian(n);
     Eigen::Matrix2d numeric;
     for (int k = 0; k < 2; ++k) {

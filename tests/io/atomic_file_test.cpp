@@ -36,7 +36,8 @@ TEST(AtomicFile, FailureKeepsThePreviousFileAndLeavesNoTemporary) {
 
 TEST(AtomicFile, MissingFolderIsNamed) {
   const auto dir = test::scratch_dir();
-  test::expect_input_error([&] { write_text_atomically(dir / "no/such/out.txt", "x"); }, {"does not exist"});
+  test::expect_input_error([&] { write_text_atomically(dir / "no/such/out.txt", "x"); },
+                           {"does not exist"});
 }
 
 }  // namespace

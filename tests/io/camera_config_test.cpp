@@ -11,12 +11,15 @@ namespace {
 
 RigConfig full_rig() {
   RigConfig rig = tum_freiburg1_rig();
-  rig.rgb_camera = PinholeCamera{1280, 800, 1000.0, 1001.0, 640.5, 400.5, {0.01, -0.02, 0.001, 0.0005, 0.0}};
-  rig.rgb_from_depth = Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(0.01, Eigen::Vector3d::UnitY())),
-                               Eigen::Vector3d(-0.0375, 0.0, 0.001));
+  rig.rgb_camera =
+      PinholeCamera{1280, 800, 1000.0, 1001.0, 640.5, 400.5, {0.01, -0.02, 0.001, 0.0005, 0.0}};
+  rig.rgb_from_depth =
+      Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(0.01, Eigen::Vector3d::UnitY())),
+              Eigen::Vector3d(-0.0375, 0.0, 0.001));
   rig.depth_scale = 1000.0;
   const PinholeCamera mono{640, 400, 450.0, 450.0, 320.0, 200.0, {}};
-  rig.stereo = StereoPair{mono, mono, Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-0.075, 0, 0))};
+  rig.stereo = StereoPair{mono, mono,
+                          Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-0.075, 0, 0))};
   return rig;
 }
 
@@ -47,9 +50,10 @@ TEST(RigConfig, RoundTripYamlAndJson) {
 
 TEST(RigConfig, MinimalHandWrittenYaml) {
   const auto dir = test::scratch_dir();
-  test::write_file(dir / "cam.yaml",
-                   "%YAML:1.0\ndepth_camera:\n  width: 640\n  height: 480\n  fx: 517.3\n  fy: 516.5\n"
-                   "  cx: 318.6\n  cy: 255.3\n");
+  test::write_file(
+      dir / "cam.yaml",
+      "%YAML:1.0\ndepth_camera:\n  width: 640\n  height: 480\n  fx: 517.3\n  fy: 516.5\n"
+      "  cx: 318.6\n  cy: 255.3\n");
   const RigConfig rig = read_rig_config(dir / "cam.yaml");
   EXPECT_DOUBLE_EQ(rig.depth_camera.fx, 517.3);
   EXPECT_DOUBLE_EQ(rig.depth_scale, 5000.0);
@@ -58,13 +62,20 @@ TEST(RigConfig, MinimalHandWrittenYaml) {
 
 TEST(RigConfig, ErrorsNameFileAndKey) {
   const auto dir = test::scratch_dir();
-  test::write_file(dir / "nofx.yaml", "%YAML:1.0\ndepth_camera:\n  width: 640\n  height: 480\n  fy: 1\n  cx: 1\n  cy: 1\n");
-  test::expect_input_error([&] { (void)read_rig_config(dir / "nofx.yaml"); }, {"nofx.yaml", "depth_camera.fx", "missing"});
+  test::write_file(
+      dir / "nofx.yaml",
+      "%YAML:1.0\ndepth_camera:\n  width: 640\n  height: 480\n  fy: 1\n  cx: 1\n  cy: 1\n");
+  test::expect_input_error([&] { (void)read_rig_config(dir / "nofx.yaml"); },
+                           {"nofx.yaml", "depth_camera.fx", "missing"});
   test::write_file(dir / "broken.json", "{ \"depth_camera\": { ");
-  test::expect_input_error([&] { (void)read_rig_config(dir / "broken.json"); }, {"broken.json", "cannot parse"});
-  test::write_file(dir / "neg.yaml", "%YAML:1.0\ndepth_camera:\n  width: 640\n  height: 480\n  fx: -5\n  fy: 1\n  cx: 1\n  cy: 1\n");
+  test::expect_input_error([&] { (void)read_rig_config(dir / "broken.json"); },
+                           {"broken.json", "cannot parse"});
+  test::write_file(dir / "neg.yaml",
+                   "%YAML:1.0\ndepth_camera:\n  width: 640\n  height: 480\n  fx: -5\n  fy: 1\n  "
+                   "cx: 1\n  cy: 1\n");
   test::expect_input_error([&] { (void)read_rig_config(dir / "neg.yaml"); }, {"fx"});
-  test::expect_input_error([&] { (void)read_rig_config(dir / "absent.yaml"); }, {"absent.yaml", "not found"});
+  test::expect_input_error([&] { (void)read_rig_config(dir / "absent.yaml"); },
+                           {"absent.yaml", "not found"});
 }
 
 }  // namespace

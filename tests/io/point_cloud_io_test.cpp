@@ -21,8 +21,9 @@ PointCloud random_cloud(std::size_t n, bool colors, bool normals) {
   PointCloud cloud;
   for (std::size_t i = 0; i < n; ++i) {
     cloud.points.emplace_back(u(rng), u(rng), u(rng));
-    if (colors) cloud.colors.push_back({static_cast<std::uint8_t>(c(rng)), static_cast<std::uint8_t>(c(rng)),
-                                        static_cast<std::uint8_t>(c(rng))});
+    if (colors)
+      cloud.colors.push_back({static_cast<std::uint8_t>(c(rng)), static_cast<std::uint8_t>(c(rng)),
+                              static_cast<std::uint8_t>(c(rng))});
     if (normals) cloud.normals.push_back(Eigen::Vector3f(u(rng), u(rng), u(rng)).normalized());
   }
   return cloud;
@@ -63,15 +64,16 @@ TEST_P(PointCloudRoundTrip, PlyAndPcdInEveryEncoding) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Attributes, PointCloudRoundTrip,
-                         ::testing::Values(Variant{false, false}, Variant{true, false}, Variant{true, true},
-                                           Variant{false, true}));
+                         ::testing::Values(Variant{false, false}, Variant{true, false},
+                                           Variant{true, true}, Variant{false, true}));
 
 TEST(Ply, SkipsOtherElementsAndProperties) {
   const auto dir = test::scratch_dir();
-  test::write_file(dir / "mesh.ply",
-                   "ply\nformat ascii 1.0\ncomment x\nelement vertex 3\nproperty double x\nproperty double y\n"
-                   "property double z\nproperty float intensity\nelement face 1\n"
-                   "property list uchar int vertex_indices\nend_header\n0 0 0 5\n1 0 0 5\n0 1 0 5\n3 0 1 2\n");
+  test::write_file(
+      dir / "mesh.ply",
+      "ply\nformat ascii 1.0\ncomment x\nelement vertex 3\nproperty double x\nproperty double y\n"
+      "property double z\nproperty float intensity\nelement face 1\n"
+      "property list uchar int vertex_indices\nend_header\n0 0 0 5\n1 0 0 5\n0 1 0 5\n3 0 1 2\n");
   const PointCloud cloud = read_ply(dir / "mesh.ply");
   ASSERT_EQ(cloud.size(), 3u);
   EXPECT_EQ(cloud.points[1], Eigen::Vector3f(1, 0, 0));
@@ -85,9 +87,11 @@ TEST(Ply, TruncatedAndCorruptFilesFailClearly) {
   expect_input_error([&] { (void)read_ply(dir / "t.ply"); }, {"t.ply", "truncated"});
   test::write_file(dir / "junk.ply", "not a ply at all");
   expect_input_error([&] { (void)read_ply(dir / "junk.ply"); }, {"junk.ply", "not a PLY"});
-  test::write_file(dir / "be.ply", "ply\nformat binary_big_endian 1.0\nelement vertex 0\nend_header\n");
+  test::write_file(dir / "be.ply",
+                   "ply\nformat binary_big_endian 1.0\nelement vertex 0\nend_header\n");
   expect_input_error([&] { (void)read_ply(dir / "be.ply"); }, {"be.ply:2", "binary_big_endian"});
-  test::write_file(dir / "noxyz.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n");
+  test::write_file(dir / "noxyz.ply",
+                   "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n");
   expect_input_error([&] { (void)read_ply(dir / "noxyz.ply"); }, {"lacks x, y or z"});
 }
 
@@ -99,15 +103,20 @@ TEST(Pcd, TruncatedAndCorruptFilesFailClearly) {
   write_pcd(dir / "c.pcd", random_cloud(100, false, false), PcdFormat::kBinaryCompressed);
   std::filesystem::resize_file(dir / "c.pcd", std::filesystem::file_size(dir / "c.pcd") - 4);
   expect_input_error([&] { (void)read_pcd(dir / "c.pcd"); }, {"c.pcd", "truncated"});
-  test::write_file(dir / "h.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nPOINTS 1\nDATA ascii\n1 2 3\n");
+  test::write_file(
+      dir / "h.pcd",
+      "VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nPOINTS 1\nDATA ascii\n1 2 3\n");
   expect_input_error([&] { (void)read_pcd(dir / "h.pcd"); }, {"h.pcd", "disagree"});
-  test::write_file(dir / "a.pcd", "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 2\nDATA ascii\n1 2 3\n");
+  test::write_file(dir / "a.pcd",
+                   "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 2\nDATA ascii\n1 2 3\n");
   expect_input_error([&] { (void)read_pcd(dir / "a.pcd"); }, {"a.pcd", "ends after 1 of 2"});
 }
 
 TEST(Pcd, DropsNonFinitePoints) {
   const auto dir = test::scratch_dir();
-  test::write_file(dir / "n.pcd", "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 2\nDATA ascii\nnan nan nan\n1 2 3\n");
+  test::write_file(
+      dir / "n.pcd",
+      "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 2\nDATA ascii\nnan nan nan\n1 2 3\n");
   EXPECT_EQ(read_pcd(dir / "n.pcd").size(), 1u);
 }
 
@@ -131,7 +140,8 @@ TEST(Pcd, ReadsRealCompressedMineScans) {
 
 TEST(Lzf, RoundTripAndCorruption) {
   std::vector<unsigned char> data;
-  for (int i = 0; i < 100000; ++i) data.push_back(static_cast<unsigned char>((i * 7) % 13 + (i / 1000)));
+  for (int i = 0; i < 100000; ++i)
+    data.push_back(static_cast<unsigned char>((i * 7) % 13 + (i / 1000)));
   const auto compressed = lzf_compress(data);
   EXPECT_LT(compressed.size(), data.size() / 2);
   EXPECT_EQ(lzf_decompress(compressed, data.size()), data);

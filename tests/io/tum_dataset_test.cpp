@@ -17,17 +17,21 @@ using test::write_file;
 
 TEST(TumList, ParsesCommentsAndRejectsMalformedLines) {
   const auto dir = test::scratch_dir();
-  write_file(dir / "rgb.txt", "# color images\n# timestamp filename\n1.0 rgb/1.png\n\n2.0 rgb/2.png # note\n");
+  write_file(dir / "rgb.txt",
+             "# color images\n# timestamp filename\n1.0 rgb/1.png\n\n2.0 rgb/2.png # note\n");
   const auto entries = read_tum_list(dir / "rgb.txt");
   ASSERT_EQ(entries.size(), 2u);
   EXPECT_EQ(entries[1].relative_path, "rgb/2.png");
   write_file(dir / "bad.txt", "1.0 rgb/1.png\n2.0\n");
-  expect_input_error([&] { (void)read_tum_list(dir / "bad.txt"); }, {"bad.txt:2", "expected 2 fields"});
+  expect_input_error([&] { (void)read_tum_list(dir / "bad.txt"); },
+                     {"bad.txt:2", "expected 2 fields"});
   write_file(dir / "nonmono.txt", "2.0 a.png\n1.0 b.png\n");
-  expect_input_error([&] { (void)read_tum_list(dir / "nonmono.txt"); }, {"nonmono.txt:2", "not after"});
+  expect_input_error([&] { (void)read_tum_list(dir / "nonmono.txt"); },
+                     {"nonmono.txt:2", "not after"});
   write_file(dir / "nan.txt", "nan a.png\n");
   expect_input_error([&] { (void)read_tum_list(dir / "nan.txt"); }, {"nan.txt:1", "timestamp"});
-  expect_input_error([&] { (void)read_tum_list(dir / "missing.txt"); }, {"missing.txt", "not found"});
+  expect_input_error([&] { (void)read_tum_list(dir / "missing.txt"); },
+                     {"missing.txt", "not found"});
 }
 
 TEST(TumAssociation, GreedyClosestPairsWithinMaximum) {

@@ -30,9 +30,9 @@ inline std::filesystem::path scratch_dir() {
 }  // namespace minemap::test
 
 // Use at the top of a test: binds `data` to ../shared/data/<sub>.
-#define MINEMAP_REQUIRE_DATA(data, sub)                                                        \
-  const std::filesystem::path data = ::minemap::test::shared_data_dir() / (sub);               \
-  if (!std::filesystem::exists(data)) {                                                        \
+#define MINEMAP_REQUIRE_DATA(data, sub)                                                           \
+  const std::filesystem::path data = ::minemap::test::shared_data_dir() / (sub);                  \
+  if (!std::filesystem::exists(data)) {                                                           \
     if (::minemap::test::running_in_ci()) FAIL() << "CI=true but test data is missing: " << data; \
-    GTEST_SKIP() << "test data not found, skipping: " << data;                                 \
+    GTEST_SKIP() << "test data not found, skipping: " << data;                                    \
   }

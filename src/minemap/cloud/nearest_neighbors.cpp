@@ -10,7 +10,9 @@ struct NearestNeighbors::Index {
   struct Adaptor {
     std::vector<Eigen::Vector3f> points;
     [[nodiscard]] std::size_t kdtree_get_point_count() const { return points.size(); }
-    [[nodiscard]] float kdtree_get_pt(std::size_t i, std::size_t dim) const { return points[i][static_cast<int>(dim)]; }
+    [[nodiscard]] float kdtree_get_pt(std::size_t i, std::size_t dim) const {
+      return points[i][static_cast<int>(dim)];
+    }
     template <class Box>
     bool kdtree_get_bbox(Box&) const {
       return false;
@@ -21,7 +23,8 @@ struct NearestNeighbors::Index {
   Adaptor adaptor;
   Tree tree;
   explicit Index(std::vector<Eigen::Vector3f> points)
-      : adaptor{std::move(points)}, tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16)) {}
+      : adaptor{std::move(points)},
+        tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16)) {}
 };
 
 NearestNeighbors::NearestNeighbors(std::vector<Eigen::Vector3f> points)

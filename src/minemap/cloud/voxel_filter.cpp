@@ -58,7 +58,8 @@ PointCloud voxel_downsample(const PointCloud& cloud, double voxel_size_m) {
     }
     if (cloud.has_normals()) {
       const double norm = normal.norm();
-      out.normals.push_back(norm > 0.0 ? Eigen::Vector3f((normal / norm).cast<float>()) : Eigen::Vector3f::Zero());
+      out.normals.push_back(norm > 0.0 ? Eigen::Vector3f((normal / norm).cast<float>())
+                                       : Eigen::Vector3f::Zero());
     }
     begin = end;
   }

@@ -12,7 +12,7 @@ struct ErrorStatistics {
   double std = 0.0;     // population standard deviation (numpy's default ddof=0)
   double min = 0.0;
   double max = 0.0;
-  double sse = 0.0;     // sum of squared errors
+  double sse = 0.0;  // sum of squared errors
   std::size_t pairs = 0;
 };
 

@@ -21,16 +21,20 @@ std::size_t nearest_index(const std::vector<double>& stamps, double t) {
 
 std::vector<double> stamps_of(const Trajectory& trajectory, double offset) {
   std::vector<double> stamps(trajectory.size());
-  for (std::size_t i = 0; i < trajectory.size(); ++i) stamps[i] = trajectory[i].timestamp_s + offset;
+  for (std::size_t i = 0; i < trajectory.size(); ++i)
+    stamps[i] = trajectory[i].timestamp_s + offset;
   return stamps;
 }
 
 double pose_error(const Rigid3d& e, PoseRelation relation) {
   constexpr double kPi = 3.14159265358979323846;
   switch (relation) {
-    case PoseRelation::kTranslation: return e.translation().norm();
-    case PoseRelation::kRotationAngleRad: return rotation_angle_rad(e);
-    case PoseRelation::kRotationAngleDeg: return rotation_angle_rad(e) * 180.0 / kPi;
+    case PoseRelation::kTranslation:
+      return e.translation().norm();
+    case PoseRelation::kRotationAngleRad:
+      return rotation_angle_rad(e);
+    case PoseRelation::kRotationAngleDeg:
+      return rotation_angle_rad(e) * 180.0 / kPi;
     case PoseRelation::kRotationChordal:
       return (e.rotation_matrix() - Eigen::Matrix3d::Identity()).norm();
     case PoseRelation::kFullTransformation:
@@ -66,7 +70,8 @@ std::vector<std::pair<std::size_t, std::size_t>> rpe_pairs(const std::vector<Rig
   if (!(config.delta > 0.0)) throw InputError("RPE delta must be a positive distance in metres");
   std::vector<double> travelled(n, 0.0);
   for (std::size_t i = 1; i < n; ++i) {
-    travelled[i] = travelled[i - 1] + (reference[i].translation() - reference[i - 1].translation()).norm();
+    travelled[i] =
+        travelled[i - 1] + (reference[i].translation() - reference[i - 1].translation()).norm();
   }
   if (config.all_pairs) {
     for (std::size_t i = 0; i + 1 < n; ++i) {
@@ -168,7 +173,8 @@ PoseErrorResult compute_rpe(const Trajectory& reference, const Trajectory& estim
   for (const auto& [i, j] : ids) {
     const Rigid3d reference_motion = p.reference[i].inverse() * p.reference[j];
     const Rigid3d estimate_motion = p.estimate[i].inverse() * p.estimate[j];
-    result.errors.push_back(pose_error(reference_motion.inverse() * estimate_motion, config.relation));
+    result.errors.push_back(
+        pose_error(reference_motion.inverse() * estimate_motion, config.relation));
     result.timestamps_s.push_back(p.timestamps_s[i]);
   }
   result.statistics = compute_statistics(result.errors);

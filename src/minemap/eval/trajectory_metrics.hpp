@@ -61,7 +61,7 @@ struct RpeConfig {
   PoseRelation relation = PoseRelation::kTranslation;
   double delta = 1.0;
   DeltaUnit delta_unit = DeltaUnit::kFrames;
-  bool all_pairs = false;  // evo's --all_pairs: overlapping pairs from every pose
+  bool all_pairs = false;         // evo's --all_pairs: overlapping pairs from every pose
   double path_tolerance_m = 0.0;  // with all_pairs and metres, as evo's --delta_tol
 };
 

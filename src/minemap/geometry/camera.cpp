@@ -49,7 +49,8 @@ std::optional<Eigen::Vector2d> PinholeCamera::project(const Eigen::Vector3d& p) 
 }
 
 Eigen::Vector3d PinholeCamera::ray(const Eigen::Vector2d& pixel) const {
-  const Eigen::Vector2d n = undistort(Eigen::Vector2d((pixel.x() - cx) / fx, (pixel.y() - cy) / fy));
+  const Eigen::Vector2d n =
+      undistort(Eigen::Vector2d((pixel.x() - cx) / fx, (pixel.y() - cy) / fy));
   return {n.x(), n.y(), 1.0};
 }
 
@@ -75,8 +76,8 @@ void PinholeCamera::validate() const {
   auto require = [](bool ok, const std::string& what) {
     if (!ok) throw InputError("camera: " + what);
   };
-  require(width > 0 && height > 0,
-          "image size " + std::to_string(width) + "x" + std::to_string(height) + " is not positive");
+  require(width > 0 && height > 0, "image size " + std::to_string(width) + "x" +
+                                       std::to_string(height) + " is not positive");
   require(std::isfinite(fx) && fx > 0.0, "fx " + std::to_string(fx) + " is not positive");
   require(std::isfinite(fy) && fy > 0.0, "fy " + std::to_string(fy) + " is not positive");
   require(std::isfinite(cx) && std::isfinite(cy), "cx or cy is not finite");

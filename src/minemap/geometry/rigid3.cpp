@@ -52,9 +52,9 @@ double rotation_angle_rad(const Rigid3d& transform) {
 namespace minemap {
 
 std::optional<Rigid3d> pose_at(const Trajectory& trajectory, double t, double max_gap_s) {
-  const auto after = std::lower_bound(
-      trajectory.begin(), trajectory.end(), t,
-      [](const StampedPose& p, double stamp) { return p.timestamp_s < stamp; });
+  const auto after =
+      std::lower_bound(trajectory.begin(), trajectory.end(), t,
+                       [](const StampedPose& p, double stamp) { return p.timestamp_s < stamp; });
   if (after == trajectory.end()) return std::nullopt;
   if (after->timestamp_s == t) return after->world_from_camera;
   if (after == trajectory.begin()) return std::nullopt;

@@ -39,7 +39,8 @@ Similarity3d umeyama_alignment(const std::vector<Eigen::Vector3d>& source,
   covariance /= static_cast<double>(n);
   variance_source /= static_cast<double>(n);
 
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(covariance, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(covariance,
+                                              Eigen::ComputeFullU | Eigen::ComputeFullV);
   const Eigen::Vector3d singular = svd.singularValues();
   if (singular(1) < 1e-12 * std::max(1.0, singular(0))) {
     throw InputError("alignment: points are degenerate (collinear or coincident)");

@@ -17,13 +17,17 @@ enum class ScalarType { kInt8, kUint8, kInt16, kUint16, kInt32, kUint32, kFloat3
 inline std::size_t scalar_size(ScalarType type) {
   switch (type) {
     case ScalarType::kInt8:
-    case ScalarType::kUint8: return 1;
+    case ScalarType::kUint8:
+      return 1;
     case ScalarType::kInt16:
-    case ScalarType::kUint16: return 2;
+    case ScalarType::kUint16:
+      return 2;
     case ScalarType::kInt32:
     case ScalarType::kUint32:
-    case ScalarType::kFloat32: return 4;
-    case ScalarType::kFloat64: return 8;
+    case ScalarType::kFloat32:
+      return 4;
+    case ScalarType::kFloat64:
+      return 8;
   }
   return 0;
 }
@@ -31,14 +35,40 @@ inline std::size_t scalar_size(ScalarType type) {
 // Reads a little-endian scalar of the given type at p as a double.
 inline double load_scalar(const unsigned char* p, ScalarType type) {
   switch (type) {
-    case ScalarType::kInt8: return static_cast<std::int8_t>(*p);
-    case ScalarType::kUint8: return *p;
-    case ScalarType::kInt16: { std::int16_t v; std::memcpy(&v, p, 2); return v; }
-    case ScalarType::kUint16: { std::uint16_t v; std::memcpy(&v, p, 2); return v; }
-    case ScalarType::kInt32: { std::int32_t v; std::memcpy(&v, p, 4); return v; }
-    case ScalarType::kUint32: { std::uint32_t v; std::memcpy(&v, p, 4); return v; }
-    case ScalarType::kFloat32: { float v; std::memcpy(&v, p, 4); return v; }
-    case ScalarType::kFloat64: { double v; std::memcpy(&v, p, 8); return v; }
+    case ScalarType::kInt8:
+      return static_cast<std::int8_t>(*p);
+    case ScalarType::kUint8:
+      return *p;
+    case ScalarType::kInt16: {
+      std::int16_t v;
+      std::memcpy(&v, p, 2);
+      return v;
+    }
+    case ScalarType::kUint16: {
+      std::uint16_t v;
+      std::memcpy(&v, p, 2);
+      return v;
+    }
+    case ScalarType::kInt32: {
+      std::int32_t v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+    case ScalarType::kUint32: {
+      std::uint32_t v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+    case ScalarType::kFloat32: {
+      float v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+    case ScalarType::kFloat64: {
+      double v;
+      std::memcpy(&v, p, 8);
+      return v;
+    }
   }
   return 0.0;
 }
@@ -54,7 +84,8 @@ class ByteCursor {
   // Pointer to the next n bytes, advancing past them; throws if the file ends first.
   const unsigned char* take(std::size_t n, const char* what) {
     if (n > bytes_.size() - offset_) {
-      throw InputError(at_file(file_, std::string("file ends early (truncated?) while reading ") + what));
+      throw InputError(
+          at_file(file_, std::string("file ends early (truncated?) while reading ") + what));
     }
     const unsigned char* p = bytes_.data() + offset_;
     offset_ += n;

@@ -47,7 +47,8 @@ class Reader {
   [[nodiscard]] std::vector<double> numbers(const std::string& key, std::size_t size) const {
     require(key);
     const cv::FileNode n = node_[key];
-    if (!n.isSeq() || n.size() != size) fail(key, "must be a list of " + std::to_string(size) + " numbers");
+    if (!n.isSeq() || n.size() != size)
+      fail(key, "must be a list of " + std::to_string(size) + " numbers");
     std::vector<double> values;
     for (const cv::FileNode& item : n) {
       if (!item.isReal() && !item.isInt()) fail(key, "holds a non-number");
@@ -98,8 +99,9 @@ void write_camera(cv::FileStorage& fs, const std::string& name, const PinholeCam
   fs << name << "{";
   fs << "width" << c.width << "height" << c.height << "fx" << c.fx << "fy" << c.fy << "cx" << c.cx
      << "cy" << c.cy;
-  fs << "distortion" << std::vector<double>{c.distortion.k1, c.distortion.k2, c.distortion.p1,
-                                            c.distortion.p2, c.distortion.k3};
+  fs << "distortion"
+     << std::vector<double>{c.distortion.k1, c.distortion.k2, c.distortion.p1, c.distortion.p2,
+                            c.distortion.k3};
   fs << "}";
 }
 
@@ -135,16 +137,17 @@ RigConfig read_rig_config(const fs::path& file) {
   RigConfig rig;
   rig.depth_camera = read_camera(root.child("depth_camera"));
   if (root.has("depth_scale")) rig.depth_scale = root.number("depth_scale");
-  if (!(rig.depth_scale > 0.0)) throw InputError(at_file(file, "key 'depth_scale' must be positive"));
+  if (!(rig.depth_scale > 0.0))
+    throw InputError(at_file(file, "key 'depth_scale' must be positive"));
   if (root.has("rgb_camera")) {
     rig.rgb_camera = read_camera(root.child("rgb_camera"));
     rig.rgb_from_depth = read_transform(root.child("rgb_from_depth"), file, "rgb_from_depth");
   }
   if (root.has("stereo")) {
     const Reader stereo = root.child("stereo");
-    rig.stereo = StereoPair{read_camera(stereo.child("left")), read_camera(stereo.child("right")),
-                            read_transform(stereo.child("right_from_left"), file,
-                                           "stereo.right_from_left")};
+    rig.stereo =
+        StereoPair{read_camera(stereo.child("left")), read_camera(stereo.child("right")),
+                   read_transform(stereo.child("right_from_left"), file, "stereo.right_from_left")};
   }
   return rig;
 }
@@ -162,7 +165,8 @@ void write_rig_config(const fs::path& file, const RigConfig& rig) {
     write_transform(storage, "rgb_from_depth", rig.rgb_from_depth);
   }
   if (rig.stereo) {
-    storage << "stereo" << "{";
+    storage << "stereo"
+            << "{";
     write_camera(storage, "left", rig.stereo->left);
     write_camera(storage, "right", rig.stereo->right);
     write_transform(storage, "right_from_left", rig.stereo->right_from_left);

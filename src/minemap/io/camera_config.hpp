@@ -18,10 +18,10 @@ struct StereoPair {
 };
 
 struct RigConfig {
-  PinholeCamera depth_camera;                // the camera the depth image is in
-  std::optional<PinholeCamera> rgb_camera;   // absent: RGB is registered to depth
-  Rigid3d rgb_from_depth;                    // used only with rgb_camera
-  double depth_scale = 5000.0;               // PNG units per metre
+  PinholeCamera depth_camera;               // the camera the depth image is in
+  std::optional<PinholeCamera> rgb_camera;  // absent: RGB is registered to depth
+  Rigid3d rgb_from_depth;                   // used only with rgb_camera
+  double depth_scale = 5000.0;              // PNG units per metre
   std::optional<StereoPair> stereo;
 
   // The camera whose pixels the RGB image holds.

@@ -43,13 +43,12 @@ cv::Mat read_gray_image(const fs::path& file) { return decode(file, cv::IMREAD_G
 cv::Mat read_depth_png(const fs::path& file, double depth_scale) {
   const cv::Mat raw = decode(file, cv::IMREAD_UNCHANGED);
   if (raw.channels() != 1) {
-    throw InputError(at_file(file, "depth image has " + std::to_string(raw.channels()) +
-                                       " channels, expected 1"));
+    throw InputError(at_file(
+        file, "depth image has " + std::to_string(raw.channels()) + " channels, expected 1"));
   }
   if (raw.depth() != CV_16U) {
-    throw InputError(at_file(file, raw.depth() == CV_8U
-                                       ? "depth image is 8-bit, expected 16-bit"
-                                       : "depth image is not 16-bit unsigned"));
+    throw InputError(at_file(file, raw.depth() == CV_8U ? "depth image is 8-bit, expected 16-bit"
+                                                        : "depth image is not 16-bit unsigned"));
   }
   cv::Mat depth_m;
   raw.convertTo(depth_m, CV_32F, 1.0 / depth_scale);

@@ -22,7 +22,8 @@ std::vector<unsigned char> lzf_decompress(std::span<const unsigned char> input,
     if (ctrl < 32) {
       const std::size_t run = ctrl + 1;
       if (run > input.size() - i || out.size() + run > expected_size) throw corrupt();
-      out.insert(out.end(), input.begin() + static_cast<long>(i), input.begin() + static_cast<long>(i + run));
+      out.insert(out.end(), input.begin() + static_cast<long>(i),
+                 input.begin() + static_cast<long>(i + run));
       i += run;
       continue;
     }
@@ -62,7 +63,8 @@ std::vector<unsigned char> lzf_compress(std::span<const unsigned char> input) {
       const std::size_t slot = (key * 2654435761u) >> (32 - kHashBits);
       const std::size_t ref = table[slot];
       table[slot] = i;
-      if (ref != SIZE_MAX && i - ref <= kMaxDistance && std::memcmp(&input[ref], &input[i], 3) == 0) {
+      if (ref != SIZE_MAX && i - ref <= kMaxDistance &&
+          std::memcmp(&input[ref], &input[i], 3) == 0) {
         std::size_t length = 3;
         const std::size_t max_length = std::min(kMaxLength, input.size() - i);
         while (length < max_length && input[ref + length] == input[i + length]) ++length;

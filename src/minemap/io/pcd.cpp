@@ -85,15 +85,21 @@ PcdHeader parse_pcd_header(const std::vector<unsigned char>& bytes, const fs::pa
     const std::vector<std::string> values(w.begin() + 1, w.end());
     if (w[0] == "FIELDS") {
       for (const std::string& name : values) header.fields.push_back({name});
-    } else if (w[0] == "SIZE") sizes = values;
-    else if (w[0] == "TYPE") types = values;
-    else if (w[0] == "COUNT") counts = values;
-    else if (w[0] == "WIDTH" && !values.empty()) width = to_size(values[0], file, line_number);
-    else if (w[0] == "HEIGHT" && !values.empty()) height = to_size(values[0], file, line_number);
+    } else if (w[0] == "SIZE")
+      sizes = values;
+    else if (w[0] == "TYPE")
+      types = values;
+    else if (w[0] == "COUNT")
+      counts = values;
+    else if (w[0] == "WIDTH" && !values.empty())
+      width = to_size(values[0], file, line_number);
+    else if (w[0] == "HEIGHT" && !values.empty())
+      height = to_size(values[0], file, line_number);
     else if (w[0] == "POINTS" && !values.empty()) {
       header.points = to_size(values[0], file, line_number);
       have_points = true;
-    } else if (w[0] == "DATA" && !values.empty()) header.data = values[0];
+    } else if (w[0] == "DATA" && !values.empty())
+      header.data = values[0];
     else if (w[0] != "VERSION" && w[0] != "VIEWPOINT") {
       throw InputError(at_line(file, line_number, "unknown PCD header line '" + w[0] + "'"));
     }
@@ -101,7 +107,8 @@ PcdHeader parse_pcd_header(const std::vector<unsigned char>& bytes, const fs::pa
   header.body_offset = pos;
   if (!have_points) header.points = width * height;
   if (header.fields.empty() || sizes.size() != header.fields.size() ||
-      types.size() != header.fields.size() || (!counts.empty() && counts.size() != header.fields.size())) {
+      types.size() != header.fields.size() ||
+      (!counts.empty() && counts.size() != header.fields.size())) {
     throw InputError(at_file(file, "PCD header FIELDS, SIZE, TYPE and COUNT disagree in length"));
   }
   for (std::size_t i = 0; i < header.fields.size(); ++i) {
@@ -155,7 +162,8 @@ void read_binary_body(const PcdHeader& h, const unsigned char* base, bool field_
     };
     double value[7] = {};
     for (int k = 0; k < 7; ++k) {
-      if (wanted[k] >= 0) value[k] = load_scalar(at(wanted[k]), h.fields[static_cast<std::size_t>(wanted[k])].type);
+      if (wanted[k] >= 0)
+        value[k] = load_scalar(at(wanted[k]), h.fields[static_cast<std::size_t>(wanted[k])].type);
     }
     std::uint32_t rgb_bits = 0;
     if (slots.rgb >= 0) std::memcpy(&rgb_bits, at(slots.rgb), 4);
@@ -166,7 +174,8 @@ void read_binary_body(const PcdHeader& h, const unsigned char* base, bool field_
 void read_ascii_body(const PcdHeader& h, const std::vector<unsigned char>& bytes,
                      const fs::path& file, PointCloud& cloud) {
   const FieldSlots slots = FieldSlots::of(h);
-  std::istringstream body(std::string(bytes.begin() + static_cast<long>(h.body_offset), bytes.end()));
+  std::istringstream body(
+      std::string(bytes.begin() + static_cast<long>(h.body_offset), bytes.end()));
   std::string token;
   for (std::size_t r = 0; r < h.points; ++r) {
     double value[7] = {};
@@ -252,8 +261,9 @@ void write_pcd(const fs::path& file, const PointCloud& cloud, PcdFormat format) 
       for (int k = 0; k < 3; ++k) columns[c++ * n + i] = cloud.normals[i][k];
     }
   }
-  const char* data = format == PcdFormat::kAscii ? "ascii"
-                     : format == PcdFormat::kBinary ? "binary" : "binary_compressed";
+  const char* data = format == PcdFormat::kAscii    ? "ascii"
+                     : format == PcdFormat::kBinary ? "binary"
+                                                    : "binary_compressed";
   write_atomically(file, [&](std::ostream& out) {
     std::string fields = "x y z", sizes = "4 4 4", types = "F F F", counts = "1 1 1";
     if (colors) fields += " rgb", sizes += " 4", types += " F", counts += " 1";
@@ -261,8 +271,8 @@ void write_pcd(const fs::path& file, const PointCloud& cloud, PcdFormat format) 
       fields += " normal_x normal_y normal_z", sizes += " 4 4 4", types += " F F F",
           counts += " 1 1 1";
     }
-    out << "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS " << fields
-        << "\nSIZE " << sizes << "\nTYPE " << types << "\nCOUNT " << counts << "\nWIDTH " << n
+    out << "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS " << fields << "\nSIZE "
+        << sizes << "\nTYPE " << types << "\nCOUNT " << counts << "\nWIDTH " << n
         << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n << "\nDATA " << data << "\n";
     if (format == PcdFormat::kAscii) {
       char buffer[32];
@@ -278,7 +288,8 @@ void write_pcd(const fs::path& file, const PointCloud& cloud, PcdFormat format) 
     if (format == PcdFormat::kBinary) {
       std::vector<float> rows(columns.size());
       for (std::size_t i = 0; i < n; ++i) {
-        for (std::size_t c = 0; c < floats_per_point; ++c) rows[i * floats_per_point + c] = columns[c * n + i];
+        for (std::size_t c = 0; c < floats_per_point; ++c)
+          rows[i * floats_per_point + c] = columns[c * n + i];
       }
       out.write(reinterpret_cast<const char*>(rows.data()), std::ssize(rows) * 4);
       return;

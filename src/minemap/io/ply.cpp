@@ -61,7 +61,8 @@ PlyHeader parse_ply_header(const std::vector<unsigned char>& bytes, const fs::pa
   if (end == std::string::npos) throw InputError(at_file(file, "PLY header has no end_header"));
   PlyHeader header;
   header.body_offset = text.find('\n', end);
-  if (header.body_offset == std::string::npos) throw InputError(at_file(file, "PLY header is truncated"));
+  if (header.body_offset == std::string::npos)
+    throw InputError(at_file(file, "PLY header is truncated"));
   ++header.body_offset;
   std::istringstream lines(text.substr(0, end));
   std::string line;
@@ -75,9 +76,12 @@ PlyHeader parse_ply_header(const std::vector<unsigned char>& bytes, const fs::pa
     if (keyword == "format") {
       std::string format;
       words >> format;
-      if (format == "ascii") header.ascii = true;
-      else if (format == "binary_little_endian") header.ascii = false;
-      else throw InputError(at_line(file, number, "unsupported PLY format '" + format + "'"));
+      if (format == "ascii")
+        header.ascii = true;
+      else if (format == "binary_little_endian")
+        header.ascii = false;
+      else
+        throw InputError(at_line(file, number, "unsupported PLY format '" + format + "'"));
       have_format = true;
     } else if (keyword == "element") {
       PlyElement element;
@@ -87,7 +91,8 @@ PlyHeader parse_ply_header(const std::vector<unsigned char>& bytes, const fs::pa
       element.count = static_cast<std::size_t>(count);
       header.elements.push_back(element);
     } else if (keyword == "property") {
-      if (header.elements.empty()) throw InputError(at_line(file, number, "property before element"));
+      if (header.elements.empty())
+        throw InputError(at_line(file, number, "property before element"));
       std::string type;
       words >> type;
       PlyProperty property;
@@ -115,10 +120,16 @@ struct VertexLayout {
     VertexLayout layout;
     for (int i = 0; i < static_cast<int>(vertex.properties.size()); ++i) {
       const std::string& n = vertex.properties[i].name;
-      int* slot = n == "x" ? &layout.x : n == "y" ? &layout.y : n == "z" ? &layout.z
-                : n == "red" || n == "r" ? &layout.red : n == "green" || n == "g" ? &layout.green
-                : n == "blue" || n == "b" ? &layout.blue : n == "nx" ? &layout.nx
-                : n == "ny" ? &layout.ny : n == "nz" ? &layout.nz : nullptr;
+      int* slot = n == "x"                   ? &layout.x
+                  : n == "y"                 ? &layout.y
+                  : n == "z"                 ? &layout.z
+                  : n == "red" || n == "r"   ? &layout.red
+                  : n == "green" || n == "g" ? &layout.green
+                  : n == "blue" || n == "b"  ? &layout.blue
+                  : n == "nx"                ? &layout.nx
+                  : n == "ny"                ? &layout.ny
+                  : n == "nz"                ? &layout.nz
+                                             : nullptr;
       if (slot) *slot = i;
     }
     return layout;
@@ -127,7 +138,8 @@ struct VertexLayout {
   [[nodiscard]] bool has_normals() const { return nx >= 0 && ny >= 0 && nz >= 0; }
 };
 
-void store_vertex(const std::vector<double>& values, const VertexLayout& layout, PointCloud& cloud) {
+void store_vertex(const std::vector<double>& values, const VertexLayout& layout,
+                  PointCloud& cloud) {
   cloud.points.emplace_back(values[layout.x], values[layout.y], values[layout.z]);
   if (layout.has_colors()) {
     cloud.colors.push_back({static_cast<std::uint8_t>(values[layout.red]),
@@ -153,8 +165,8 @@ void read_binary_element(ByteCursor& cursor, const PlyElement& element, PointClo
         cursor.take(count * scalar_size(property.type), "a list");
         continue;
       }
-      values[p] = load_scalar(cursor.take(scalar_size(property.type), element.name.c_str()),
-                              property.type);
+      values[p] =
+          load_scalar(cursor.take(scalar_size(property.type), element.name.c_str()), property.type);
     }
     if (out) store_vertex(values, layout, *out);
   }
@@ -200,7 +212,8 @@ PointCloud read_ply(const fs::path& file) {
   PointCloud cloud;
   cloud.reserve(vertex->count, layout.has_colors(), layout.has_normals());
   if (header.ascii) {
-    std::istringstream body(std::string(bytes.begin() + static_cast<long>(header.body_offset), bytes.end()));
+    std::istringstream body(
+        std::string(bytes.begin() + static_cast<long>(header.body_offset), bytes.end()));
     for (const PlyElement& e : header.elements) {
       read_ascii_element(body, e, &e == vertex ? &cloud : nullptr, file);
       if (&e == vertex) break;
@@ -223,7 +236,8 @@ void write_ply(const fs::path& file, const PointCloud& cloud, PlyFormat format) 
         << "comment written by minemap\n"
         << "element vertex " << cloud.size() << "\n"
         << "property float x\nproperty float y\nproperty float z\n";
-    if (cloud.has_colors()) out << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+    if (cloud.has_colors())
+      out << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
     if (cloud.has_normals()) out << "property float nx\nproperty float ny\nproperty float nz\n";
     out << "end_header\n";
     if (ascii) {

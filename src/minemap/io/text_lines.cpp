@@ -11,7 +11,8 @@ namespace minemap::io {
 
 std::vector<TextLine> read_text_lines(const std::filesystem::path& file, std::string& storage) {
   if (!std::filesystem::exists(file)) throw InputError(at_file(file, "file not found"));
-  if (std::filesystem::is_directory(file)) throw InputError(at_file(file, "is a folder, not a file"));
+  if (std::filesystem::is_directory(file))
+    throw InputError(at_file(file, "is a folder, not a file"));
   std::ifstream stream(file, std::ios::binary);
   if (!stream) throw InputError(at_file(file, "cannot open"));
   std::ostringstream buffer;

@@ -31,13 +31,13 @@ Trajectory read_tum_trajectory(const std::filesystem::path& file) {
     for (int i = 0; i < 8; ++i) v[i] = parse_double(line.fields[i], file, line.number, kNames[i]);
     const Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
     if (std::abs(q.norm() - 1.0) > kQuaternionNormTolerance) {
-      throw InputError(at_line(file, line.number,
-                               "quaternion norm " + std::to_string(q.norm()) + " is not 1"));
+      throw InputError(
+          at_line(file, line.number, "quaternion norm " + std::to_string(q.norm()) + " is not 1"));
     }
     if (!trajectory.empty() && v[0] <= trajectory.back().timestamp_s) {
-      throw InputError(at_line(file, line.number,
-                               "timestamp " + std::string(line.fields[0]) +
-                                   " is not after the previous one"));
+      throw InputError(
+          at_line(file, line.number,
+                  "timestamp " + std::string(line.fields[0]) + " is not after the previous one"));
     }
     trajectory.push_back({v[0], Rigid3d(q, Eigen::Vector3d(v[1], v[2], v[3]))});
   }

@@ -19,15 +19,15 @@ std::vector<TumListEntry> read_tum_list(const fs::path& file) {
   entries.reserve(lines.size());
   for (const TextLine& line : lines) {
     if (line.fields.size() != 2) {
-      throw InputError(at_line(file, line.number,
-                               "expected 2 fields 'timestamp filename', got " +
-                                   std::to_string(line.fields.size())));
+      throw InputError(at_line(
+          file, line.number,
+          "expected 2 fields 'timestamp filename', got " + std::to_string(line.fields.size())));
     }
     const double t = parse_double(line.fields[0], file, line.number, "timestamp");
     if (!entries.empty() && t <= entries.back().timestamp_s) {
-      throw InputError(at_line(file, line.number,
-                               "timestamp " + std::string(line.fields[0]) +
-                                   " is not after the previous one"));
+      throw InputError(
+          at_line(file, line.number,
+                  "timestamp " + std::string(line.fields[0]) + " is not after the previous one"));
     }
     entries.push_back({t, std::string(line.fields[1])});
   }
@@ -53,8 +53,9 @@ std::vector<Association> associate(const std::vector<TumListEntry>& rgb,
       }
     }
   }
-  std::stable_sort(candidates.begin(), candidates.end(),
-                   [](const Candidate& a, const Candidate& b) { return a.difference < b.difference; });
+  std::stable_sort(
+      candidates.begin(), candidates.end(),
+      [](const Candidate& a, const Candidate& b) { return a.difference < b.difference; });
   std::vector<bool> rgb_used(rgb.size(), false), depth_used(depth.size(), false);
   std::vector<Association> matches;
   for (const Candidate& c : candidates) {
@@ -103,11 +104,11 @@ RgbdFrame TumDataset::load(std::size_t index) const {
   frame.rgb = read_color_image(rgb_path(index));
   frame.depth_m = read_depth_png(depth_path(index), config_.depth_scale);
   if (frame.rgb.size() != frame.depth_m.size()) {
-    throw InputError(at_file(depth_path(index),
-                             "depth image is " + std::to_string(frame.depth_m.cols) + "x" +
-                                 std::to_string(frame.depth_m.rows) + " but its RGB image is " +
-                                 std::to_string(frame.rgb.cols) + "x" +
-                                 std::to_string(frame.rgb.rows)));
+    throw InputError(
+        at_file(depth_path(index), "depth image is " + std::to_string(frame.depth_m.cols) + "x" +
+                                       std::to_string(frame.depth_m.rows) +
+                                       " but its RGB image is " + std::to_string(frame.rgb.cols) +
+                                       "x" + std::to_string(frame.rgb.rows)));
   }
   return frame;
 }

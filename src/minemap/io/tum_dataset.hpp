@@ -52,7 +52,9 @@ class TumDataset {
 
   [[nodiscard]] std::size_t size() const { return frames_.size(); }
   [[nodiscard]] const std::filesystem::path& folder() const { return folder_; }
-  [[nodiscard]] double timestamp(std::size_t index) const { return frames_.at(index).rgb_timestamp_s; }
+  [[nodiscard]] double timestamp(std::size_t index) const {
+    return frames_.at(index).rgb_timestamp_s;
+  }
   [[nodiscard]] std::filesystem::path rgb_path(std::size_t index) const;
   [[nodiscard]] std::filesystem::path depth_path(std::size_t index) const;
   // Loads and checks one frame: decodable PNGs, 16-bit depth, equal image sizes.

@@ -50,7 +50,8 @@ double tick_step(double low, double high, int count) {
 std::string format_tick(double value, double step) {
   char buffer[32];
   const int decimals = std::max(0, static_cast<int>(-std::floor(std::log10(step))));
-  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, std::abs(value) < step * 1e-6 ? 0.0 : value);
+  std::snprintf(buffer, sizeof buffer, "%.*f", decimals,
+                std::abs(value) < step * 1e-6 ? 0.0 : value);
   return buffer;
 }
 
@@ -86,7 +87,8 @@ void layout_panel(const Panel& panel, double x0, Drawing& d) {
   for (int axis = 0; axis < 2; ++axis) {
     const double step = tick_step(low[axis], high[axis], 6);
     for (double t = std::ceil(low[axis] / step) * step; t <= high[axis]; t += step) {
-      const Eigen::Vector2d p = to_pixel(axis == 0 ? Eigen::Vector2d(t, low.y()) : Eigen::Vector2d(low.x(), t));
+      const Eigen::Vector2d p =
+          to_pixel(axis == 0 ? Eigen::Vector2d(t, low.y()) : Eigen::Vector2d(low.x(), t));
       if (axis == 0) {
         d.lines.push_back({{{p.x(), top}, {p.x(), bottom}}, grey, 1, false});
         d.texts.push_back({{p.x(), bottom + 16}, format_tick(t, step), 11, 0, false});
@@ -96,7 +98,8 @@ void layout_panel(const Panel& panel, double x0, Drawing& d) {
       }
     }
   }
-  d.lines.push_back({{{left, top}, {right, top}, {right, bottom}, {left, bottom}, {left, top}}, black, 1, false});
+  d.lines.push_back(
+      {{{left, top}, {right, top}, {right, bottom}, {left, bottom}, {left, top}}, black, 1, false});
   d.texts.push_back({{0.5 * (left + right), 24}, panel.title, 14, 0, false});
   d.texts.push_back({{0.5 * (left + right), bottom + 38}, panel.x_label, 12, 0, false});
   d.texts.push_back({{x0 + 16, 0.5 * (top + bottom)}, panel.y_label, 12, 0, true});
@@ -105,7 +108,8 @@ void layout_panel(const Panel& panel, double x0, Drawing& d) {
     Line line{{}, s.color, 1.6, s.dashed};
     for (const Eigen::Vector2d& p : s.points) line.points.push_back(to_pixel(p));
     d.lines.push_back(std::move(line));
-    d.lines.push_back({{{right - 130, legend_y - 4}, {right - 105, legend_y - 4}}, s.color, 2, s.dashed});
+    d.lines.push_back(
+        {{{right - 130, legend_y - 4}, {right - 105, legend_y - 4}}, s.color, 2, s.dashed});
     d.texts.push_back({{right - 100, legend_y}, s.label, 11, -1, false});
     legend_y += 16;
   }
@@ -120,10 +124,14 @@ std::string hex(const Rgb8& c) {
 std::string escape(const std::string& text) {
   std::string out;
   for (char c : text) {
-    if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '&') out += "&amp;";
-    else out += c;
+    if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '&')
+      out += "&amp;";
+    else
+      out += c;
   }
   return out;
 }
@@ -131,7 +139,8 @@ std::string escape(const std::string& text) {
 std::string to_svg(const Drawing& d) {
   std::ostringstream svg;
   svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << d.width << "\" height=\""
-      << d.height << "\" font-family=\"sans-serif\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+      << d.height
+      << "\" font-family=\"sans-serif\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
   for (const Line& l : d.lines) {
     svg << "<polyline fill=\"none\" stroke=\"" << hex(l.color) << "\" stroke-width=\"" << l.width
         << "\"" << (l.dashed ? " stroke-dasharray=\"6,4\"" : "") << " points=\"";
@@ -150,10 +159,12 @@ std::string to_svg(const Drawing& d) {
 }
 
 cv::Mat to_raster(const Drawing& d) {
-  cv::Mat image(static_cast<int>(d.height), static_cast<int>(d.width), CV_8UC3, cv::Scalar(255, 255, 255));
+  cv::Mat image(static_cast<int>(d.height), static_cast<int>(d.width), CV_8UC3,
+                cv::Scalar(255, 255, 255));
   for (const Line& l : d.lines) {
     std::vector<cv::Point> points;
-    for (const Eigen::Vector2d& p : l.points) points.emplace_back(static_cast<int>(p.x()), static_cast<int>(p.y()));
+    for (const Eigen::Vector2d& p : l.points)
+      points.emplace_back(static_cast<int>(p.x()), static_cast<int>(p.y()));
     const cv::Scalar color(l.color.b, l.color.g, l.color.r);
     const int width = std::max(1, static_cast<int>(std::lround(l.width)));
     if (!l.dashed) {
@@ -167,13 +178,17 @@ cv::Mat to_raster(const Drawing& d) {
   for (const Text& t : d.texts) {
     const double font_scale = t.size / 28.0;
     int baseline = 0;
-    const cv::Size size = cv::getTextSize(t.text, cv::FONT_HERSHEY_SIMPLEX, font_scale, 1, &baseline);
+    const cv::Size size =
+        cv::getTextSize(t.text, cv::FONT_HERSHEY_SIMPLEX, font_scale, 1, &baseline);
     if (t.vertical) {
       cv::Mat strip(size.height + baseline + 2, size.width + 2, CV_8UC3, cv::Scalar(255, 255, 255));
-      cv::putText(strip, t.text, {1, size.height}, cv::FONT_HERSHEY_SIMPLEX, font_scale, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+      cv::putText(strip, t.text, {1, size.height}, cv::FONT_HERSHEY_SIMPLEX, font_scale,
+                  cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
       cv::rotate(strip, strip, cv::ROTATE_90_COUNTERCLOCKWISE);
-      const int x = std::clamp(static_cast<int>(t.at.x()) - strip.cols / 2, 0, image.cols - strip.cols);
-      const int y = std::clamp(static_cast<int>(t.at.y()) - strip.rows / 2, 0, image.rows - strip.rows);
+      const int x =
+          std::clamp(static_cast<int>(t.at.x()) - strip.cols / 2, 0, image.cols - strip.cols);
+      const int y =
+          std::clamp(static_cast<int>(t.at.y()) - strip.rows / 2, 0, image.rows - strip.rows);
       strip.copyTo(image(cv::Rect(x, y, strip.cols, strip.rows)));
       continue;
     }
