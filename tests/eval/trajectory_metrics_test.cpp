@@ -148,6 +148,23 @@ TEST(Rpe, ConstantOffsetHasNoRelativeErrorAndDriftShowsPerDelta) {
   EXPECT_GT(metres.statistics.mean, 0.01);
 }
 
+TEST(Rpe, AllPairsInMetresFindThePoseOneDeltaAhead) {
+  Trajectory line;
+  for (int i = 0; i < 100; ++i) {
+    line.push_back({static_cast<double>(i), Rigid3d(Eigen::Quaterniond::Identity(),
+                                                    Eigen::Vector3d(0.1 * i, 0.02 * (i % 2), 0))});
+  }
+  RpeConfig config;
+  config.delta = 1.0;
+  config.delta_unit = DeltaUnit::kMeters;
+  config.all_pairs = true;
+  config.path_tolerance_m = 0.05;
+  const PoseErrorResult r = compute_rpe(line, line, config);
+  // Each step travels sqrt(0.1^2 + 0.02^2) = 0.10198 m: 10 steps = 1.0198 m.
+  EXPECT_EQ(r.statistics.pairs, 90u);
+  EXPECT_LT(r.statistics.max, 1e-12);
+}
+
 TEST(Ape, RealOrbSlam2OnFreiburg1Xyz) {
   MINEMAP_REQUIRE_DATA(folder, "tum_rgbd_freiburg1_xyz");
   const Trajectory reference = io::read_tum_trajectory(folder / "groundtruth.txt");

@@ -1,5 +1,7 @@
 #include "minemap/cloud/voxel_filter.hpp"
 
+#include <tbb/parallel_sort.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -33,7 +35,7 @@ PointCloud voxel_downsample(const PointCloud& cloud, double voxel_size_m) {
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     keyed[i] = {voxel_key(cloud.points[i], inverse_size), static_cast<std::uint32_t>(i)};
   }
-  std::sort(keyed.begin(), keyed.end());
+  tbb::parallel_sort(keyed.begin(), keyed.end());
 
   PointCloud out;
   for (std::size_t begin = 0; begin < keyed.size();) {

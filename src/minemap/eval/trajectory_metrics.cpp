@@ -74,16 +74,16 @@ std::vector<std::pair<std::size_t, std::size_t>> rpe_pairs(const std::vector<Rig
         travelled[i - 1] + (reference[i].translation() - reference[i - 1].translation()).norm();
   }
   if (config.all_pairs) {
+    // travelled[] is non-decreasing: the pose nearest to delta further along is
+    // one of the two around the lower bound (the first on a tie, as numpy.argmin).
     for (std::size_t i = 0; i + 1 < n; ++i) {
-      std::size_t best = i + 1;
-      for (std::size_t j = i + 1; j < n; ++j) {
-        if (std::abs(travelled[j] - travelled[i] - config.delta) <
-            std::abs(travelled[best] - travelled[i] - config.delta)) {
-          best = j;
-        }
-      }
-      if (std::abs(travelled[best] - travelled[i] - config.delta) <= config.path_tolerance_m) {
-        pairs.emplace_back(i, best);
+      const double goal = travelled[i] + config.delta;
+      const auto first = travelled.begin() + static_cast<long>(i + 1);
+      auto it = std::lower_bound(first, travelled.end(), goal);
+      if (it == travelled.end() || (it != first && goal - *(it - 1) <= *it - goal)) --it;
+      while (it != first && *(it - 1) == *it) --it;
+      if (std::abs(*it - goal) <= config.path_tolerance_m) {
+        pairs.emplace_back(i, static_cast<std::size_t>(it - travelled.begin()));
       }
     }
     return pairs;
