@@ -86,6 +86,32 @@ TEST(Cli, CloudConvertOfTruncatedFileFailsAndWritesNothing) {
   EXPECT_FALSE(std::filesystem::exists(dir / "out.ply"));
 }
 
+TEST(Cli, EightBitDepthInADatasetFailsNamingTheImage) {
+  const auto dir = scratch_dir();
+  std::filesystem::create_directories(dir / "seq/rgb");
+  std::filesystem::create_directories(dir / "seq/depth");
+  write(dir / "seq/rgb.txt", "1.0 rgb/1.png\n");
+  write(dir / "seq/depth.txt", "1.0 depth/1.png\n");
+  write(dir / "seq/groundtruth.txt", "0.99 0 0 0 0 0 0 1\n1.01 0 0 0 0 0 0 1\n");
+  cv::imwrite((dir / "seq/rgb/1.png").string(), cv::Mat(48, 64, CV_8UC3, cv::Scalar(1, 2, 3)));
+  cv::imwrite((dir / "seq/depth/1.png").string(), cv::Mat(48, 64, CV_8UC1, cv::Scalar(9)));
+  const CliResult r = run_cli("cloud fuse --dataset " + (dir / "seq").string() + " --out " +
+                              (dir / "cloud.ply").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("depth/1.png: depth image is 8-bit, expected 16-bit"), std::string::npos)
+      << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "cloud.ply"));
+}
+
+TEST(Cli, PlotWithUnknownExtensionFails) {
+  const auto dir = scratch_dir();
+  write(dir / "gt.txt", "1 0 0 0 0 0 0 1\n2 1 0 0 0 0 0 1\n3 1 1 0 0 0 0 1\n4 0 1 1 0 0 0 1\n");
+  const CliResult r = run_cli("eval ape " + (dir / "gt.txt").string() + " " +
+                              (dir / "gt.txt").string() + " --plot " + (dir / "plot.bmp").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("plot.bmp"), std::string::npos) << r.output;
+}
+
 TEST(Cli, MissingDatasetFolderIsAUsageError) {
   EXPECT_EQ(run_cli("cloud fuse --dataset /no/such/folder --out /tmp/x.ply").exit_code, 2);
 }
