@@ -1,0 +1,139 @@
+// `minemap slam`: RGB-D SLAM on a TUM-layout recording; writes the trajectory, keyframes,
+// per-frame tracking report and the sparse map.
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "cli_support.hpp"
+#include "commands.hpp"
+#include "minemap/core/error.hpp"
+#include "minemap/io/atomic_file.hpp"
+#include "minemap/io/ply.hpp"
+#include "minemap/io/trajectory_io.hpp"
+#include "minemap/io/tum_dataset.hpp"
+#include "minemap/slam/system.hpp"
+
+namespace minemap::app {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct SlamOptions {
+  std::string dataset, camera, out;
+  std::size_t max_frames = 0;
+  int features = 1000;
+};
+
+nlohmann::json report_json(const slam::FrameReport& r) {
+  return {{"index", r.index},
+          {"timestamp", r.timestamp_s},
+          {"state", slam::to_string(r.state)},
+          {"features", r.features},
+          {"features_with_depth", r.features_with_depth},
+          {"inliers", r.inliers},
+          {"keyframe", r.new_keyframe},
+          {"ms",
+           {{"extraction", r.times.extraction_ms},
+            {"frame_to_frame", r.times.frame_to_frame_ms},
+            {"relocalization", r.times.relocalization_ms},
+            {"local_map", r.times.local_map_ms},
+            {"local_mapping", r.times.local_mapping_ms},
+            {"total", r.total_ms}}}};
+}
+
+double median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  std::nth_element(values.begin(), values.begin() + static_cast<long>(values.size() / 2),
+                   values.end());
+  return values[values.size() / 2];
+}
+
+nlohmann::json summary_json(const std::vector<slam::FrameReport>& reports,
+                            const slam::SlamSystem& system) {
+  std::map<std::string, int> states;
+  std::vector<double> tracking_ms, total_ms;
+  for (const slam::FrameReport& r : reports) {
+    ++states[slam::to_string(r.state)];
+    tracking_ms.push_back(r.times.extraction_ms + r.times.frame_to_frame_ms +
+                          r.times.relocalization_ms + r.times.local_map_ms);
+    total_ms.push_back(r.total_ms);
+  }
+  return {{"frames", reports.size()},
+          {"states", states},
+          {"keyframes", system.map().keyframes().size()},
+          {"map_points", system.map().points().size()},
+          {"median_tracking_ms", median(tracking_ms)},
+          {"median_total_ms", median(total_ms)}};
+}
+
+void write_outputs(const fs::path& out, const slam::SlamSystem& system) {
+  io::write_tum_trajectory(out / "trajectory.txt", system.trajectory());
+  io::write_tum_trajectory(out / "keyframes.txt", system.keyframe_trajectory());
+  nlohmann::json frames = nlohmann::json::array();
+  for (const slam::FrameReport& r : system.reports()) frames.push_back(report_json(r));
+  const nlohmann::json document = {{"summary", summary_json(system.reports(), system)},
+                                   {"frames", frames}};
+  io::write_text_atomically(out / "tracking.json", document.dump(1) + "\n");
+  io::write_ply(out / "map.ply", system.sparse_map());
+}
+
+void run_slam(const SlamOptions& o) {
+  const io::RigConfig rig = rig_or_tum_default(o.camera);
+  const io::TumDataset dataset = io::TumDataset::open(o.dataset, {0.02, rig.depth_scale});
+  io::ensure_directory(o.out);
+  slam::SlamConfig config;
+  config.orb.features = o.features;
+  slam::SlamSystem system(rig.color_camera(), config);
+  const std::size_t frames =
+      o.max_frames > 0 ? std::min(o.max_frames, dataset.size()) : dataset.size();
+  const auto start = std::chrono::steady_clock::now();
+  for (std::size_t i = 0; i < frames; ++i) {
+    const io::RgbdFrame frame = dataset.load(i);
+    const slam::FrameReport r = system.process(frame.timestamp_s, frame.rgb, frame.depth_m);
+    if (r.state == slam::TrackingState::kLost) {
+      spdlog::warn("frame {} ({:.6f}): tracking lost", i, r.timestamp_s);
+    }
+    if ((i + 1) % 25 == 0 || i + 1 == frames) {
+      spdlog::info("slam: frame {}/{}  {}  inliers {}  keyframes {}  points {}  {:.1f} ms", i + 1,
+                   frames, slam::to_string(r.state), r.inliers, system.map().keyframes().size(),
+                   system.map().points().size(), r.total_ms);
+    }
+  }
+  write_outputs(o.out, system);
+  const nlohmann::json summary = summary_json(system.reports(), system);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  spdlog::info("slam: {} frames in {:.1f} s, states {}, {} keyframes, {} points -> {}", frames,
+               seconds, summary["states"].dump(), summary["keyframes"].get<std::size_t>(),
+               summary["map_points"].get<std::size_t>(), o.out);
+  if (system.map().keyframes().empty()) {
+    throw InputError(
+        at_file(o.dataset, "no frame had enough features with depth to start the map"));
+  }
+}
+
+}  // namespace
+
+void add_slam_command(CLI::App& root, Action& action) {
+  auto options = std::make_shared<SlamOptions>();
+  CLI::App* sub = root.add_subcommand(
+      "slam", "RGB-D SLAM (ORB features, tracking, local mapping, relocalization)");
+  sub->add_option("--dataset", options->dataset,
+                  "TUM RGB-D folder (rgb.txt, depth.txt, rgb/, depth/)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  sub->add_option("--camera", options->camera, "Camera/rig YAML or JSON (default: TUM Freiburg-1)");
+  sub->add_option("--out", options->out, "Output folder")->required();
+  sub->add_option("--max-frames", options->max_frames, "Process only the first N frames (0: all)");
+  sub->add_option("--features", options->features, "ORB features per frame")
+      ->capture_default_str()
+      ->check(CLI::Range(100, 20000));
+  sub->callback([options, &action]() { action = [options]() { run_slam(*options); }; });
+}
+
+}  // namespace minemap::app

@@ -1,0 +1,111 @@
+#include "minemap/slam/frame.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace minemap::slam {
+
+RgbdCamera RgbdCamera::create(const PinholeCamera& camera, const RgbdCameraConfig& config,
+                              const std::vector<double>& level_scales) {
+  RgbdCamera c;
+  c.fx = camera.fx;
+  c.fy = camera.fy;
+  c.cx = camera.cx;
+  c.cy = camera.cy;
+  c.bf = camera.fx * config.virtual_baseline_m;
+  c.close_depth_m = config.close_depth_factor * config.virtual_baseline_m;
+  c.min_depth_m = config.min_depth_m;
+  c.max_depth_m = config.max_depth_m;
+  c.level_scales = level_scales;
+  for (double s : level_scales) c.level_information.push_back(1.0 / (s * s));
+  // Undistorted bounds: the extreme undistorted positions of the border pixels.
+  c.min_pixel = Eigen::Vector2d::Constant(1e9);
+  c.max_pixel = Eigen::Vector2d::Constant(-1e9);
+  auto extend = [&](double u, double v) {
+    const Eigen::Vector3d ray = camera.ray({u, v});
+    const Eigen::Vector2d p(c.fx * ray.x() + c.cx, c.fy * ray.y() + c.cy);
+    c.min_pixel = c.min_pixel.cwiseMin(p);
+    c.max_pixel = c.max_pixel.cwiseMax(p);
+  };
+  for (int u = 0; u < camera.width; u += 8) {
+    extend(u, 0.0);
+    extend(u, camera.height - 1.0);
+  }
+  for (int v = 0; v < camera.height; v += 8) {
+    extend(0.0, v);
+    extend(camera.width - 1.0, v);
+  }
+  return c;
+}
+
+FeatureGrid::FeatureGrid(const RgbdCamera& camera, const std::vector<Feature>& features)
+    : origin_(camera.min_pixel),
+      cell_width_((camera.max_pixel.x() - camera.min_pixel.x()) / kColumns),
+      cell_height_((camera.max_pixel.y() - camera.min_pixel.y()) / kRows),
+      cells_(static_cast<std::size_t>(kColumns * kRows)) {
+  for (std::size_t i = 0; i < features.size(); ++i) {
+    const int c = static_cast<int>(std::floor((features[i].pixel.x() - origin_.x()) / cell_width_));
+    const int r =
+        static_cast<int>(std::floor((features[i].pixel.y() - origin_.y()) / cell_height_));
+    if (c < 0 || r < 0 || c >= kColumns || r >= kRows) continue;
+    cells_[static_cast<std::size_t>(r * kColumns + c)].push_back(static_cast<int>(i));
+  }
+}
+
+std::vector<int> FeatureGrid::features_in_area(const std::vector<Feature>& features,
+                                               const Eigen::Vector2d& pixel, double radius,
+                                               int min_level, int max_level) const {
+  std::vector<int> found;
+  if (cells_.empty()) return found;
+  const int c0 =
+      std::max(0, static_cast<int>(std::floor((pixel.x() - radius - origin_.x()) / cell_width_)));
+  const int c1 = std::min(
+      kColumns - 1, static_cast<int>(std::floor((pixel.x() + radius - origin_.x()) / cell_width_)));
+  const int r0 =
+      std::max(0, static_cast<int>(std::floor((pixel.y() - radius - origin_.y()) / cell_height_)));
+  const int r1 = std::min(
+      kRows - 1, static_cast<int>(std::floor((pixel.y() + radius - origin_.y()) / cell_height_)));
+  for (int r = r0; r <= r1; ++r) {
+    for (int c = c0; c <= c1; ++c) {
+      for (int i : cells_[static_cast<std::size_t>(r * kColumns + c)]) {
+        const Feature& f = features[static_cast<std::size_t>(i)];
+        if (f.octave < min_level || (max_level >= 0 && f.octave > max_level)) continue;
+        if (std::abs(f.pixel.x() - pixel.x()) < radius &&
+            std::abs(f.pixel.y() - pixel.y()) < radius) {
+          found.push_back(i);
+        }
+      }
+    }
+  }
+  return found;
+}
+
+Frame make_frame(std::size_t index, double timestamp_s, OrbFeatures orb, const cv::Mat& depth_m,
+                 const PinholeCamera& camera, const RgbdCamera& rgbd) {
+  Frame frame;
+  frame.index = index;
+  frame.timestamp_s = timestamp_s;
+  frame.features.reserve(orb.keypoints.size());
+  for (const OrbKeypoint& k : orb.keypoints) {
+    Feature f;
+    const Eigen::Vector3d ray = camera.ray(k.pixel.cast<double>());
+    f.pixel = {rgbd.fx * ray.x() + rgbd.cx, rgbd.fy * ray.y() + rgbd.cy};
+    f.octave = k.octave;
+    f.angle_rad = k.angle_rad;
+    const int u = static_cast<int>(std::lround(k.pixel.x()));
+    const int v = static_cast<int>(std::lround(k.pixel.y()));
+    if (!depth_m.empty() && u >= 0 && v >= 0 && u < depth_m.cols && v < depth_m.rows) {
+      const double d = depth_m.at<float>(v, u);
+      if (std::isfinite(d) && d >= rgbd.min_depth_m && d <= rgbd.max_depth_m) {
+        f.depth_m = d;
+        f.u_right = f.pixel.x() - rgbd.bf / d;
+      }
+    }
+    frame.features.push_back(f);
+  }
+  frame.descriptors = std::move(orb.descriptors);
+  frame.grid = FeatureGrid(rgbd, frame.features);
+  return frame;
+}
+
+}  // namespace minemap::slam

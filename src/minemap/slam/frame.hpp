@@ -1,0 +1,89 @@
+#pragma once
+// One RGB-D frame as the tracker sees it: undistorted ORB keypoints with depth from the
+// registered depth image and a virtual right-image coordinate (u_right = u - bf / depth),
+// plus a grid for finding keypoints near a predicted pixel.
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "minemap/geometry/camera.hpp"
+#include "minemap/slam/orb_extractor.hpp"
+
+namespace minemap::slam {
+
+struct RgbdCameraConfig {
+  double virtual_baseline_m = 0.08;  // ORB-SLAM's TUM setting (bf = 40 with fx ~ 517)
+  double close_depth_factor = 40.0;  // close points: depth < factor * baseline (ORB-SLAM ThDepth)
+  double min_depth_m = 0.1;
+  double max_depth_m = 8.0;
+};
+
+// The undistorted pinhole model the whole SLAM works in, with the RGB-D extras.
+struct RgbdCamera {
+  double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
+  double bf = 0.0;             // fx * virtual baseline [px m]
+  double close_depth_m = 0.0;  // below this a point is "close" (reliable depth)
+  double min_depth_m = 0.1, max_depth_m = 8.0;
+  Eigen::Vector2d min_pixel{0.0, 0.0}, max_pixel{0.0, 0.0};  // undistorted image bounds
+  std::vector<double> level_scales;                          // scale_factor^level
+  std::vector<double> level_information;                     // 1 / scale^(2 level)
+
+  static RgbdCamera create(const PinholeCamera& camera, const RgbdCameraConfig& config,
+                           const std::vector<double>& level_scales);
+  [[nodiscard]] Eigen::Vector2d project(const Eigen::Vector3d& point_camera) const {
+    return {fx * point_camera.x() / point_camera.z() + cx,
+            fy * point_camera.y() / point_camera.z() + cy};
+  }
+  [[nodiscard]] Eigen::Vector3d unproject(const Eigen::Vector2d& pixel, double depth_m) const {
+    return {(pixel.x() - cx) / fx * depth_m, (pixel.y() - cy) / fy * depth_m, depth_m};
+  }
+  [[nodiscard]] bool in_image(const Eigen::Vector2d& pixel) const {
+    return pixel.x() >= min_pixel.x() && pixel.y() >= min_pixel.y() && pixel.x() < max_pixel.x() &&
+           pixel.y() < max_pixel.y();
+  }
+};
+
+struct Feature {
+  Eigen::Vector2d pixel;  // undistorted
+  int octave = 0;
+  float angle_rad = 0.0f;
+  double depth_m = -1.0;  // < 0: no valid depth
+  double u_right = -1.0;  // < 0: no virtual stereo observation
+  [[nodiscard]] bool has_depth() const { return depth_m > 0.0; }
+};
+
+class FeatureGrid {
+ public:
+  FeatureGrid() = default;
+  FeatureGrid(const RgbdCamera& camera, const std::vector<Feature>& features);
+  // Indices of features within `radius` px (square window) with octave in [min_level, max_level];
+  // a negative max_level means no upper bound.
+  [[nodiscard]] std::vector<int> features_in_area(const std::vector<Feature>& features,
+                                                  const Eigen::Vector2d& pixel, double radius,
+                                                  int min_level, int max_level) const;
+
+ private:
+  static constexpr int kColumns = 64, kRows = 48;
+  Eigen::Vector2d origin_{0.0, 0.0};
+  double cell_width_ = 1.0, cell_height_ = 1.0;
+  std::vector<std::vector<int>> cells_;
+};
+
+struct Frame {
+  std::size_t index = 0;  // position in the input sequence
+  double timestamp_s = 0.0;
+  std::vector<Feature> features;
+  std::vector<Descriptor> descriptors;
+  FeatureGrid grid;
+
+  [[nodiscard]] std::size_t size() const { return features.size(); }
+};
+
+// Builds the frame from extracted ORB features and the registered depth image (metres,
+// CV_32FC1, 0 = invalid), undistorting keypoints with the colour camera model.
+[[nodiscard]] Frame make_frame(std::size_t index, double timestamp_s, OrbFeatures orb,
+                               const cv::Mat& depth_m, const PinholeCamera& camera,
+                               const RgbdCamera& rgbd);
+
+}  // namespace minemap::slam

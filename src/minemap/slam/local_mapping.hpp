@@ -1,0 +1,57 @@
+#pragma once
+// Local mapping: turns a new keyframe into map: attaches its tracked points, creates points
+// from depth, fuses duplicates with covisible keyframes, culls doubtful recent points, runs
+// local bundle adjustment and removes keyframes whose points others already see.
+
+#include <vector>
+
+#include "minemap/slam/bundle_adjustment.hpp"
+#include "minemap/slam/frame.hpp"
+#include "minemap/slam/map_store.hpp"
+
+namespace minemap::slam {
+
+struct LocalMappingConfig {
+  LocalBundleAdjustmentConfig bundle_adjustment;
+  std::size_t min_new_points = 100;  // from depth, closest first, even beyond close depth
+  std::size_t fuse_neighbours = 10;  // best covisible keyframes (plus 5 of each of theirs)
+  double fuse_radius_px = 3.0;       // times the octave scale
+  int fuse_max_distance = 50;
+  double recent_min_found_ratio = 0.25;  // ORB-SLAM's recent-point culling
+  int recent_min_observations = 3;
+  double redundant_fraction = 0.9;  // keyframe culling
+  int redundant_observers = 3;
+};
+
+struct LocalMappingStats {
+  KeyFrameId keyframe = kNoId;
+  int new_points = 0;
+  int fused = 0;
+  int culled_points = 0;
+  int culled_keyframes = 0;
+  LocalBundleAdjustmentResult bundle_adjustment;
+};
+
+class LocalMapper {
+ public:
+  LocalMapper(LocalMappingConfig config, RgbdCamera camera)
+      : config_(config), camera_(std::move(camera)) {}
+
+  // matches: per feature of frame, the tracked map point (kNoId if none). With
+  // all_depth_points every feature with depth becomes a point (map initialization).
+  LocalMappingStats process(MapStore& map, Frame frame, const Rigid3d& camera_from_world,
+                            const std::vector<MapPointId>& matches, bool all_depth_points);
+
+ private:
+  int create_points_from_depth(MapStore& map, KeyFrameId keyframe, bool all_depth_points);
+  int cull_recent_points(MapStore& map, KeyFrameId newest);
+  int fuse_into(MapStore& map, KeyFrameId target, const std::vector<MapPointId>& candidates);
+  int fuse_with_neighbours(MapStore& map, KeyFrameId keyframe);
+  int cull_redundant_keyframes(MapStore& map, KeyFrameId newest);
+
+  LocalMappingConfig config_;
+  RgbdCamera camera_;
+  std::vector<MapPointId> recent_points_;  // created recently, not yet confirmed
+};
+
+}  // namespace minemap::slam

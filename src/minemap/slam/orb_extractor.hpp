@@ -1,0 +1,66 @@
+#pragma once
+// ORB features (oriented FAST + steered BRIEF) on a scale pyramid, spread evenly over
+// the image by per-cell FAST with an adaptive threshold and round-robin cell selection.
+
+#include <Eigen/Core>
+#include <array>
+#include <bit>
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <vector>
+
+namespace minemap::slam {
+
+// A 256-bit binary descriptor.
+using Descriptor = std::array<std::uint64_t, 4>;
+
+[[nodiscard]] inline int hamming_distance(const Descriptor& a, const Descriptor& b) {
+  return std::popcount(a[0] ^ b[0]) + std::popcount(a[1] ^ b[1]) + std::popcount(a[2] ^ b[2]) +
+         std::popcount(a[3] ^ b[3]);
+}
+
+struct OrbConfig {
+  int features = 1000;        // ORB-SLAM's TUM RGB-D setting
+  double scale_factor = 1.2;  // between pyramid levels
+  int levels = 8;
+  int fast_threshold = 20;     // first try in each cell
+  int fast_min_threshold = 7;  // retry in cells where the first found nothing
+  int cell_size_px = 35;       // detection cell edge (ORB-SLAM uses 30 + margins)
+};
+
+// A keypoint in raw (distorted) level-0 pixel coordinates.
+struct OrbKeypoint {
+  Eigen::Vector2f pixel;
+  int octave = 0;
+  float angle_rad = 0.0f;
+  float response = 0.0f;
+};
+
+struct OrbFeatures {
+  std::vector<OrbKeypoint> keypoints;
+  std::vector<Descriptor> descriptors;
+};
+
+class OrbExtractor {
+ public:
+  explicit OrbExtractor(OrbConfig config);
+
+  // gray: CV_8UC1. Levels are processed in parallel; the result is deterministic.
+  [[nodiscard]] OrbFeatures extract(const cv::Mat& gray) const;
+
+  [[nodiscard]] const OrbConfig& config() const { return config_; }
+  // scale_factor^level, the size of a level-`level` pixel in level-0 pixels.
+  [[nodiscard]] const std::vector<double>& level_scales() const { return scales_; }
+
+ private:
+  struct LevelFeatures;
+  [[nodiscard]] LevelFeatures extract_level(const cv::Mat& level_image, int level) const;
+
+  OrbConfig config_;
+  std::vector<double> scales_;
+  std::vector<int> features_per_level_;
+  // 256 point pairs (x1, y1, x2, y2) inside a disc of radius 13, drawn once.
+  std::vector<std::array<int, 4>> pattern_;
+};
+
+}  // namespace minemap::slam

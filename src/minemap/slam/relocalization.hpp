@@ -1,0 +1,57 @@
+#pragma once
+// Relocalization: when tracking is lost, the frame is matched by descriptor against the
+// keyframes (every keyframe, best first: no offline vocabulary is available), and the pose
+// of the best candidates is found by PnP RANSAC, refined by motion-only optimization and
+// confirmed by a projection search of the candidate's points.
+
+#include <optional>
+#include <vector>
+
+#include "minemap/slam/frame.hpp"
+#include "minemap/slam/map_store.hpp"
+#include "minemap/slam/matcher.hpp"
+#include "minemap/slam/pose_optimizer.hpp"
+
+namespace minemap::slam {
+
+struct RelocalizationConfig {
+  std::size_t max_candidates = 5;
+  int min_candidate_matches = 15;
+  int ransac_iterations = 300;
+  double ransac_reprojection_px = 4.0;
+  int min_pnp_inliers = 10;
+  int min_inliers = 50;  // after the projection search, as ORB-SLAM
+  double search_radius_px = 10.0;
+};
+
+struct PoseEstimate {
+  Rigid3d camera_from_world;
+  std::vector<MapPointId> matches;  // per feature, inliers only
+  int inliers = 0;
+  KeyFrameId keyframe = kNoId;  // the keyframe it was found against
+};
+
+// Pose of n >= 4 world points seen at undistorted pixels, by RANSAC over P3P
+// hypotheses (OpenCV); nullopt when fewer than min_inliers agree.
+struct PnpResult {
+  Rigid3d camera_from_world;
+  std::vector<bool> inlier;
+  int inliers = 0;
+};
+[[nodiscard]] std::optional<PnpResult> solve_pnp_ransac(
+    const std::vector<Eigen::Vector3d>& points_world, const std::vector<Eigen::Vector2d>& pixels,
+    const RgbdCamera& camera, const RelocalizationConfig& config);
+
+[[nodiscard]] std::optional<PoseEstimate> relocalize(const Frame& frame, const MapStore& map,
+                                                     const RgbdCamera& camera,
+                                                     const RelocalizationConfig& config,
+                                                     const PoseOptimizerConfig& pose_config);
+
+// Observations for the pose optimizer from matched map points.
+[[nodiscard]] std::vector<PoseObservation> observations_of(const Frame& frame,
+                                                           const std::vector<MapPointId>& matches,
+                                                           const MapStore& map,
+                                                           const RgbdCamera& camera,
+                                                           std::vector<std::size_t>& features);
+
+}  // namespace minemap::slam

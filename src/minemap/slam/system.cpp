@@ -1,0 +1,128 @@
+#include "minemap/slam/system.hpp"
+
+#include <chrono>
+#include <opencv2/imgproc.hpp>
+
+#include "minemap/core/error.hpp"
+
+namespace minemap::slam {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+MapStoreConfig map_config(const OrbConfig& orb) {
+  MapStoreConfig config;
+  config.scale_factor = orb.scale_factor;
+  config.levels = orb.levels;
+  return config;
+}
+
+}  // namespace
+
+SlamSystem::SlamSystem(const PinholeCamera& camera, SlamConfig config)
+    : camera_(camera),
+      config_(config),
+      extractor_(config.orb),
+      rgbd_(RgbdCamera::create(camera, config.rgbd, extractor_.level_scales())),
+      map_(map_config(config.orb)),
+      tracker_(config.tracking, rgbd_),
+      mapper_(config.local_mapping, rgbd_) {
+  camera_.validate();
+}
+
+FrameReport SlamSystem::process(double timestamp_s, const cv::Mat& bgr, const cv::Mat& depth_m) {
+  const auto start = Clock::now();
+  if (bgr.cols != camera_.width || bgr.rows != camera_.height) {
+    throw InputError("frame at " + std::to_string(timestamp_s) + " s is " +
+                     std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) +
+                     ", the camera is " + std::to_string(camera_.width) + "x" +
+                     std::to_string(camera_.height));
+  }
+  FrameReport report;
+  report.index = reports_.size();
+  report.timestamp_s = timestamp_s;
+  cv::Mat gray;
+  if (bgr.channels() == 3) {
+    cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+  } else {
+    gray = bgr;
+  }
+  Frame frame =
+      make_frame(report.index, timestamp_s, extractor_.extract(gray), depth_m, camera_, rgbd_);
+  report.times.extraction_ms = ms_since(start);
+  report.features = static_cast<int>(frame.size());
+  for (const Feature& f : frame.features) report.features_with_depth += f.has_depth() ? 1 : 0;
+
+  if (map_.keyframes().empty()) {
+    initialize(std::move(frame), report);
+  } else {
+    const TrackingResult tracked = tracker_.track(frame, map_);
+    report.state = tracked.state;
+    report.inliers = tracked.inliers;
+    report.times.frame_to_frame_ms = tracked.times.frame_to_frame_ms;
+    report.times.relocalization_ms = tracked.times.relocalization_ms;
+    report.times.local_map_ms = tracked.times.local_map_ms;
+    if (tracked.state == TrackingState::kTracked || tracked.state == TrackingState::kRelocalized) {
+      KeyFrameId reference = tracked.reference_keyframe;
+      if (tracked.needs_keyframe) {
+        const auto mapping_start = Clock::now();
+        const LocalMappingStats stats = mapper_.process(
+            map_, std::move(frame), tracked.camera_from_world, tracked.matches, false);
+        tracker_.keyframe_inserted(map_, stats.keyframe);
+        report.new_keyframe = reference = stats.keyframe;
+        report.times.local_mapping_ms = ms_since(mapping_start);
+      }
+      const Rigid3d world_from_reference = *map_.world_from_keyframe(reference);
+      poses_.push_back({timestamp_s, reference,
+                        world_from_reference.inverse() * tracked.camera_from_world.inverse()});
+    }
+  }
+  report.total_ms = ms_since(start);
+  reports_.push_back(report);
+  return report;
+}
+
+void SlamSystem::initialize(Frame frame, FrameReport& report) {
+  report.state = TrackingState::kNotInitialized;
+  if (report.features_with_depth < config_.min_initial_depth_features) return;
+  const auto start = Clock::now();
+  const double timestamp_s = frame.timestamp_s;
+  const LocalMappingStats stats = mapper_.process(map_, std::move(frame), Rigid3d(), {}, true);
+  tracker_.keyframe_inserted(map_, stats.keyframe);
+  report.state = TrackingState::kTracked;
+  report.new_keyframe = stats.keyframe;
+  report.inliers = stats.new_points;
+  report.times.local_mapping_ms = ms_since(start);
+  poses_.push_back({timestamp_s, stats.keyframe, Rigid3d()});
+}
+
+Trajectory SlamSystem::trajectory() const {
+  Trajectory trajectory;
+  for (const FramePose& pose : poses_) {
+    trajectory.push_back(
+        {pose.timestamp_s, *map_.world_from_keyframe(pose.reference) * pose.keyframe_from_camera});
+  }
+  return trajectory;
+}
+
+Trajectory SlamSystem::keyframe_trajectory() const {
+  Trajectory trajectory;
+  for (const auto& [id, kf] : map_.keyframes()) {
+    trajectory.push_back({kf.frame.timestamp_s, kf.camera_from_world.inverse()});
+  }
+  return trajectory;
+}
+
+PointCloud SlamSystem::sparse_map() const {
+  PointCloud cloud;
+  for (const auto& [id, point] : map_.points())
+    cloud.points.push_back(point.position_world.cast<float>());
+  return cloud;
+}
+
+}  // namespace minemap::slam

@@ -1,0 +1,246 @@
+#include "minemap/slam/tracking.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <set>
+
+namespace minemap::slam {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+int count_matches(const std::vector<MapPointId>& matches) {
+  return static_cast<int>(
+      std::count_if(matches.begin(), matches.end(), [](MapPointId p) { return p != kNoId; }));
+}
+
+}  // namespace
+
+const char* to_string(TrackingState state) {
+  switch (state) {
+    case TrackingState::kNotInitialized:
+      return "not_initialized";
+    case TrackingState::kTracked:
+      return "tracked";
+    case TrackingState::kRelocalized:
+      return "relocalized";
+    case TrackingState::kLost:
+      return "lost";
+  }
+  return "unknown";
+}
+
+TrackingResult Tracker::track(const Frame& frame, MapStore& map) {
+  TrackingResult result;
+  auto start = Clock::now();
+  std::optional<PoseEstimate> estimate;
+  if (last_) {
+    estimate = velocity_ ? track_motion_model(frame, map) : std::nullopt;
+    if (!estimate) estimate = track_reference_keyframe(frame, map);
+  }
+  result.times.frame_to_frame_ms = ms_since(start);
+
+  bool relocalized = false;
+  if (!estimate) {
+    start = Clock::now();
+    estimate = relocalize(frame, map, camera_, config_.relocalization, config_.pose);
+    relocalized = estimate.has_value();
+    if (relocalized) last_relocalization_frame_ = frame.index;
+    result.times.relocalization_ms = ms_since(start);
+  }
+
+  if (estimate) {
+    start = Clock::now();
+    estimate = track_local_map(frame, map, *estimate, relocalized);
+    result.times.local_map_ms = ms_since(start);
+  }
+
+  if (!estimate) {
+    // Lost: the next frame starts again from relocalization, with no motion prior.
+    velocity_.reset();
+    last_.reset();
+    result.state = TrackingState::kLost;
+    return result;
+  }
+  result.state = relocalized ? TrackingState::kRelocalized : TrackingState::kTracked;
+  result.camera_from_world = estimate->camera_from_world;
+  result.matches = estimate->matches;
+  result.inliers = estimate->inliers;
+  if (map.has_keyframe(estimate->keyframe)) reference_keyframe_ = estimate->keyframe;
+  result.reference_keyframe = reference_keyframe_;
+  result.needs_keyframe = needs_keyframe(frame, map, result);
+  if (last_) velocity_ = estimate->camera_from_world * last_->camera_from_world.inverse();
+  last_ = LastFrame{frame, estimate->camera_from_world, estimate->matches};
+  return result;
+}
+
+void Tracker::keyframe_inserted(const MapStore& map, KeyFrameId keyframe) {
+  const KeyFrame& kf = map.keyframe(keyframe);
+  reference_keyframe_ = keyframe;
+  last_keyframe_frame_ = kf.frame.index;
+  if (last_ && last_->frame.index == kf.frame.index) {
+    last_->matches = kf.points;
+    last_->camera_from_world = kf.camera_from_world;
+  } else {
+    last_ = LastFrame{kf.frame, kf.camera_from_world, kf.points};
+  }
+}
+
+std::optional<PoseEstimate> Tracker::optimize(const Frame& frame, const MapStore& map,
+                                              std::vector<MapPointId> matches,
+                                              const Rigid3d& initial, int min_inliers) const {
+  std::vector<std::size_t> features;
+  const std::vector<PoseObservation> observations =
+      observations_of(frame, matches, map, camera_, features);
+  const PoseOptimizationResult optimized =
+      optimize_pose(observations, initial, camera_, config_.pose);
+  if (optimized.inliers < min_inliers) return std::nullopt;
+  std::vector<MapPointId> inliers(frame.size(), kNoId);
+  for (std::size_t i = 0; i < features.size(); ++i) {
+    if (optimized.inlier[i]) inliers[features[i]] = matches[features[i]];
+  }
+  return PoseEstimate{optimized.camera_from_world, std::move(inliers), optimized.inliers,
+                      reference_keyframe_};
+}
+
+std::optional<PoseEstimate> Tracker::track_motion_model(const Frame& frame,
+                                                        const MapStore& map) const {
+  const Rigid3d predicted = *velocity_ * last_->camera_from_world;
+  std::vector<ProjectionQuery> queries;
+  for (std::size_t i = 0; i < last_->matches.size(); ++i) {
+    const MapPointId p = last_->matches[i];
+    if (p == kNoId || !map.has_point(p)) continue;
+    const MapPoint& point = map.point(p);
+    const Feature& seen = last_->frame.features[i];
+    queries.push_back(
+        {p, point.position_world, point.descriptor, seen.octave, 1,
+         config_.motion_radius_px * camera_.level_scales[static_cast<std::size_t>(seen.octave)],
+         seen.angle_rad});
+  }
+  std::vector<MapPointId> matches(frame.size(), kNoId);
+  int found = search_by_projection(frame, predicted, camera_, queries, config_.projection, matches);
+  if (found < config_.min_motion_matches) {
+    // A faster turn than the model predicts: search twice as wide.
+    for (ProjectionQuery& q : queries) q.radius_px *= 2.0;
+    std::fill(matches.begin(), matches.end(), kNoId);
+    found = search_by_projection(frame, predicted, camera_, queries, config_.projection, matches);
+  }
+  if (found < config_.min_motion_matches) return std::nullopt;
+  return optimize(frame, map, std::move(matches), predicted, config_.min_pose_inliers);
+}
+
+std::optional<PoseEstimate> Tracker::track_reference_keyframe(const Frame& frame,
+                                                              const MapStore& map) const {
+  if (!map.has_keyframe(reference_keyframe_)) return std::nullopt;
+  std::vector<MapPointId> matches =
+      match_by_descriptor(map.keyframe(reference_keyframe_), frame, config_.descriptor);
+  if (count_matches(matches) < config_.min_reference_matches) return std::nullopt;
+  return optimize(frame, map, std::move(matches), last_->camera_from_world,
+                  config_.min_pose_inliers);
+}
+
+std::vector<KeyFrameId> Tracker::local_keyframes(const MapStore& map,
+                                                 const std::vector<MapPointId>& matches) const {
+  std::map<KeyFrameId, int> sharing;  // keyframe -> matched points it observes
+  for (MapPointId p : matches) {
+    if (p == kNoId || !map.has_point(p)) continue;
+    for (const auto& [kf, feature] : map.point(p).observations) ++sharing[kf];
+  }
+  std::vector<std::pair<int, KeyFrameId>> ranked;
+  for (const auto& [kf, count] : sharing) ranked.push_back({-count, kf});
+  std::sort(ranked.begin(), ranked.end());
+  std::vector<KeyFrameId> local;
+  std::set<KeyFrameId> seen;
+  auto add = [&](KeyFrameId k) {
+    if (k != kNoId && local.size() < config_.max_local_keyframes && map.has_keyframe(k) &&
+        seen.insert(k).second) {
+      local.push_back(k);
+    }
+  };
+  for (const auto& [count, kf] : ranked) add(kf);
+  const std::size_t direct = local.size();
+  for (std::size_t i = 0; i < direct; ++i) {
+    for (KeyFrameId k : map.best_covisible(local[i], 10)) add(k);
+    const KeyFrame& kf = map.keyframe(local[i]);
+    for (KeyFrameId child : kf.children) add(child);
+    add(kf.parent);
+  }
+  return local;
+}
+
+std::optional<PoseEstimate> Tracker::track_local_map(const Frame& frame, MapStore& map,
+                                                     PoseEstimate estimate,
+                                                     bool relocalized) const {
+  const std::vector<KeyFrameId> local = local_keyframes(map, estimate.matches);
+  if (!local.empty()) estimate.keyframe = local.front();
+  const bool recently_relocalized =
+      last_relocalization_frame_ &&
+      frame.index < *last_relocalization_frame_ + config_.recent_relocalization_frames;
+  const double radius = config_.local_map_radius_px * (recently_relocalized ? 5.0 / 3.0 : 1.0);
+  std::set<MapPointId> matched;
+  for (MapPointId p : estimate.matches) {
+    if (p == kNoId) continue;
+    matched.insert(p);
+    map.count_visible(p);
+  }
+  std::vector<ProjectionQuery> queries;
+  std::set<MapPointId> queried;
+  for (KeyFrameId k : local) {
+    for (MapPointId p : map.keyframe(k).points) {
+      if (p == kNoId || matched.contains(p) || !queried.insert(p).second) continue;
+      const MapPoint& point = map.point(p);
+      const auto prediction = predict_in_view(point, estimate.camera_from_world, camera_, 0.5);
+      if (!prediction) continue;
+      map.count_visible(p);
+      const double view_factor = prediction->view_cosine > 0.998 ? 2.5 : 4.0;
+      queries.push_back({p, point.position_world, point.descriptor, prediction->octave, 1,
+                         radius * view_factor *
+                             camera_.level_scales[static_cast<std::size_t>(prediction->octave)],
+                         std::nullopt});
+    }
+  }
+  search_by_projection(frame, estimate.camera_from_world, camera_, queries, config_.projection,
+                       estimate.matches);
+  const int min_inliers = relocalized || recently_relocalized
+                              ? config_.min_inliers_after_relocalization
+                              : config_.min_local_map_inliers;
+  std::optional<PoseEstimate> refined =
+      optimize(frame, map, estimate.matches, estimate.camera_from_world, min_inliers);
+  if (!refined) return std::nullopt;
+  for (MapPointId p : refined->matches) {
+    if (p != kNoId) map.count_found(p);
+  }
+  refined->keyframe = estimate.keyframe;
+  return refined;
+}
+
+bool Tracker::needs_keyframe(const Frame& frame, const MapStore& map,
+                             const TrackingResult& result) const {
+  if (!map.has_keyframe(reference_keyframe_)) return true;
+  const std::size_t min_observations = map.keyframes().size() <= 2 ? 2 : 3;
+  int reference_points = 0;
+  for (MapPointId p : map.keyframe(reference_keyframe_).points) {
+    if (p != kNoId && map.point(p).observations.size() >= min_observations) ++reference_points;
+  }
+  int close_tracked = 0, close_untracked = 0;
+  for (std::size_t i = 0; i < frame.size(); ++i) {
+    const Feature& f = frame.features[i];
+    if (!f.has_depth() || f.depth_m >= camera_.close_depth_m) continue;
+    (result.matches[i] != kNoId ? close_tracked : close_untracked) += 1;
+  }
+  const bool need_close = close_tracked < config_.close_tracked_below &&
+                          close_untracked > config_.close_untracked_above;
+  const double ratio = map.keyframes().size() < 2 ? 0.4 : config_.reference_ratio;
+  const bool timeout = frame.index >= last_keyframe_frame_ + config_.max_frames_between_keyframes;
+  // Single-threaded mapping is always idle, so ORB-SLAM's c1b holds every frame.
+  const bool weak = result.inliers < ratio * reference_points || need_close;
+  return (timeout || weak) && result.inliers > 15;
+}
+
+}  // namespace minemap::slam

@@ -1,0 +1,100 @@
+#pragma once
+// Tracking: the pose of each new frame against the map. Reads top to bottom in track():
+// motion model (or reference keyframe) -> relocalization when both fail -> local map ->
+// keyframe decision.
+
+#include <optional>
+#include <vector>
+
+#include "minemap/slam/frame.hpp"
+#include "minemap/slam/map_store.hpp"
+#include "minemap/slam/matcher.hpp"
+#include "minemap/slam/pose_optimizer.hpp"
+#include "minemap/slam/relocalization.hpp"
+
+namespace minemap::slam {
+
+struct TrackingConfig {
+  ProjectionSearchConfig projection;
+  DescriptorMatchConfig descriptor;
+  PoseOptimizerConfig pose;
+  RelocalizationConfig relocalization;
+  double motion_radius_px = 7.0;     // ORB-SLAM's window for stereo/RGB-D
+  double local_map_radius_px = 3.0;  // 5 right after a relocalization
+  int min_motion_matches = 20;
+  int min_reference_matches = 15;
+  int min_pose_inliers = 10;
+  int min_local_map_inliers = 30;
+  int min_inliers_after_relocalization = 50;
+  std::size_t recent_relocalization_frames = 30;
+  std::size_t max_local_keyframes = 80;
+  // Keyframe decision (ORB-SLAM, RGB-D): few tracked points relative to the reference
+  // keyframe, or too few close points tracked while many are visible.
+  std::size_t max_frames_between_keyframes = 30;
+  double reference_ratio = 0.75;
+  int close_tracked_below = 100;
+  int close_untracked_above = 70;
+};
+
+enum class TrackingState { kNotInitialized, kTracked, kRelocalized, kLost };
+[[nodiscard]] const char* to_string(TrackingState state);
+
+struct StageTimes {
+  double extraction_ms = 0.0;
+  double frame_to_frame_ms = 0.0;  // motion model or reference keyframe
+  double relocalization_ms = 0.0;
+  double local_map_ms = 0.0;
+  double local_mapping_ms = 0.0;
+};
+
+struct TrackingResult {
+  TrackingState state = TrackingState::kLost;
+  Rigid3d camera_from_world;
+  std::vector<MapPointId> matches;  // per feature, inliers only
+  int inliers = 0;
+  KeyFrameId reference_keyframe = kNoId;
+  bool needs_keyframe = false;
+  StageTimes times;
+};
+
+class Tracker {
+ public:
+  Tracker(TrackingConfig config, RgbdCamera camera) : config_(config), camera_(std::move(camera)) {}
+
+  // map is read, and its points' visible/found counters are updated.
+  [[nodiscard]] TrackingResult track(const Frame& frame, MapStore& map);
+  // After local mapping has processed the keyframe made from the last tracked frame.
+  void keyframe_inserted(const MapStore& map, KeyFrameId keyframe);
+
+ private:
+  [[nodiscard]] std::optional<PoseEstimate> track_motion_model(const Frame& frame,
+                                                               const MapStore& map) const;
+  [[nodiscard]] std::optional<PoseEstimate> track_reference_keyframe(const Frame& frame,
+                                                                     const MapStore& map) const;
+  [[nodiscard]] std::optional<PoseEstimate> track_local_map(const Frame& frame, MapStore& map,
+                                                            PoseEstimate estimate,
+                                                            bool relocalized) const;
+  [[nodiscard]] std::optional<PoseEstimate> optimize(const Frame& frame, const MapStore& map,
+                                                     std::vector<MapPointId> matches,
+                                                     const Rigid3d& initial, int min_inliers) const;
+  [[nodiscard]] std::vector<KeyFrameId> local_keyframes(
+      const MapStore& map, const std::vector<MapPointId>& matches) const;
+  [[nodiscard]] bool needs_keyframe(const Frame& frame, const MapStore& map,
+                                    const TrackingResult& result) const;
+
+  struct LastFrame {
+    Frame frame;
+    Rigid3d camera_from_world;
+    std::vector<MapPointId> matches;
+  };
+
+  TrackingConfig config_;
+  RgbdCamera camera_;
+  std::optional<LastFrame> last_;
+  std::optional<Rigid3d> velocity_;  // current_from_last
+  KeyFrameId reference_keyframe_ = kNoId;
+  std::size_t last_keyframe_frame_ = 0;
+  std::optional<std::size_t> last_relocalization_frame_;
+};
+
+}  // namespace minemap::slam
