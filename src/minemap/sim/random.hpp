@@ -1,0 +1,64 @@
+#pragma once
+// Counter-based random numbers: every value is a pure function of (seed, stream,
+// index), so renders are identical for any thread count or frame order.
+
+#include <cmath>
+#include <cstdint>
+
+namespace minemap::sim {
+
+// SplitMix64's finalizer: a bijective 64-bit mix with good avalanche.
+[[nodiscard]] constexpr std::uint64_t mix64(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+[[nodiscard]] constexpr std::uint64_t hash_key(std::uint64_t seed, std::uint64_t stream,
+                                               std::uint64_t index) {
+  return mix64(mix64(seed ^ mix64(stream)) ^ index);
+}
+
+// Uniform in [0, 1) from the top 24 bits.
+[[nodiscard]] inline float unit_float(std::uint64_t bits) {
+  return static_cast<float>(bits >> 40) * (1.0f / 16777216.0f);
+}
+
+// Zero-mean, unit-variance noise from one hash: the sum of four 16-bit uniforms
+// (Irwin-Hall, n = 4) rescaled; close to Gaussian within +-3.46 sigma.
+[[nodiscard]] inline float gaussian_like(std::uint64_t bits) {
+  float sum = 0.0f;
+  for (int i = 0; i < 4; ++i) {
+    sum += static_cast<float>((bits >> (16 * i)) & 0xffffu) * (1.0f / 65536.0f);
+  }
+  return (sum - 2.0f) * 1.7320508f;  // variance of the sum is 4/12
+}
+
+// Smooth 3D value noise in [0, 1] on an integer lattice (one octave).
+[[nodiscard]] inline float value_noise(std::uint64_t seed, float x, float y, float z) {
+  const float fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
+  const auto ix = static_cast<std::int64_t>(fx), iy = static_cast<std::int64_t>(fy),
+             iz = static_cast<std::int64_t>(fz);
+  const float tx = x - fx, ty = y - fy, tz = z - fz;
+  const float sx = tx * tx * (3.0f - 2.0f * tx), sy = ty * ty * (3.0f - 2.0f * ty),
+              sz = tz * tz * (3.0f - 2.0f * tz);
+  auto lattice = [seed](std::int64_t a, std::int64_t b, std::int64_t c) {
+    const auto key = static_cast<std::uint64_t>(a * 73856093LL ^ b * 19349663LL ^ c * 83492791LL);
+    return unit_float(mix64(seed ^ mix64(key)));
+  };
+  float corner[2][2][2];
+  for (int dz = 0; dz < 2; ++dz) {
+    for (int dy = 0; dy < 2; ++dy) {
+      for (int dx = 0; dx < 2; ++dx) corner[dz][dy][dx] = lattice(ix + dx, iy + dy, iz + dz);
+    }
+  }
+  auto lerp = [](float a, float b, float t) { return a + (b - a) * t; };
+  const float y0 = lerp(lerp(corner[0][0][0], corner[0][0][1], sx),
+                        lerp(corner[0][1][0], corner[0][1][1], sx), sy);
+  const float y1 = lerp(lerp(corner[1][0][0], corner[1][0][1], sx),
+                        lerp(corner[1][1][0], corner[1][1][1], sx), sy);
+  return lerp(y0, y1, sz);
+}
+
+}  // namespace minemap::sim

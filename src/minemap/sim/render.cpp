@@ -1,0 +1,436 @@
+#include "minemap/sim/render.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <sstream>
+
+#include "minemap/core/error.hpp"
+#include "minemap/sim/random.hpp"
+
+namespace minemap::sim {
+
+namespace {
+
+constexpr int kBandRows = 16;
+constexpr double kCullRange_m = 30.0;
+
+enum Stream : std::uint64_t {
+  kDropStream = 1,
+  kDepthNoiseStream,
+  kDustStream,
+  kDustDepthStream,
+  kColorNoiseStream,
+  kTextureSeed,
+};
+
+struct BinEntry {
+  int obstacle;
+  int u0, u1, v0, v1;
+};
+
+// What every pixel of one frame shares: the pose, the start cells, nearby lamps
+// and the obstacles binned by their image rectangles.
+struct FrameContext {
+  Eigen::Vector3d origin;
+  Eigen::Matrix3d rotation;  // world_from_camera
+  std::vector<int> start_cells;
+  std::vector<Eigen::Vector3d> lamps;
+  std::vector<std::vector<BinEntry>> bands;
+  Eigen::Vector3d headlamp, headlamp_axis;
+};
+
+FrameContext frame_context(const World& world, const PinholeCamera& camera,
+                           const Rigid3d& world_from_camera) {
+  FrameContext ctx;
+  ctx.origin = world_from_camera.translation();
+  ctx.rotation = world_from_camera.rotation_matrix();
+  ctx.start_cells = world.cells_containing(ctx.origin);
+  for (const Lamp& lamp : world.lamps()) {
+    if ((lamp.position - ctx.origin).norm() < kCullRange_m) ctx.lamps.push_back(lamp.position);
+  }
+  ctx.headlamp = ctx.origin + Eigen::Vector3d(0.0, 0.0, 0.3);
+  ctx.headlamp_axis = ctx.rotation.col(2);
+  ctx.bands.resize(static_cast<std::size_t>((camera.height + kBandRows - 1) / kBandRows));
+  const Eigen::Matrix3d camera_from_world = ctx.rotation.transpose();
+  for (const int i : world.obstacles_near(ctx.origin, kCullRange_m)) {
+    const auto [lo, hi] = obstacle_bounds(world.obstacles()[static_cast<std::size_t>(i)]);
+    double u0 = 1e9, u1 = -1e9, v0 = 1e9, v1 = -1e9;
+    int behind = 0;
+    for (int k = 0; k < 8; ++k) {
+      const Eigen::Vector3d corner((k & 1) ? hi.x() : lo.x(), (k & 2) ? hi.y() : lo.y(),
+                                   (k & 4) ? hi.z() : lo.z());
+      const Eigen::Vector3d c = camera_from_world * (corner - ctx.origin);
+      if (c.z() < 0.05) {
+        ++behind;
+        continue;
+      }
+      const double u = camera.fx * c.x() / c.z() + camera.cx, v = camera.fy * c.y() / c.z() + camera.cy;
+      u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+    }
+    if (behind == 8) continue;
+    if (behind > 0) u0 = -1e9, u1 = 1e9, v0 = -1e9, v1 = 1e9;
+    const int iu0 = std::max(0, static_cast<int>(std::floor(u0)) - 1);
+    const int iu1 = std::min(camera.width - 1, static_cast<int>(std::ceil(u1)) + 1);
+    const int iv0 = std::max(0, static_cast<int>(std::floor(v0)) - 1);
+    const int iv1 = std::min(camera.height - 1, static_cast<int>(std::ceil(v1)) + 1);
+    if (iu0 > iu1 || iv0 > iv1) continue;
+    for (int b = iv0 / kBandRows; b <= iv1 / kBandRows; ++b) {
+      ctx.bands[static_cast<std::size_t>(b)].push_back({i, iu0, iu1, iv0, iv1});
+    }
+  }
+  return ctx;
+}
+
+struct PixelHit {
+  Hit hit;
+  Eigen::Vector3d direction;  // unit, world
+  double ray_norm = 1.0;      // |(x/z, y/z, 1)|: depth = t / ray_norm
+};
+
+PixelHit cast_pixel(const World& world, const PinholeCamera& camera, const FrameContext& ctx,
+                    int u, int v) {
+  PixelHit px;
+  const Eigen::Vector3d ray((u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, 1.0);
+  px.ray_norm = ray.norm();
+  px.direction = ctx.rotation * (ray / px.ray_norm);
+  px.hit = world.cast_roadway(ctx.origin, px.direction, ctx.start_cells);
+  if (!px.hit.valid()) return px;
+  for (const BinEntry& e : ctx.bands[static_cast<std::size_t>(v / kBandRows)]) {
+    if (u >= e.u0 && u <= e.u1 && v >= e.v0 && v <= e.v1) {
+      world.cast_obstacle(e.obstacle, ctx.origin, px.direction, px.hit);
+    }
+  }
+  return px;
+}
+
+struct Surface {
+  Eigen::Vector3f albedo;
+  bool coal = false;
+};
+
+Eigen::Vector3f base_albedo(Material m) {
+  switch (m) {
+    case Material::kRock:
+      return {0.30f, 0.28f, 0.25f};
+    case Material::kCoal:
+      return {0.06f, 0.06f, 0.07f};
+    case Material::kFloor:
+      return {0.22f, 0.19f, 0.16f};
+    case Material::kSteel:
+      return {0.40f, 0.38f, 0.36f};
+    case Material::kPipe:
+      return {0.55f, 0.48f, 0.12f};
+    case Material::kCable:
+      return {0.03f, 0.03f, 0.03f};
+    case Material::kEquipment:
+      return {0.65f, 0.35f, 0.08f};
+    case Material::kRockPile:
+      return {0.34f, 0.31f, 0.27f};
+  }
+  return {0.3f, 0.3f, 0.3f};
+}
+
+// Rock with a wavy coal seam on the walls, every surface with two octaves of noise.
+Surface surface(const Hit& hit, const Eigen::Vector3d& p, double contrast, std::uint64_t seed) {
+  Surface s{base_albedo(hit.material)};
+  const auto x = static_cast<float>(p.x()), y = static_cast<float>(p.y()),
+             z = static_cast<float>(p.z());
+  const float c = static_cast<float>(contrast);
+  if (hit.material == Material::kRock && std::abs(hit.normal.z()) < 0.5) {
+    const float lo = 0.8f + 0.4f * value_noise(seed + 1, x * 0.08f, y * 0.08f, 0.0f);
+    if (z > lo && z < lo + 1.6f) {
+      s.albedo = (1.0f - c) * s.albedo + c * base_albedo(Material::kCoal);
+      s.coal = c > 0.5f;
+    }
+  }
+  const float tex = 0.65f * value_noise(seed, x * 1.7f, y * 1.7f, z * 1.7f) +
+                    0.35f * value_noise(seed + 2, x * 7.0f, y * 7.0f, z * 7.0f);
+  s.albedo *= 1.0f + c * 1.4f * (tex - 0.5f);
+  return s;
+}
+
+float irradiance(Lighting lighting, const FrameContext& ctx, const Eigen::Vector3d& p,
+                 const Eigen::Vector3d& n) {
+  auto lamp = [&](const Eigen::Vector3d& at, double power) {
+    const Eigen::Vector3d l = at - p;
+    const double r2 = l.squaredNorm();
+    return power * std::max(0.0, n.dot(l) / std::sqrt(r2)) / (r2 + 0.25);
+  };
+  // A headlamp cone: bright spot, dim spill, 1/r^2 fall-off.
+  auto headlamp = [&](double power) {
+    const Eigen::Vector3d l = (p - ctx.headlamp).normalized();
+    const double cos_axis = l.dot(ctx.headlamp_axis);
+    const double spot = std::clamp((cos_axis - 0.87) / (0.98 - 0.87), 0.0, 1.0);
+    return lamp(ctx.headlamp, power * (0.08 + 0.92 * spot * spot * (3.0 - 2.0 * spot)));
+  };
+  double e = 0.0;
+  switch (lighting) {
+    case Lighting::kLit:
+      e = 0.25 + headlamp(1.5);
+      for (const Eigen::Vector3d& at : ctx.lamps) e += lamp(at, 8.0);
+      break;
+    case Lighting::kUneven:
+      e = 0.01 + headlamp(14.0);
+      break;
+    case Lighting::kDark:
+      e = 0.002 + headlamp(1.2);
+      break;
+  }
+  return static_cast<float>(e);
+}
+
+std::string num(double value) {
+  std::ostringstream out;
+  out << value;
+  return out.str();
+}
+
+}  // namespace
+
+void RenderConfig::validate() const {
+  if (!(dust_density >= 0.0 && dust_density <= 1.0)) {
+    throw InputError("sim: dust density " + num(dust_density) + " outside [0, 1]");
+  }
+  if (!(texture_contrast >= 0.0 && texture_contrast <= 1.0)) {
+    throw InputError("sim: texture contrast " + num(texture_contrast) + " outside [0, 1]");
+  }
+  if (motion_blur_samples < 1 || motion_blur_samples > 16) {
+    throw InputError("sim: motion blur samples " + std::to_string(motion_blur_samples) +
+                     " outside [1, 16]");
+  }
+  if (!(depth.max_range_m > depth.min_range_m && depth.min_range_m >= 0.0)) {
+    throw InputError("sim: depth range [" + num(depth.min_range_m) + ", " +
+                     num(depth.max_range_m) + "] m is empty");
+  }
+}
+
+double depth_sigma_m(const DepthSensorConfig& sensor, double focal_px, double z_m) {
+  const double q = sensor.subpixel_levels > 0 ? 1.0 / sensor.subpixel_levels : 0.0;
+  const double sigma_d =
+      std::sqrt(sensor.disparity_noise_px * sensor.disparity_noise_px + q * q / 12.0);
+  return z_m * z_m * sigma_d / (focal_px * sensor.baseline_m);
+}
+
+float sensor_depth(const DepthSensorConfig& sensor, double focal_px, double z_m, float gaussian,
+                   float uniform_drop, double drop_probability) {
+  if (z_m < sensor.min_range_m || z_m > sensor.max_range_m) return 0.0f;
+  if (uniform_drop < drop_probability) return 0.0f;
+  if (!sensor.noise) return static_cast<float>(z_m);
+  const double fb = focal_px * sensor.baseline_m;
+  double disparity = fb / z_m + sensor.disparity_noise_px * gaussian;
+  if (sensor.subpixel_levels > 0) {
+    disparity = std::round(disparity * sensor.subpixel_levels) / sensor.subpixel_levels;
+  }
+  if (disparity <= 0.0) return 0.0f;
+  const double z = fb / disparity;
+  return z > sensor.max_range_m ? 0.0f : static_cast<float>(z);
+}
+
+Renderer::Renderer(PinholeCamera camera, RenderConfig config)
+    : camera_(camera), config_(config) {
+  camera_.validate();
+  config_.validate();
+}
+
+namespace {
+
+// Linear intensity [0, 1] to 8-bit sRGB-like values by table.
+class GammaTable {
+ public:
+  GammaTable() {
+    for (std::size_t i = 0; i < table_.size(); ++i) {
+      table_[i] = 255.0f * std::pow(static_cast<float>(i) / (table_.size() - 1), 1.0f / 2.2f);
+    }
+  }
+  [[nodiscard]] float operator()(float linear) const {
+    const float clamped = std::clamp(linear, 0.0f, 1.0f);
+    return table_[static_cast<std::size_t>(clamped * (table_.size() - 1) + 0.5f)];
+  }
+
+ private:
+  std::array<float, 4096> table_{};
+};
+
+float read_noise(Lighting lighting) {
+  switch (lighting) {
+    case Lighting::kLit:
+      return 1.5f;
+    case Lighting::kUneven:
+      return 2.0f;
+    case Lighting::kDark:
+      return 6.0f;
+  }
+  return 2.0f;
+}
+
+float airlight(Lighting lighting) {
+  switch (lighting) {
+    case Lighting::kLit:
+      return 0.35f;
+    case Lighting::kUneven:
+      return 0.22f;
+    case Lighting::kDark:
+      return 0.05f;
+  }
+  return 0.2f;
+}
+
+struct Shader {
+  const World& world;
+  const PinholeCamera& camera;
+  const RenderConfig& config;
+  const FrameContext& ctx;
+  std::uint64_t frame_index;
+
+  [[nodiscard]] std::uint64_t draw(Stream stream, std::uint64_t pixel) const {
+    return hash_key(config.seed ^ mix64(frame_index), stream, pixel);
+  }
+
+  [[nodiscard]] double drop_probability(const PixelHit& px, bool coal, double z) const {
+    const DepthSensorConfig& s = config.depth;
+    const double cos_inc = std::abs(px.hit.normal.dot(px.direction));
+    double p = 0.002;
+    if (cos_inc < s.grazing_cos) p += 1.0 - cos_inc / s.grazing_cos;
+    if (px.hit.material == Material::kSteel || px.hit.material == Material::kEquipment) {
+      p += s.specular_dropout;
+    }
+    if (px.hit.material == Material::kCable) p += s.dark_dropout;
+    if (coal) p += 0.5 * s.dark_dropout;
+    return p + 0.3 * config.dust_density * z / s.max_range_m;
+  }
+
+  // Linear RGB of one pixel; with depth, also the sensor and ideal depth.
+  void pixel(int u, int v, bool with_depth, Eigen::Vector3f& color, float* ideal,
+             float* depth) const {
+    const PixelHit px = cast_pixel(world, camera, ctx, u, v);
+    const auto index = static_cast<std::uint64_t>(v) * static_cast<std::uint64_t>(camera.width) +
+                       static_cast<std::uint64_t>(u);
+    if (!px.hit.valid()) {
+      color.setZero();
+      if (with_depth) *ideal = *depth = 0.0f;
+      return;
+    }
+    const Eigen::Vector3d p = ctx.origin + px.hit.t * px.direction;
+    const Surface s = surface(px.hit, p, config.texture_contrast, mix64(config.seed ^ kTextureSeed));
+    const float gain = config.lighting == Lighting::kDark ? 0.5f : 1.0f;
+    color = s.albedo * (irradiance(config.lighting, ctx, p, px.hit.normal) * gain);
+    const auto rho = static_cast<float>(config.dust_density);
+    if (rho > 0.0f) {
+      const float transmission = std::exp(-0.3f * rho * static_cast<float>(px.hit.t));
+      color = color * transmission +
+              Eigen::Vector3f(1.0f, 0.95f, 0.85f) * (airlight(config.lighting) * rho * (1.0f - transmission));
+    }
+    if (!with_depth) return;
+    const double z = px.hit.t / px.ray_norm;
+    *ideal = static_cast<float>(z);
+    *depth = sensor_depth(config.depth, camera.fx, z, gaussian_like(draw(kDepthNoiseStream, index)),
+                          unit_float(draw(kDropStream, index)), drop_probability(px, s.coal, z));
+    // Dust particles near the lens: a false near return and a bright speck.
+    if (rho > 0.0f && unit_float(draw(kDustStream, index)) < 0.04f * rho) {
+      const float near = 0.3f + 1.7f * unit_float(draw(kDustDepthStream, index));
+      if (near < z) {
+        *depth = near;
+        color = 0.5f * color + Eigen::Vector3f::Constant(0.5f * airlight(config.lighting) + 0.1f);
+      }
+    }
+  }
+};
+
+}  // namespace
+
+RenderedFrame Renderer::render(const World& world, const Rigid3d& world_from_camera,
+                               std::uint64_t frame_index,
+                               const Rigid3d* previous_world_from_camera) const {
+  const int samples = previous_world_from_camera ? config_.motion_blur_samples : 1;
+  std::vector<FrameContext> contexts;
+  for (int k = 0; k < samples; ++k) {
+    const Rigid3d pose =
+        k == 0 ? world_from_camera
+               : interpolate(world_from_camera, *previous_world_from_camera, 0.5 * k / samples);
+    contexts.push_back(frame_context(world, camera_, pose));
+  }
+  RenderedFrame frame;
+  frame.rgb.create(camera_.height, camera_.width, CV_8UC3);
+  frame.depth_m.create(camera_.height, camera_.width, CV_32FC1);
+  frame.ideal_depth_m.create(camera_.height, camera_.width, CV_32FC1);
+  const GammaTable gamma;
+  const float read = read_noise(config_.lighting);
+  tbb::parallel_for(tbb::blocked_range<int>(0, camera_.height, 4), [&](const auto& rows) {
+    for (int v = rows.begin(); v < rows.end(); ++v) {
+      auto* rgb = frame.rgb.ptr<cv::Vec3b>(v);
+      auto* depth = frame.depth_m.ptr<float>(v);
+      auto* ideal = frame.ideal_depth_m.ptr<float>(v);
+      for (int u = 0; u < camera_.width; ++u) {
+        Eigen::Vector3f sum = Eigen::Vector3f::Zero(), color;
+        for (int k = 0; k < samples; ++k) {
+          const Shader shader{world, camera_, config_, contexts[static_cast<std::size_t>(k)],
+                              frame_index};
+          shader.pixel(u, v, k == 0, color, ideal + u, depth + u);
+          sum += color;
+        }
+        sum /= static_cast<float>(samples);
+        const std::uint64_t noise = hash_key(config_.seed ^ mix64(frame_index), kColorNoiseStream,
+                                             static_cast<std::uint64_t>(v) * 65536u + u);
+        for (int c = 0; c < 3; ++c) {
+          const float value = gamma(sum[c]);
+          const float sigma = read + 0.06f * std::sqrt(value);
+          const float noisy = value + sigma * gaussian_like(mix64(noise + static_cast<std::uint64_t>(c)));
+          rgb[u][2 - c] = static_cast<std::uint8_t>(std::clamp(noisy + 0.5f, 0.0f, 255.0f));
+        }
+      }
+    }
+  });
+  return frame;
+}
+
+cv::Mat Renderer::render_mono(const World& world, const PinholeCamera& camera,
+                              const Rigid3d& world_from_camera,
+                              const Rigid3d& world_from_projector, bool ir_dots,
+                              std::uint64_t frame_index, std::uint64_t stream) const {
+  const FrameContext ctx = frame_context(world, camera, world_from_camera);
+  const Rigid3d projector_from_world = world_from_projector.inverse();
+  const std::uint64_t pattern_seed = mix64(config_.seed ^ 0xd075ULL);
+  cv::Mat image(camera.height, camera.width, CV_8UC1);
+  const GammaTable gamma;
+  const float read = read_noise(config_.lighting);
+  tbb::parallel_for(tbb::blocked_range<int>(0, camera.height, 4), [&](const auto& rows) {
+    const Shader shader{world, camera, config_, ctx, frame_index};
+    for (int v = rows.begin(); v < rows.end(); ++v) {
+      auto* row = image.ptr<std::uint8_t>(v);
+      for (int u = 0; u < camera.width; ++u) {
+        Eigen::Vector3f color;
+        shader.pixel(u, v, false, color, nullptr, nullptr);
+        float grey = color.mean();
+        if (ir_dots) {
+          const PixelHit px = cast_pixel(world, camera, ctx, u, v);
+          const Eigen::Vector3d q = projector_from_world * (ctx.origin + px.hit.t * px.direction);
+          if (px.hit.valid() && q.z() > 0.1) {
+            const double a = 700.0 * q.x() / q.z(), b = 700.0 * q.y() / q.z();
+            const double fa = std::floor(a), fb = std::floor(b);
+            const std::uint64_t h =
+                hash_key(pattern_seed, static_cast<std::uint64_t>(static_cast<std::int64_t>(fa)),
+                         static_cast<std::uint64_t>(static_cast<std::int64_t>(fb)));
+            const double da = a - fa - (0.2 + 0.6 * unit_float(mix64(h))),
+                         db = b - fb - (0.2 + 0.6 * unit_float(mix64(h + 1)));
+            if (unit_float(h) < 0.15 && da * da + db * db < 0.09) {
+              grey += static_cast<float>(3.0 / q.squaredNorm());
+            }
+          }
+        }
+        const float value = gamma(grey);
+        const float sigma = read + 0.06f * std::sqrt(value);
+        const std::uint64_t noise = hash_key(config_.seed ^ mix64(frame_index), stream,
+                                             static_cast<std::uint64_t>(v) * 65536u + u);
+        row[u] = static_cast<std::uint8_t>(
+            std::clamp(value + sigma * gaussian_like(noise) + 0.5f, 0.0f, 255.0f));
+      }
+    }
+  });
+  return image;
+}
+
+}  // namespace minemap::sim

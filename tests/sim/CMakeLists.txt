@@ -1,0 +1,1 @@
+minemap_test(sim_tests SOURCES world_test.cpp render_test.cpp DEPS minemap::sim)
