@@ -13,5 +13,6 @@ void add_eval_command(CLI::App& root, Action& action);
 void add_cloud_command(CLI::App& root, Action& action);
 void add_demo_command(CLI::App& root, Action& action);
 void add_slam_command(CLI::App& root, Action& action);
+void add_map_command(CLI::App& root, Action& action);
 
 }  // namespace minemap::app

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   minemap::app::add_cloud_command(app, action);
   minemap::app::add_demo_command(app, action);
   minemap::app::add_slam_command(app, action);
+  minemap::app::add_map_command(app, action);
 
   try {
     app.parse(argc, argv);

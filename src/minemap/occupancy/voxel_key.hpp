@@ -1,0 +1,43 @@
+#pragma once
+// Integer voxel coordinates: voxel (x, y, z) covers [x, x+1) * resolution along each axis.
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+
+namespace minemap::occupancy {
+
+struct VoxelKey {
+  std::int32_t x = 0, y = 0, z = 0;
+  friend bool operator==(const VoxelKey&, const VoxelKey&) = default;
+  friend auto operator<=>(const VoxelKey&, const VoxelKey&) = default;
+  [[nodiscard]] std::int32_t operator[](int axis) const {
+    return axis == 0 ? x : axis == 1 ? y : z;
+  }
+  std::int32_t& operator[](int axis) { return axis == 0 ? x : axis == 1 ? y : z; }
+};
+
+// Voxel coordinates stay within +-2^23 (+-419 km at 0.05 m): blocks pack into 63 bits.
+inline constexpr std::int64_t kMaxVoxelCoordinate = (std::int64_t{1} << 23) - 1;
+
+[[nodiscard]] inline VoxelKey key_of(const Eigen::Vector3d& point, double inverse_resolution) {
+  return {static_cast<std::int32_t>(std::floor(point.x() * inverse_resolution)),
+          static_cast<std::int32_t>(std::floor(point.y() * inverse_resolution)),
+          static_cast<std::int32_t>(std::floor(point.z() * inverse_resolution))};
+}
+
+// True when the point is finite and its voxel lies inside the addressable range.
+[[nodiscard]] inline bool in_map_range(const Eigen::Vector3d& point, double inverse_resolution) {
+  for (int i = 0; i < 3; ++i) {
+    const double v = std::floor(point[i] * inverse_resolution);
+    if (!(std::abs(v) <= static_cast<double>(kMaxVoxelCoordinate))) return false;
+  }
+  return true;
+}
+
+[[nodiscard]] inline Eigen::Vector3d center_of(const VoxelKey& key, double resolution) {
+  return {(key.x + 0.5) * resolution, (key.y + 0.5) * resolution, (key.z + 0.5) * resolution};
+}
+
+}  // namespace minemap::occupancy
