@@ -1,0 +1,271 @@
+// `minemap depth stereo|filter`: depth from stereo recordings and multi-stage depth filtering,
+// both writing the TUM RGB-D layout so that slam/run/cloud read the result.
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <fstream>
+#include <iterator>
+#include <memory>
+#include <sstream>
+
+#include "cli_support.hpp"
+#include "commands.hpp"
+#include "minemap/core/error.hpp"
+#include "minemap/depth/filters.hpp"
+#include "minemap/depth/stereo_depth.hpp"
+#include "minemap/io/atomic_file.hpp"
+#include "minemap/io/camera_config.hpp"
+#include "minemap/io/image_io.hpp"
+#include "minemap/io/tum_dataset.hpp"
+
+namespace minemap::app {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Flags of every filter stage; --filters names the stages and their order.
+struct FilterOptions {
+  std::string chain;  // empty: none
+  depth::MedianConfig median;
+  depth::TemporalConfig temporal;
+  depth::SpatialConfig spatial;
+  depth::RangeConfig range;
+  depth::SpeckleConfig speckle;
+};
+
+// Stages listed by name take the flag values; "default" takes the library defaults.
+std::vector<depth::FilterStage> parse_chain(const FilterOptions& o) {
+  std::vector<depth::FilterStage> stages;
+  std::stringstream list(o.chain);
+  std::string name;
+  while (std::getline(list, name, ',')) {
+    if (name == "median")
+      stages.emplace_back(o.median);
+    else if (name == "temporal")
+      stages.emplace_back(o.temporal);
+    else if (name == "spatial")
+      stages.emplace_back(o.spatial);
+    else if (name == "range")
+      stages.emplace_back(o.range);
+    else if (name == "speckle")
+      stages.emplace_back(o.speckle);
+    else if (name == "default") {
+      for (const depth::FilterStage& s : depth::default_chain()) stages.push_back(s);
+    } else {
+      throw InputError("--filters: unknown stage '" + name +
+                       "' (stages: median, temporal, spatial, range, speckle, default)");
+    }
+  }
+  return stages;
+}
+
+void add_filter_options(CLI::App& c, FilterOptions& o, const std::string& default_chain) {
+  o.chain = default_chain;
+  c.add_option(
+       "--filters", o.chain,
+       "Comma-separated stages in order: median, temporal, spatial, range, speckle, default "
+       "(= range,median,speckle,temporal,spatial); empty: none")
+      ->capture_default_str();
+  c.add_option("--median", o.median.kernel, "Median kernel (3 or 5)")->capture_default_str();
+  c.add_option("--temporal-alpha", o.temporal.alpha, "Temporal: weight of the new frame")
+      ->capture_default_str();
+  c.add_option("--persistence", o.temporal.persistence_frames,
+               "Temporal: frames a missing pixel keeps its value")
+      ->capture_default_str();
+  c.add_option("--max-hole", o.spatial.max_hole_px, "Spatial: widest hole filled [px]")
+      ->capture_default_str();
+  c.add_option("--min-depth", o.range.min_m, "Range: nearest depth kept [m]")
+      ->capture_default_str();
+  c.add_option("--max-depth", o.range.max_m, "Range: farthest depth kept [m]")
+      ->capture_default_str();
+  c.add_option("--speckle-size", o.speckle.max_size_px, "Speckle: largest region removed [px]")
+      ->capture_default_str();
+}
+
+void copy_file_atomically(const fs::path& from, const fs::path& to) {
+  std::ifstream in(from, std::ios::binary);
+  if (!in) throw InputError(at_file(from, "cannot read"));
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  io::ensure_directory(to.parent_path());
+  io::write_atomically(to, [&](std::ostream& out) {
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  });
+}
+
+std::vector<fs::path> sorted_images(const fs::path& folder) {
+  if (!fs::is_directory(folder)) throw InputError(at_file(folder, "image folder not found"));
+  std::vector<fs::path> images;
+  for (const fs::directory_entry& e : fs::directory_iterator(folder)) {
+    const std::string ext = e.path().extension().string();
+    if (e.is_regular_file() &&
+        (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".pgm")) {
+      images.push_back(e.path());
+    }
+  }
+  std::sort(images.begin(), images.end());
+  if (images.empty()) throw InputError(at_file(folder, "no images (.png, .jpg, .bmp, .pgm) found"));
+  return images;
+}
+
+// A file named by its time stamp ("1305031102.175304.png") keeps it; others get index / fps.
+double timestamp_of(const fs::path& file, std::size_t index, double fps) {
+  const std::string stem = file.stem().string();
+  std::size_t used = 0;
+  try {
+    const double t = std::stod(stem, &used);
+    if (used == stem.size()) return t;
+  } catch (const std::exception&) {
+  }
+  return static_cast<double>(index) / fps;
+}
+
+struct StereoOptions {
+  std::string left, right, rig, out;
+  double fps = 30.0;
+  depth::StereoDepthConfig config;
+  FilterOptions filters;
+};
+
+void run_stereo(const StereoOptions& o) {
+  const io::RigConfig rig = io::read_rig_config(o.rig);
+  if (!rig.stereo)
+    throw InputError(at_file(o.rig, "key 'stereo' is missing: no stereo pair to rectify"));
+  const std::vector<fs::path> left = sorted_images(o.left), right = sorted_images(o.right);
+  if (left.size() != right.size()) {
+    throw InputError(at_file(o.right, std::to_string(right.size()) + " images, but " + o.left +
+                                          " has " + std::to_string(left.size())));
+  }
+  depth::StereoDepth stereo(*rig.stereo, o.config);
+  depth::DepthFilterChain chain(parse_chain(o.filters));
+  const fs::path out = o.out;
+  io::ensure_directory(out / "rgb");
+  io::ensure_directory(out / "depth");
+  std::ostringstream rgb_list, depth_list;
+  rgb_list << "# rectified left images\n# timestamp filename\n";
+  depth_list << "# depth from stereo, " << rig.depth_scale
+             << " units per metre\n# timestamp filename\n";
+  const auto start = std::chrono::steady_clock::now();
+  double valid = 0.0;
+  for (std::size_t i = 0; i < left.size(); ++i) {
+    const depth::StereoDepth::Frame frame =
+        stereo.compute(io::read_color_image(left[i]), io::read_color_image(right[i]));
+    const cv::Mat depth_m = chain.apply(frame.depth_m);
+    valid += cv::countNonZero(depth_m) / static_cast<double>(depth_m.total());
+    const double t = timestamp_of(left[i], i, o.fps);
+    const std::string name = cv::format("%.6f.png", t);
+    io::write_image(out / "rgb" / name, frame.left_rectified);
+    io::write_image(out / "depth" / name, io::depth_to_u16(depth_m, rig.depth_scale));
+    rgb_list << cv::format("%.6f", t) << " rgb/" << name << "\n";
+    depth_list << cv::format("%.6f", t) << " depth/" << name << "\n";
+  }
+  io::write_text_atomically(out / "rgb.txt", rgb_list.str());
+  io::write_text_atomically(out / "depth.txt", depth_list.str());
+  // The depth (and the RGB written beside it) is in the rectified left camera.
+  io::RigConfig depth_rig;
+  depth_rig.depth_camera = stereo.depth_camera();
+  depth_rig.depth_scale = rig.depth_scale;
+  io::write_rig_config(out / "rig.yaml", depth_rig);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  spdlog::info(
+      "{} stereo pairs -> {} (baseline {:.4f} m, fx {:.2f}), {:.1f}% valid pixels, {:.1f} frames/s",
+      left.size(), out.string(), stereo.baseline_m(), stereo.depth_camera().fx,
+      100.0 * valid / static_cast<double>(left.size()), static_cast<double>(left.size()) / seconds);
+}
+
+struct FilterCommandOptions {
+  std::string dataset, out, rig;
+  FilterOptions filters;
+};
+
+void run_filter(const FilterCommandOptions& o) {
+  const fs::path in = o.dataset, out = o.out;
+  if (fs::exists(out) && fs::equivalent(in, out)) throw InputError(at_file(out, "--out must differ from --dataset"));
+  const double scale = o.rig.empty() ? 5000.0 : io::read_rig_config(o.rig).depth_scale;
+  const std::vector<io::TumListEntry> depth_list = io::read_tum_list(in / "depth.txt");
+  if (depth_list.empty()) throw InputError(at_file(in / "depth.txt", "lists no depth images"));
+  depth::DepthFilterChain chain(parse_chain(o.filters));
+  if (chain.stages().empty()) throw InputError("--filters: no stage given");
+  std::ostringstream list;
+  list << "# depth filtered by minemap: " << o.filters.chain << "\n# timestamp filename\n";
+  double before = 0.0, after = 0.0;
+  for (const io::TumListEntry& entry : depth_list) {
+    const cv::Mat depth_m = io::read_depth_png(in / entry.relative_path, scale);
+    const cv::Mat filtered = chain.apply(depth_m);
+    before += cv::countNonZero(depth_m) / static_cast<double>(depth_m.total());
+    after += cv::countNonZero(filtered) / static_cast<double>(filtered.total());
+    io::ensure_directory((out / entry.relative_path).parent_path());
+    io::write_image(out / entry.relative_path, io::depth_to_u16(filtered, scale));
+    list << cv::format("%.6f", entry.timestamp_s) << " " << entry.relative_path << "\n";
+  }
+  io::write_text_atomically(out / "depth.txt", list.str());
+  // The rest of the recording is carried over unchanged.
+  if (fs::exists(in / "rgb.txt")) {
+    copy_file_atomically(in / "rgb.txt", out / "rgb.txt");
+    for (const io::TumListEntry& entry : io::read_tum_list(in / "rgb.txt")) {
+      copy_file_atomically(in / entry.relative_path, out / entry.relative_path);
+    }
+  }
+  for (const char* extra : {"groundtruth.txt", "rig.yaml"}) {
+    if (fs::exists(in / extra)) copy_file_atomically(in / extra, out / extra);
+  }
+  const auto n = static_cast<double>(depth_list.size());
+  spdlog::info("{} depth images filtered ({}): valid pixels {:.1f}% -> {:.1f}% -> {}",
+               depth_list.size(), o.filters.chain, 100.0 * before / n, 100.0 * after / n,
+               out.string());
+}
+
+void add_matcher_options(CLI::App& c, depth::StereoMatcherConfig& m) {
+  c.add_option("--num-disparities", m.num_disparities,
+               "Disparity search range [px], multiple of 16")
+      ->capture_default_str();
+  c.add_flag("--extended", m.extended_disparity,
+             "Extended disparity: double the range for close objects");
+  c.add_option("--block", m.block_size, "Matching block size (odd)")->capture_default_str();
+  c.add_option("--uniqueness", m.uniqueness_ratio, "Confidence: uniqueness ratio [%]")
+      ->capture_default_str();
+  c.add_option("--subpixel", m.subpixel_levels, "Subpixel levels (16: SGBM's, 32: refined)")
+      ->capture_default_str();
+  c.add_flag("!--no-lr-check", m.left_right_check, "Skip the left-right consistency check");
+  c.add_option("--lr-max-diff", m.left_right_max_diff_px, "Left-right check tolerance [px]")
+      ->capture_default_str();
+}
+
+}  // namespace
+
+void add_depth_command(CLI::App& root, Action& action) {
+  CLI::App* depth =
+      root.add_subcommand("depth", "Stereo depth and depth-map filtering (TUM layout out)");
+  depth->require_subcommand(1);
+
+  auto stereo = std::make_shared<StereoOptions>();
+  CLI::App* s = depth->add_subcommand(
+      "stereo", "Depth from a stereo recording: rectify, match (SGBM), filter");
+  s->add_option("--left", stereo->left, "Folder of left images (sorted by name)")->required();
+  s->add_option("--right", stereo->right, "Folder of right images, as many as left")->required();
+  s->add_option("--rig", stereo->rig,
+                "Rig configuration with a 'stereo' pair (minemap calib stereo)")
+      ->required();
+  s->add_option("--out", stereo->out,
+                "Output TUM folder (rgb/, depth/, rgb.txt, depth.txt, rig.yaml)")
+      ->required();
+  s->add_option("--fps", stereo->fps, "Frame rate for time stamps when names are not times")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  add_matcher_options(*s, stereo->config.matcher);
+  add_filter_options(*s, stereo->filters, "");
+  s->callback([stereo, &action] { action = [stereo] { run_stereo(*stereo); }; });
+
+  auto filter = std::make_shared<FilterCommandOptions>();
+  CLI::App* f =
+      depth->add_subcommand("filter", "Apply a filter chain to the depth images of a TUM folder");
+  f->add_option("--dataset", filter->dataset, "TUM RGB-D folder (depth.txt, depth/)")->required();
+  f->add_option("--out", filter->out, "Output TUM folder")->required();
+  f->add_option("--camera", filter->rig, "Rig file for the depth scale (default 5000 per metre)");
+  add_filter_options(*f, filter->filters, "default");
+  f->callback([filter, &action] { action = [filter] { run_filter(*filter); }; });
+}
+
+}  // namespace minemap::app
