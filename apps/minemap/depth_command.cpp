@@ -182,7 +182,8 @@ struct FilterCommandOptions {
 
 void run_filter(const FilterCommandOptions& o) {
   const fs::path in = o.dataset, out = o.out;
-  if (fs::exists(out) && fs::equivalent(in, out)) throw InputError(at_file(out, "--out must differ from --dataset"));
+  if (fs::exists(out) && fs::equivalent(in, out))
+    throw InputError(at_file(out, "--out must differ from --dataset"));
   const double scale = o.rig.empty() ? 5000.0 : io::read_rig_config(o.rig).depth_scale;
   const std::vector<io::TumListEntry> depth_list = io::read_tum_list(in / "depth.txt");
   if (depth_list.empty()) throw InputError(at_file(in / "depth.txt", "lists no depth images"));

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "board_renderer.hpp"
 #include "minemap/calib/rectification.hpp"
 #include "minemap/calib/report.hpp"
@@ -63,6 +65,10 @@ ViewList render_views(const Board& board, const PinholeCamera& camera,
 }
 
 void expect_intrinsics(const PinholeCamera& estimate, const PinholeCamera& truth) {
+  std::printf("fx %+.3f%%  fy %+.3f%%  cx %+.3f px  cy %+.3f px  k1 %+.4f\n",
+              100.0 * (estimate.fx / truth.fx - 1.0), 100.0 * (estimate.fy / truth.fy - 1.0),
+              estimate.cx - truth.cx, estimate.cy - truth.cy,
+              estimate.distortion.k1 - truth.distortion.k1);
   EXPECT_NEAR(estimate.fx / truth.fx, 1.0, 0.002);
   EXPECT_NEAR(estimate.fy / truth.fy, 1.0, 0.002);
   EXPECT_NEAR(estimate.cx, truth.cx, 1.0);
@@ -99,6 +105,9 @@ TEST(Calibration, StereoRecoversBaselineAndRectifies) {
   expect_intrinsics(result.cameras[0].camera, left_camera());
   expect_intrinsics(result.cameras[1].camera, right_camera());
   const Extrinsic& e = *result.right_from_left;
+  std::printf("baseline %+.3f%%  rotation error %.5f rad  epipolar %.3f px\n",
+              100.0 * (e.to_from_from.translation().norm() / 0.075 - 1.0),
+              rotation_angle_rad(e.to_from_from.inverse() * right_from_left), e.epipolar_error_px);
   EXPECT_NEAR(e.to_from_from.translation().norm() / 0.075, 1.0, 0.005);
   EXPECT_LT(rotation_angle_rad(e.to_from_from.inverse() * right_from_left), 0.002);
   EXPECT_LT(e.epipolar_error_px, 0.2);

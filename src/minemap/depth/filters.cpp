@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 #include "minemap/core/error.hpp"
 
@@ -64,12 +65,23 @@ cv::Mat median_filter(const cv::Mat& depth_m, const MedianConfig& config) {
     throw InputError("median filter: kernel " + std::to_string(config.kernel) + " must be 3 or 5");
   }
   const int half = config.kernel / 2;
-  cv::Mat out = depth_m.clone();
+  // OpenCV's vectorised median where the whole window is valid; the valid-only median by hand
+  // at the pixels next to holes (OpenCV's would count the zeros).
+  cv::Mat out;
+  cv::medianBlur(depth_m, out, config.kernel);
+  cv::Mat invalid = depth_m <= 0.0f, near_hole;
+  cv::dilate(invalid, near_hole, cv::Mat(), cv::Point(-1, -1), half, cv::BORDER_CONSTANT,
+             cv::Scalar(255));
   tbb::parallel_for(0, depth_m.rows, [&](int y) {
     std::array<float, 25> window{};
     float* o = out.ptr<float>(y);
+    const uchar* slow = near_hole.ptr<uchar>(y);
     for (int x = 0; x < depth_m.cols; ++x) {
-      if (depth_m.at<float>(y, x) <= 0.0f) continue;
+      if (!slow[x]) continue;
+      if (depth_m.at<float>(y, x) <= 0.0f) {
+        o[x] = 0.0f;
+        continue;
+      }
       int count = 0;
       for (int yy = std::max(0, y - half); yy <= std::min(depth_m.rows - 1, y + half); ++yy) {
         const float* row = depth_m.ptr<float>(yy);

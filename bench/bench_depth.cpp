@@ -1,0 +1,105 @@
+// Stereo 640x400 to filtered depth, stage by stage (issue target: >= 30 frames/s for the
+// whole pipeline on the 2-core machine).
+
+#include <benchmark/benchmark.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "minemap/depth/filters.hpp"
+#include "minemap/depth/stereo_depth.hpp"
+
+namespace {
+
+using namespace minemap;
+
+constexpr int kWidth = 640, kHeight = 400;
+
+// A textured slanted plane: disparity from 20 px (top) to 60 px (bottom).
+struct Pair {
+  cv::Mat left, right;
+};
+
+Pair textured_pair() {
+  cv::RNG rng(5);
+  cv::Mat texture(kHeight, kWidth + 128, CV_8UC1);
+  rng.fill(texture, cv::RNG::UNIFORM, 0, 255);
+  cv::GaussianBlur(texture, texture, cv::Size(0, 0), 1.2);
+  Pair p{cv::Mat(kHeight, kWidth, CV_8UC1), cv::Mat(kHeight, kWidth, CV_8UC1)};
+  for (int y = 0; y < kHeight; ++y) {
+    const int d = 20 + 40 * y / kHeight;
+    for (int x = 0; x < kWidth; ++x) {
+      p.left.at<uchar>(y, x) = texture.at<uchar>(y, x + 64);
+      p.right.at<uchar>(y, x) = texture.at<uchar>(y, std::min(x + 64 + d, kWidth + 127));
+    }
+  }
+  return p;
+}
+
+io::StereoPair oak_like_pair() {
+  PinholeCamera c;
+  c.width = kWidth;
+  c.height = kHeight;
+  c.fx = c.fy = 450.0;
+  c.cx = 319.5;
+  c.cy = 199.5;
+  c.distortion = {-0.05, 0.01, 0.0, 0.0, 0.0};
+  return {c, c, Rigid3d(Eigen::Quaterniond::Identity(), {-0.075, 0.0, 0.0})};
+}
+
+void BM_Rectify(benchmark::State& state) {
+  const calib::StereoRectification r = calib::rectify_stereo(oak_like_pair());
+  const Pair p = textured_pair();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(r.rectify_left(p.left).data);
+    benchmark::DoNotOptimize(r.rectify_right(p.right).data);
+  }
+}
+BENCHMARK(BM_Rectify)->Unit(benchmark::kMillisecond);
+
+// Arguments: left-right check, subpixel levels, extended disparity.
+void BM_Disparity(benchmark::State& state) {
+  depth::StereoMatcherConfig config;
+  config.left_right_check = state.range(0) != 0;
+  config.subpixel_levels = static_cast<int>(state.range(1));
+  config.extended_disparity = state.range(2) != 0;
+  depth::StereoMatcher matcher(config);
+  const Pair p = textured_pair();
+  for (auto _ : state) benchmark::DoNotOptimize(matcher.disparity(p.left, p.right).data);
+}
+BENCHMARK(BM_Disparity)
+    ->ArgNames({"lr", "subpixel", "extended"})
+    ->Args({0, 16, 0})
+    ->Args({1, 16, 0})
+    ->Args({1, 32, 0})
+    ->Args({1, 32, 1})
+    ->Unit(benchmark::kMillisecond);
+
+cv::Mat pipeline_depth() {
+  depth::StereoDepth stereo(oak_like_pair(), {});
+  const Pair p = textured_pair();
+  return stereo.compute(p.left, p.right).depth_m;
+}
+
+void BM_Filter(benchmark::State& state) {
+  const cv::Mat depth_m = pipeline_depth();
+  const depth::FilterStage stage =
+      depth::default_chain().at(static_cast<std::size_t>(state.range(0)));
+  state.SetLabel(depth::stage_name(stage));
+  depth::DepthFilterChain chain({stage});
+  for (auto _ : state) benchmark::DoNotOptimize(chain.apply(depth_m).data);
+}
+BENCHMARK(BM_Filter)->DenseRange(0, 4)->Unit(benchmark::kMillisecond);
+
+void BM_StereoToFilteredDepth(benchmark::State& state) {
+  depth::StereoDepth stereo(oak_like_pair(), {});
+  depth::DepthFilterChain chain(depth::default_chain());
+  const Pair p = textured_pair();
+  for (auto _ : state)
+    benchmark::DoNotOptimize(chain.apply(stereo.compute(p.left, p.right).depth_m).data);
+  state.SetItemsProcessed(state.iterations());  // frames
+}
+BENCHMARK(BM_StereoToFilteredDepth)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
