@@ -11,4 +11,5 @@ minemap_bench(bench_cloud SOURCES bench_cloud.cpp DEPS minemap::cloud minemap::i
 minemap_bench(bench_occupancy SOURCES bench_occupancy.cpp
   DEPS minemap::occupancy minemap::cloud minemap::io nlohmann_json::nlohmann_json)
 target_compile_definitions(bench_occupancy PRIVATE MINEMAP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+minemap_bench(bench_sim SOURCES bench_sim.cpp DEPS minemap::sim)
 minemap_bench(bench_depth SOURCES bench_depth.cpp DEPS minemap::depth)

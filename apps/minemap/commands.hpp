@@ -14,6 +14,7 @@ void add_cloud_command(CLI::App& root, Action& action);
 void add_demo_command(CLI::App& root, Action& action);
 void add_slam_command(CLI::App& root, Action& action);
 void add_map_command(CLI::App& root, Action& action);
+void add_sim_command(CLI::App& root, Action& action);
 void add_calib_command(CLI::App& root, Action& action);
 void add_depth_command(CLI::App& root, Action& action);
 

@@ -1,5 +1,5 @@
-// `minemap demo`: runs every stage that exists on generated data and writes a
-// report; names the stages that do not exist yet.
+// `minemap demo`: runs every stage that exists on a simulated mine roadway and
+// writes a report; names the stages that do not exist yet.
 
 #include <spdlog/spdlog.h>
 
@@ -16,7 +16,8 @@
 #include "minemap/io/camera_config.hpp"
 #include "minemap/io/ply.hpp"
 #include "minemap/io/trajectory_io.hpp"
-#include "minemap/report/figure.hpp"
+#include "minemap/io/tum_dataset.hpp"
+#include "minemap/sim/recording.hpp"
 
 namespace minemap::app {
 
@@ -26,46 +27,51 @@ namespace {
 
 struct DemoOptions {
   std::string out = "demo-output";
-  int frames = 60;
+  int frames = 150;
   unsigned seed = 7;
 };
 
-// A box-section roadway along +x (4.5 m wide, 3.5 m high, floor at z = 0) seen
-// by a forward-looking camera: depth by ray-plane intersection.
-cv::Mat render_box_roadway(const PinholeCamera& camera, const Rigid3d& world_from_camera) {
-  constexpr double kHalfWidth = 2.25, kHeight = 3.5;
-  cv::Mat depth(camera.height, camera.width, CV_32FC1, cv::Scalar(0.0f));
-  const Eigen::Matrix3d rotation = world_from_camera.rotation_matrix();
-  const Eigen::Vector3d origin = world_from_camera.translation();
-  for (int v = 0; v < camera.height; ++v) {
-    for (int u = 0; u < camera.width; ++u) {
-      const Eigen::Vector3d ray_camera = camera.ray(Eigen::Vector2d(u, v));
-      const Eigen::Vector3d d = rotation * ray_camera;
-      double t = INFINITY;
-      if (d.y() > 1e-9) t = std::min(t, (kHalfWidth - origin.y()) / d.y());
-      if (d.y() < -1e-9) t = std::min(t, (-kHalfWidth - origin.y()) / d.y());
-      if (d.z() > 1e-9) t = std::min(t, (kHeight - origin.z()) / d.z());
-      if (d.z() < -1e-9) t = std::min(t, -origin.z() / d.z());
-      if (t < 8.0) depth.at<float>(v, u) = static_cast<float>(t);  // t scales a ray with z = 1
-    }
-  }
-  return depth;
+// Stage: a short simulated roadway recording with exact ground truth.
+sim::RecordingConfig demo_recording(const DemoOptions& o) {
+  sim::RecordingConfig config;
+  config.preset = "demo";
+  config.roadway.seed = o.seed;
+  config.roadway.length_m = 16.0;
+  config.render.seed = o.seed;
+  config.render.dust_density = 0.1;
+  config.motion.seed = o.seed;
+  config.motion.max_frames = o.frames;
+  config.occupancy_resolution_m = 0.1;
+  return config;
 }
 
-Trajectory demo_trajectory(int frames) {
-  // Camera z forward along world +x, camera x to world -y, camera y down.
-  Eigen::Matrix3d world_from_optical;
-  world_from_optical << 0, 0, 1, -1, 0, 0, 0, -1, 0;
-  Trajectory trajectory;
-  for (int i = 0; i < frames; ++i) {
-    const double t = i / 30.0;
-    const double yaw = 0.05 * std::sin(2.0 * t);
-    const Eigen::Quaterniond q =
-        Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())) *
-        Eigen::Quaterniond(world_from_optical);
-    trajectory.push_back({t, Rigid3d(q, Eigen::Vector3d(1.0 * t, 0.3 * std::sin(t), 1.5))});
+// Stage: dense point cloud (seed Algorithm 1) fused with the ground-truth poses,
+// scored against the simulated world's surfaces.
+nlohmann::json fuse_cloud(const fs::path& recording, const sim::World& world, const fs::path& out) {
+  const io::TumDataset dataset = io::TumDataset::open(recording);
+  const io::RigConfig rig = io::read_rig_config(recording / "camera.yaml");
+  const cloud::RayGrid rays(rig.depth_camera);
+  PointCloud fused;
+  for (std::size_t i = 0; i < dataset.size(); i += 5) {
+    const io::RgbdFrame frame = dataset.load(i);
+    const auto pose = pose_at(*dataset.groundtruth(), frame.timestamp_s, 0.02);
+    if (!pose) continue;
+    fused.append(transformed(
+        cloud::backproject_colored(frame.depth_m, frame.rgb, rays, {0.1f, 6.0f, 2}), *pose));
   }
-  return trajectory;
+  const PointCloud downsampled = cloud::voxel_downsample(fused, 0.05);
+  io::write_ply(out / "dense_cloud.ply", downsampled);
+  double sum = 0.0;
+  for (const Eigen::Vector3f& p : downsampled.points)
+    sum += std::abs(world.distance(p.cast<double>()));
+  const double accuracy = downsampled.empty() ? 0.0 : sum / static_cast<double>(downsampled.size());
+  spdlog::info(
+      "cloud: {} points fused, {} after 0.05 m voxel filter, mean distance to the true "
+      "surface {:.4f} m",
+      fused.size(), downsampled.size(), accuracy);
+  return {{"fused_points", fused.size()},
+          {"voxel_points", downsampled.size()},
+          {"mean_surface_distance_m", accuracy}};
 }
 
 void run_demo(const DemoOptions& o) {
@@ -73,24 +79,16 @@ void run_demo(const DemoOptions& o) {
   io::ensure_directory(out);
   spdlog::info("minemap demo -> {}", out.string());
 
-  PinholeCamera camera{640, 480, 380.0, 380.0, 319.5, 239.5, {}};
-  const Trajectory groundtruth = demo_trajectory(o.frames);
+  const sim::RecordingConfig config = demo_recording(o);
+  sim::prepare_output_folder(out / "sim", true);
+  const sim::RecordingSummary recording = sim::write_recording(out / "sim", config);
+  const sim::Roadway roadway = sim::generate_roadway(config.roadway);
+  const Trajectory groundtruth = io::read_tum_trajectory(out / "sim" / "groundtruth.txt");
   io::write_tum_trajectory(out / "groundtruth.txt", groundtruth);
 
-  // Stage: dense point cloud (seed Algorithm 1) from generated depth, fused with ground truth.
-  const cloud::RayGrid rays(camera);
-  PointCloud fused;
-  for (std::size_t i = 0; i < groundtruth.size(); i += 5) {
-    const cv::Mat depth = render_box_roadway(camera, groundtruth[i].world_from_camera);
-    fused.append(transformed(cloud::backproject(depth, rays, {0.1f, 8.0f, 2}),
-                             groundtruth[i].world_from_camera));
-  }
-  const PointCloud downsampled = cloud::voxel_downsample(fused, 0.05);
-  io::write_ply(out / "dense_cloud.ply", downsampled);
-  spdlog::info("cloud: {} points fused, {} after 0.05 m voxel filter", fused.size(),
-               downsampled.size());
+  const nlohmann::json cloud_report = fuse_cloud(out / "sim", roadway.world, out);
 
-  // Stage: trajectory evaluation of a perturbed estimate (a stand-in until SLAM exists).
+  // Stage: trajectory evaluation of a perturbed estimate (a stand-in until SLAM is wired in).
   std::mt19937 rng(o.seed);
   std::normal_distribution<double> noise(0.0, 0.01);
   Trajectory estimate = groundtruth;
@@ -105,17 +103,21 @@ void run_demo(const DemoOptions& o) {
   spdlog::info("eval: APE rmse {:.4f} m over {} poses (1 cm noise added)", ape.statistics.rmse,
                ape.statistics.pairs);
 
-  const std::vector<std::string> missing = {
-      "calib (ChArUco calibration)", "depth (stereo + filters)", "sim (mine roadway simulator)",
-      "slam (RGB-D SLAM)",           "occupancy (octree map)",   "feasible (vehicle queries)"};
-  const nlohmann::json report = {
-      {"stages_run", {"cloud", "eval"}},
-      {"stages_missing", missing},
-      {"cloud", {{"fused_points", fused.size()}, {"voxel_points", downsampled.size()}}},
-      {"ape",
-       {{"rmse", ape.statistics.rmse},
-        {"mean", ape.statistics.mean},
-        {"pairs", ape.statistics.pairs}}}};
+  const std::vector<std::string> missing = {"calib (ChArUco calibration)",
+                                            "depth (stereo + filters)", "slam (RGB-D SLAM)",
+                                            "occupancy (octree map)", "feasible (vehicle queries)"};
+  const nlohmann::json report = {{"stages_run", {"sim", "cloud", "eval"}},
+                                 {"stages_missing", missing},
+                                 {"sim",
+                                  {{"folder", (out / "sim").string()},
+                                   {"frames", recording.frames},
+                                   {"path_length_m", recording.path_length_m},
+                                   {"render_seconds", recording.render_seconds}}},
+                                 {"cloud", cloud_report},
+                                 {"ape",
+                                  {{"rmse", ape.statistics.rmse},
+                                   {"mean", ape.statistics.mean},
+                                   {"pairs", ape.statistics.pairs}}}};
   io::write_text_atomically(out / "report.json", report.dump(2) + "\n");
   for (const std::string& stage : missing) spdlog::warn("stage not implemented yet: {}", stage);
   spdlog::info("report: {}", (out / "report.json").string());

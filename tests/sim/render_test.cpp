@@ -1,13 +1,14 @@
 // The renderer and sensor model: ideal depth on the surface, noise as modelled,
 // determinism from the seed.
 
+#include "minemap/sim/render.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "minemap/core/error.hpp"
 #include "minemap/sim/random.hpp"
-#include "minemap/sim/render.hpp"
 #include "minemap/sim/rig.hpp"
 #include "minemap/sim/roadway.hpp"
 
@@ -78,8 +79,8 @@ TEST(SimRender, SensorDepthStaysWithinTheNoiseModel) {
       ASSERT_LE(ideal, d.max_range_m);
       // 3.47 sigma bounds the noise draw; quantization adds half a step.
       const double step = ideal * ideal / (camera.fx * d.baseline_m * d.subpixel_levels);
-      ASSERT_NEAR(z, ideal, 3.5 * ideal * ideal * d.disparity_noise_px / (camera.fx * d.baseline_m) +
-                                step);
+      ASSERT_NEAR(z, ideal,
+                  3.5 * ideal * ideal * d.disparity_noise_px / (camera.fx * d.baseline_m) + step);
     }
   }
   EXPECT_GT(valid, camera.width * camera.height / 2);
@@ -93,7 +94,8 @@ TEST(SimRender, NoiseStatisticsMatchTheModel) {
     double sum = 0.0, sum2 = 0.0;
     const int n = 200000;
     for (int i = 0; i < n; ++i) {
-      const double e = sensor_depth(sensor, focal, z, gaussian_like(hash_key(1, 2, i)), 1.0f, 0.0) - z;
+      const double e =
+          sensor_depth(sensor, focal, z, gaussian_like(hash_key(1, 2, i)), 1.0f, 0.0) - z;
       sum += e;
       sum2 += e * e;
     }
@@ -130,7 +132,8 @@ TEST(SimRender, DustAddsNearReturnsAndDarkLightingDarkens) {
   const Rigid3d& pose = s.trajectory[60].world_from_camera;
   RenderConfig dusty;
   dusty.dust_density = 1.0;
-  const RenderedFrame clear = Renderer(oak_rgb_camera(), RenderConfig{}).render(s.roadway.world, pose, 60);
+  const RenderedFrame clear =
+      Renderer(oak_rgb_camera(), RenderConfig{}).render(s.roadway.world, pose, 60);
   const RenderedFrame dust = Renderer(oak_rgb_camera(), dusty).render(s.roadway.world, pose, 60);
   auto near_returns = [](const RenderedFrame& f) {
     int n = 0;

@@ -1,6 +1,8 @@
 // Ray casting and the distance query against hand-computed roadways, and the
 // consistency of both on generated ones.
 
+#include "minemap/sim/world.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,7 +11,6 @@
 #include "minemap/sim/random.hpp"
 #include "minemap/sim/rig.hpp"
 #include "minemap/sim/roadway.hpp"
-#include "minemap/sim/world.hpp"
 
 namespace minemap::sim {
 namespace {
@@ -56,8 +57,8 @@ TEST(SimWorld, ArchedSectionDepthsAreAnalytic) {
   EXPECT_NEAR(world.cast({5.0, 0.0, 1.5}, Eigen::Vector3d::UnitZ()).t, 2.0, 1e-12);
   const Hit off_centre = world.cast({5.0, 1.0, 1.5}, Eigen::Vector3d::UnitZ());
   EXPECT_NEAR(off_centre.t, 1.0 + std::sqrt(2.5 * 2.5 - 1.0) - 1.5, 1e-12);
-  EXPECT_NEAR(off_centre.normal.dot(Eigen::Vector3d(0.0, -1.0, -std::sqrt(5.25)).normalized()),
-              1.0, 1e-12);
+  EXPECT_NEAR(off_centre.normal.dot(Eigen::Vector3d(0.0, -1.0, -std::sqrt(5.25)).normalized()), 1.0,
+              1e-12);
   EXPECT_NEAR(world.cast({5.0, 0.0, 2.0}, Eigen::Vector3d::UnitY()).t, 2.0, 1e-12);
   EXPECT_NEAR(world.distance({5.0, 0.0, 3.0}), 0.5, 1e-12);
   EXPECT_NEAR(world.distance({5.0, 0.0, 3.6}), -0.1, 1e-12);

@@ -128,6 +128,20 @@ double section_inside_distance(const SectionShape& shape, double y, double z, bo
   return std::min(d, std::max(std::abs(shape.arch_radius - rho), shape.springing_z - z));
 }
 
+bool cell_contains(const Cell& cell, const SectionShape& shape, const Eigen::Vector3d& point,
+                   double eps) {
+  const Eigen::Vector2d p = point.head<2>();
+  if (cell.start_normal_xy.dot(p - cell.start_point_xy) < -eps ||
+      cell.end_normal_xy.dot(p - cell.end_point_xy) < -eps) {
+    return false;
+  }
+  const double y = (p - cell.origin_xy).dot(perpendicular(cell.axis_xy)), z = point.z();
+  if (std::abs(y) > shape.half_width + eps || z < -eps || z > shape.height + eps) return false;
+  if (!shape.arched || z <= shape.arch_center_z) return true;
+  const double r = shape.arch_radius + eps, dz = z - shape.arch_center_z;
+  return y * y + dz * dz <= r * r;
+}
+
 double cell_inside_distance(const Cell& cell, const SectionShape& shape,
                             const Eigen::Vector3d& point) {
   const Eigen::Vector2d p = point.head<2>();
@@ -146,8 +160,8 @@ double rib_distance(const Cell& cell, const SectionShape& outer, const SectionSh
   const double y = rel.dot(perpendicular(cell.axis_xy));
   const double k = std::clamp(std::round((x - cell.rib_first_m) / cell.rib_spacing_m), 0.0,
                               static_cast<double>(count - 1));
-  const double band = std::abs(x - (cell.rib_first_m + k * cell.rib_spacing_m)) -
-                      0.5 * ribs.thickness_m;
+  const double band =
+      std::abs(x - (cell.rib_first_m + k * cell.rib_spacing_m)) - 0.5 * ribs.thickness_m;
   return std::max({band, -section_inside_distance(outer, y, point.z(), true),
                    section_inside_distance(inner, y, point.z(), false)});
 }
@@ -169,6 +183,14 @@ bool cast_ribs(const Cell& cell, const SectionShape& inner, const RibProfile& ri
                const LocalRay& ray, double t_begin, double t_end, Hit& hit) {
   const int count = rib_count(cell);
   if (count == 0) return false;
+  // A ray that leaves the cell inside the rib-free core never crossed the rib layer.
+  const double yx = ray.oy + ray.dy * t_end, zx = ray.oz + ray.dz * t_end;
+  if (std::abs(yx) < inner.half_width && zx < inner.height &&
+      (!inner.arched || zx <= inner.arch_center_z ||
+       yx * yx + (zx - inner.arch_center_z) * (zx - inner.arch_center_z) <
+           inner.arch_radius * inner.arch_radius)) {
+    return false;
+  }
   const Interval inside = section_interval(inner, ray, Interval{}, false);
   const double t_inner = inside.empty() ? -kInf : inside.hi;
   const double t_layer = std::max(t_begin, t_inner);
@@ -185,7 +207,8 @@ bool cast_ribs(const Cell& cell, const SectionShape& inner, const RibProfile& ri
   // Between two ribs: the ray may meet the side face of the next one.
   double face_x = 0.0, sign = 0.0;
   if (ray.dx > 1e-12) {
-    const double k = std::max(0.0, std::floor((x + half - cell.rib_first_m) / cell.rib_spacing_m) + 1);
+    const double k =
+        std::max(0.0, std::floor((x + half - cell.rib_first_m) / cell.rib_spacing_m) + 1);
     if (k > count - 1) return false;
     face_x = cell.rib_first_m + k * cell.rib_spacing_m - half;
     sign = -1.0;

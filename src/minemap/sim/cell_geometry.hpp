@@ -16,7 +16,6 @@ inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 enum class Face : std::uint8_t { kNone, kStart, kEnd, kLeft, kRight, kFloor, kRoof, kArch };
 
-
 [[nodiscard]] SectionShape section_shape(const CrossSection& section);
 // The same section moved inwards by depth_m on walls and roof (the floor stays).
 [[nodiscard]] SectionShape shrunk(const SectionShape& shape, double depth_m);
@@ -77,13 +76,16 @@ inline void clip(double a, double b, Face face, Interval& interval) {
 // Positive inside the section (lower bound of the distance to its boundary).
 [[nodiscard]] double section_inside_distance(const SectionShape& shape, double y, double z,
                                              bool with_floor);
+// Whether the point lies inside the cell or within eps of it (cheap: no roots).
+[[nodiscard]] bool cell_contains(const Cell& cell, const SectionShape& shape,
+                                 const Eigen::Vector3d& point, double eps);
 [[nodiscard]] double cell_inside_distance(const Cell& cell, const SectionShape& shape,
                                           const Eigen::Vector3d& point);
 
 [[nodiscard]] inline int rib_count(const Cell& cell) {
   if (cell.rib_spacing_m <= 0.0 || cell.rib_last_m < cell.rib_first_m) return 0;
-  return static_cast<int>(std::floor((cell.rib_last_m - cell.rib_first_m) / cell.rib_spacing_m +
-                                     1e-9)) +
+  return static_cast<int>(
+             std::floor((cell.rib_last_m - cell.rib_first_m) / cell.rib_spacing_m + 1e-9)) +
          1;
 }
 

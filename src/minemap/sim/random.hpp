@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 namespace minemap::sim {
 
@@ -60,5 +61,38 @@ namespace minemap::sim {
                         lerp(corner[1][1][0], corner[1][1][1], sx), sy);
   return lerp(y0, y1, sz);
 }
+
+// Value noise from a periodic 64^3 lattice table: the same smooth noise as
+// value_noise at a fraction of the cost (table lookups instead of hashes).
+class NoiseTable {
+ public:
+  explicit NoiseTable(std::uint64_t seed) : values_(kSize * kSize * kSize) {
+    for (std::size_t i = 0; i < values_.size(); ++i)
+      values_[i] = unit_float(mix64(seed ^ mix64(i)));
+  }
+  [[nodiscard]] float operator()(float x, float y, float z) const {
+    const float fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
+    const float tx = x - fx, ty = y - fy, tz = z - fz;
+    const float sx = tx * tx * (3.0f - 2.0f * tx), sy = ty * ty * (3.0f - 2.0f * ty),
+                sz = tz * tz * (3.0f - 2.0f * tz);
+    const auto ix = static_cast<std::uint32_t>(static_cast<std::int64_t>(fx)) & kMask;
+    const auto iy = static_cast<std::uint32_t>(static_cast<std::int64_t>(fy)) & kMask;
+    const auto iz = static_cast<std::uint32_t>(static_cast<std::int64_t>(fz)) & kMask;
+    const std::uint32_t jx = (ix + 1) & kMask, jy = (iy + 1) & kMask, jz = (iz + 1) & kMask;
+    auto at = [this](std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+      return values_[(c * kSize + b) * kSize + a];
+    };
+    auto lerp = [](float a, float b, float t) { return a + (b - a) * t; };
+    const float z0 = lerp(lerp(at(ix, iy, iz), at(jx, iy, iz), sx),
+                          lerp(at(ix, jy, iz), at(jx, jy, iz), sx), sy);
+    const float z1 = lerp(lerp(at(ix, iy, jz), at(jx, iy, jz), sx),
+                          lerp(at(ix, jy, jz), at(jx, jy, jz), sx), sy);
+    return lerp(z0, z1, sz);
+  }
+
+ private:
+  static constexpr std::uint32_t kSize = 64, kMask = kSize - 1;
+  std::vector<float> values_;
+};
 
 }  // namespace minemap::sim

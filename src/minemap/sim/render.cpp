@@ -17,6 +17,7 @@ namespace {
 
 constexpr int kBandRows = 16;
 constexpr double kCullRange_m = 30.0;
+constexpr std::size_t kMaxLamps = 3;
 
 enum Stream : std::uint64_t {
   kDropStream = 1,
@@ -52,6 +53,11 @@ FrameContext frame_context(const World& world, const PinholeCamera& camera,
   for (const Lamp& lamp : world.lamps()) {
     if ((lamp.position - ctx.origin).norm() < kCullRange_m) ctx.lamps.push_back(lamp.position);
   }
+  // The nearest few lamps light what the camera sees; farther ones add little.
+  std::sort(ctx.lamps.begin(), ctx.lamps.end(), [&](const auto& a, const auto& b) {
+    return (a - ctx.origin).squaredNorm() < (b - ctx.origin).squaredNorm();
+  });
+  if (ctx.lamps.size() > kMaxLamps) ctx.lamps.resize(kMaxLamps);
   ctx.headlamp = ctx.origin + Eigen::Vector3d(0.0, 0.0, 0.3);
   ctx.headlamp_axis = ctx.rotation.col(2);
   ctx.bands.resize(static_cast<std::size_t>((camera.height + kBandRows - 1) / kBandRows));
@@ -68,7 +74,8 @@ FrameContext frame_context(const World& world, const PinholeCamera& camera,
         ++behind;
         continue;
       }
-      const double u = camera.fx * c.x() / c.z() + camera.cx, v = camera.fy * c.y() / c.z() + camera.cy;
+      const double u = camera.fx * c.x() / c.z() + camera.cx,
+                   v = camera.fy * c.y() / c.z() + camera.cy;
       u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
     }
     if (behind == 8) continue;
@@ -91,8 +98,8 @@ struct PixelHit {
   double ray_norm = 1.0;      // |(x/z, y/z, 1)|: depth = t / ray_norm
 };
 
-PixelHit cast_pixel(const World& world, const PinholeCamera& camera, const FrameContext& ctx,
-                    int u, int v) {
+PixelHit cast_pixel(const World& world, const PinholeCamera& camera, const FrameContext& ctx, int u,
+                    int v) {
   PixelHit px;
   const Eigen::Vector3d ray((u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, 1.0);
   px.ray_norm = ray.norm();
@@ -135,20 +142,21 @@ Eigen::Vector3f base_albedo(Material m) {
 }
 
 // Rock with a wavy coal seam on the walls, every surface with two octaves of noise.
-Surface surface(const Hit& hit, const Eigen::Vector3d& p, double contrast, std::uint64_t seed) {
+Surface surface(const Hit& hit, const Eigen::Vector3d& p, double contrast,
+                const NoiseTable& noise) {
   Surface s{base_albedo(hit.material)};
   const auto x = static_cast<float>(p.x()), y = static_cast<float>(p.y()),
              z = static_cast<float>(p.z());
   const float c = static_cast<float>(contrast);
   if (hit.material == Material::kRock && std::abs(hit.normal.z()) < 0.5) {
-    const float lo = 0.8f + 0.4f * value_noise(seed + 1, x * 0.08f, y * 0.08f, 0.0f);
+    const float lo = 0.8f + 0.4f * noise(x * 0.08f, y * 0.08f, 0.0f);
     if (z > lo && z < lo + 1.6f) {
       s.albedo = (1.0f - c) * s.albedo + c * base_albedo(Material::kCoal);
       s.coal = c > 0.5f;
     }
   }
-  const float tex = 0.65f * value_noise(seed, x * 1.7f, y * 1.7f, z * 1.7f) +
-                    0.35f * value_noise(seed + 2, x * 7.0f, y * 7.0f, z * 7.0f);
+  const float tex = 0.65f * noise(x * 1.7f, y * 1.7f, z * 1.7f) +
+                    0.35f * noise(x * 7.0f + 17.0f, y * 7.0f + 29.0f, z * 7.0f);
   s.albedo *= 1.0f + c * 1.4f * (tex - 0.5f);
   return s;
 }
@@ -203,8 +211,8 @@ void RenderConfig::validate() const {
                      " outside [1, 16]");
   }
   if (!(depth.max_range_m > depth.min_range_m && depth.min_range_m >= 0.0)) {
-    throw InputError("sim: depth range [" + num(depth.min_range_m) + ", " +
-                     num(depth.max_range_m) + "] m is empty");
+    throw InputError("sim: depth range [" + num(depth.min_range_m) + ", " + num(depth.max_range_m) +
+                     "] m is empty");
   }
 }
 
@@ -231,7 +239,7 @@ float sensor_depth(const DepthSensorConfig& sensor, double focal_px, double z_m,
 }
 
 Renderer::Renderer(PinholeCamera camera, RenderConfig config)
-    : camera_(camera), config_(config) {
+    : camera_(camera), config_(config), texture_(mix64(config.seed ^ kTextureSeed)) {
   camera_.validate();
   config_.validate();
 }
@@ -279,11 +287,18 @@ float airlight(Lighting lighting) {
   return 0.2f;
 }
 
+// Zero-mean, unit-variance noise from 20 bits: two 10-bit uniforms summed.
+float triangular_noise(std::uint64_t bits) {
+  const auto a = static_cast<float>(bits & 0x3ffu), b = static_cast<float>((bits >> 10) & 0x3ffu);
+  return (a + b - 1023.0f) * (2.4494897f / 1024.0f);  // variance of the sum is 2/12
+}
+
 struct Shader {
   const World& world;
   const PinholeCamera& camera;
   const RenderConfig& config;
   const FrameContext& ctx;
+  const NoiseTable& texture;
   std::uint64_t frame_index;
 
   [[nodiscard]] std::uint64_t draw(Stream stream, std::uint64_t pixel) const {
@@ -315,14 +330,14 @@ struct Shader {
       return;
     }
     const Eigen::Vector3d p = ctx.origin + px.hit.t * px.direction;
-    const Surface s = surface(px.hit, p, config.texture_contrast, mix64(config.seed ^ kTextureSeed));
+    const Surface s = surface(px.hit, p, config.texture_contrast, texture);
     const float gain = config.lighting == Lighting::kDark ? 0.5f : 1.0f;
     color = s.albedo * (irradiance(config.lighting, ctx, p, px.hit.normal) * gain);
     const auto rho = static_cast<float>(config.dust_density);
     if (rho > 0.0f) {
       const float transmission = std::exp(-0.3f * rho * static_cast<float>(px.hit.t));
-      color = color * transmission +
-              Eigen::Vector3f(1.0f, 0.95f, 0.85f) * (airlight(config.lighting) * rho * (1.0f - transmission));
+      color = color * transmission + Eigen::Vector3f(1.0f, 0.95f, 0.85f) *
+                                         (airlight(config.lighting) * rho * (1.0f - transmission));
     }
     if (!with_depth) return;
     const double z = px.hit.t / px.ray_norm;
@@ -367,8 +382,8 @@ RenderedFrame Renderer::render(const World& world, const Rigid3d& world_from_cam
       for (int u = 0; u < camera_.width; ++u) {
         Eigen::Vector3f sum = Eigen::Vector3f::Zero(), color;
         for (int k = 0; k < samples; ++k) {
-          const Shader shader{world, camera_, config_, contexts[static_cast<std::size_t>(k)],
-                              frame_index};
+          const Shader shader{world,    camera_,    config_, contexts[static_cast<std::size_t>(k)],
+                              texture_, frame_index};
           shader.pixel(u, v, k == 0, color, ideal + u, depth + u);
           sum += color;
         }
@@ -378,7 +393,7 @@ RenderedFrame Renderer::render(const World& world, const Rigid3d& world_from_cam
         for (int c = 0; c < 3; ++c) {
           const float value = gamma(sum[c]);
           const float sigma = read + 0.06f * std::sqrt(value);
-          const float noisy = value + sigma * gaussian_like(mix64(noise + static_cast<std::uint64_t>(c)));
+          const float noisy = value + sigma * triangular_noise(noise >> (20 * c));
           rgb[u][2 - c] = static_cast<std::uint8_t>(std::clamp(noisy + 0.5f, 0.0f, 255.0f));
         }
       }
@@ -388,9 +403,8 @@ RenderedFrame Renderer::render(const World& world, const Rigid3d& world_from_cam
 }
 
 cv::Mat Renderer::render_mono(const World& world, const PinholeCamera& camera,
-                              const Rigid3d& world_from_camera,
-                              const Rigid3d& world_from_projector, bool ir_dots,
-                              std::uint64_t frame_index, std::uint64_t stream) const {
+                              const Rigid3d& world_from_camera, const Rigid3d& world_from_projector,
+                              bool ir_dots, std::uint64_t frame_index, std::uint64_t stream) const {
   const FrameContext ctx = frame_context(world, camera, world_from_camera);
   const Rigid3d projector_from_world = world_from_projector.inverse();
   const std::uint64_t pattern_seed = mix64(config_.seed ^ 0xd075ULL);
@@ -398,7 +412,7 @@ cv::Mat Renderer::render_mono(const World& world, const PinholeCamera& camera,
   const GammaTable gamma;
   const float read = read_noise(config_.lighting);
   tbb::parallel_for(tbb::blocked_range<int>(0, camera.height, 4), [&](const auto& rows) {
-    const Shader shader{world, camera, config_, ctx, frame_index};
+    const Shader shader{world, camera, config_, ctx, texture_, frame_index};
     for (int v = rows.begin(); v < rows.end(); ++v) {
       auto* row = image.ptr<std::uint8_t>(v);
       for (int u = 0; u < camera.width; ++u) {

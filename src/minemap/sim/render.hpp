@@ -11,6 +11,7 @@
 
 #include "minemap/geometry/camera.hpp"
 #include "minemap/geometry/rigid3.hpp"
+#include "minemap/sim/random.hpp"
 #include "minemap/sim/world.hpp"
 
 namespace minemap::sim {
@@ -70,6 +71,7 @@ class Renderer {
  private:
   PinholeCamera camera_;
   RenderConfig config_;
+  NoiseTable texture_;
 };
 
 // The sensor's depth for one true depth (exposed for the noise-model tests):

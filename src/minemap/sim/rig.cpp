@@ -121,8 +121,7 @@ PinholeCamera oak_rgb_camera() { return {640, 480, 465.0, 465.0, 319.5, 239.5, {
 
 io::StereoPair oak_stereo_pair() {
   const PinholeCamera mono{640, 400, 400.0, 400.0, 319.5, 199.5, {}};
-  return {mono, mono,
-          Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-0.075, 0.0, 0.0))};
+  return {mono, mono, Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-0.075, 0.0, 0.0))};
 }
 
 io::RigConfig oak_rig(bool with_stereo) {
@@ -148,15 +147,15 @@ Trajectory rig_trajectory(const std::vector<Eigen::Vector2d>& route_xy, bool clo
   }
   const bool handheld = config.mount == RigMount::kHandheld;
   const Wobble wobble(config.seed, handheld ? std::array<Wobble::Channel, 5>{{{0.08, 0.1, 0.4},
-                                                                             {0.03, 1.6, 2.0},
-                                                                             {0.15, 0.15, 0.6},
-                                                                             {0.08, 0.3, 1.2},
-                                                                             {0.04, 0.5, 1.5}}}
+                                                                              {0.03, 1.6, 2.0},
+                                                                              {0.15, 0.15, 0.6},
+                                                                              {0.08, 0.3, 1.2},
+                                                                              {0.04, 0.5, 1.5}}}
                                             : std::array<Wobble::Channel, 5>{{{0.12, 0.05, 0.2},
-                                                                             {0.015, 1.0, 3.0},
-                                                                             {0.03, 0.1, 0.5},
-                                                                             {0.02, 1.0, 2.5},
-                                                                             {0.015, 0.8, 2.0}}});
+                                                                              {0.015, 1.0, 3.0},
+                                                                              {0.03, 0.1, 0.5},
+                                                                              {0.02, 1.0, 2.5},
+                                                                              {0.015, 0.8, 2.0}}});
   const double height = handheld ? 1.6 : 1.5;
   const double s_begin = closed ? 0.0 : 1.5, s_end = closed ? path.length() : path.length() - 1.5;
   const double drive_s = (s_end - s_begin) / config.speed_mps;

@@ -117,17 +117,18 @@ Leg main_leg(const RoadwayConfig& config, double half_width, Rng& rng, RoadwaySu
   while (s < config.length_m - 1e-6) {
     const double remaining = config.length_m - s;
     if (!last_was_curve && remaining > 12.0 && rng.chance(config.curve_fraction * 1.5)) {
-      const double sign = std::abs(heading) > 0.45 ? -std::copysign(1.0, heading)
-                                                   : (rng.chance(0.5) ? 1.0 : -1.0);
+      const double sign =
+          std::abs(heading) > 0.45 ? -std::copysign(1.0, heading) : (rng.chance(0.5) ? 1.0 : -1.0);
       const double radius = rng.uniform(15.0, 40.0);
-      const double angle = std::min(rng.uniform(20.0, 60.0) * std::numbers::pi / 180.0,
-                                    (remaining - 4.0) / radius);
+      const double angle =
+          std::min(rng.uniform(20.0, 60.0) * std::numbers::pi / 180.0, (remaining - 4.0) / radius);
       const int chunks = std::max(1, static_cast<int>(std::round(radius * angle / chunk)));
       const double step = angle / chunks;
       for (int k = 0; k < chunks; ++k) {
         const double chord = 2.0 * radius * std::sin(0.5 * step);
         heading += sign * step;
-        leg.vertices.push_back(leg.vertices.back() + chord * direction(heading - 0.5 * sign * step));
+        leg.vertices.push_back(leg.vertices.back() +
+                               chord * direction(heading - 0.5 * sign * step));
         leg.segments.push_back({true, false});
         s += chord;
       }
@@ -224,7 +225,8 @@ class Furnisher {
     for (int k = 0; k < pieces; ++k) {
       const double x0 = length * k / pieces, x1 = length * (k + 1) / pieces;
       if (!segment.junction) {
-        const double pipe_y = hw - ribs_.depth_m - 0.14, pipe_z = std::min(2.1, roof_z(pipe_y) - 0.5);
+        const double pipe_y = hw - ribs_.depth_m - 0.14,
+                     pipe_z = std::min(2.1, roof_z(pipe_y) - 0.5);
         out.push_back({Obstacle::Shape::kCapsule, Material::kPipe, f.at(x0, pipe_y, pipe_z),
                        f.at(x1, pipe_y, pipe_z), 0.1, 0.0});
         const double cable_y = -(hw - ribs_.depth_m - 0.05);
@@ -247,14 +249,14 @@ class Furnisher {
       for (int k = 0; k < 4; ++k) {
         const double r = rng_.uniform(0.35, 0.7);
         out.push_back({Obstacle::Shape::kSphere, Material::kRockPile,
-                       f.at(x + rng_.uniform(-0.8, 0.8), side * (wall - 0.5 + rng_.uniform(-0.15, 0.1)),
-                            -0.3 * r),
+                       f.at(x + rng_.uniform(-0.8, 0.8),
+                            side * (wall - 0.5 + rng_.uniform(-0.15, 0.1)), -0.3 * r),
                        Eigen::Vector3d::Zero(), r, 0.0});
       }
     } else if (kind < 2.0) {  // equipment: shuttle-car box, transformer or parked vehicle
-      const std::array<Eigen::Vector3d, 3> sizes = {
-          Eigen::Vector3d(3.0, 1.3, 1.4), Eigen::Vector3d(1.4, 1.1, 1.5),
-          Eigen::Vector3d(2.6, 1.4, 1.7)};
+      const std::array<Eigen::Vector3d, 3> sizes = {Eigen::Vector3d(3.0, 1.3, 1.4),
+                                                    Eigen::Vector3d(1.4, 1.1, 1.5),
+                                                    Eigen::Vector3d(2.6, 1.4, 1.7)};
       Eigen::Vector3d half = 0.5 * sizes[static_cast<std::size_t>(rng_.uniform(0.0, 2.999))];
       half.y() = std::min(half.y(), wall - 0.75);
       out.push_back({Obstacle::Shape::kBox, Material::kEquipment,
@@ -384,10 +386,8 @@ void RoadwayConfig::validate() const {
   };
   require(std::isfinite(length_m) && length_m >= 10.0 && length_m <= 20000.0,
           "length " + num(length_m) + " m outside [10, 20000]");
-  require(width_m >= 3.0 && width_m <= 8.0,
-          "width " + num(width_m) + " m outside [3, 8]");
-  require(height_m >= 2.5 && height_m <= 6.0,
-          "height " + num(height_m) + " m outside [2.5, 6]");
+  require(width_m >= 3.0 && width_m <= 8.0, "width " + num(width_m) + " m outside [3, 8]");
+  require(height_m >= 2.5 && height_m <= 6.0, "height " + num(height_m) + " m outside [2.5, 6]");
   require(curve_fraction >= 0.0 && curve_fraction <= 1.0,
           "curve fraction " + num(curve_fraction) + " outside [0, 1]");
   require(junction_spacing_m == 0.0 || junction_spacing_m >= 15.0,

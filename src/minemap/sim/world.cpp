@@ -33,6 +33,27 @@ std::array<Eigen::Vector2d, 4> footprint(const Cell& cell) {
   return corners;
 }
 
+// Separating-axis test of two convex quadrilaterals, with a small tolerance.
+bool footprints_overlap(const std::array<Eigen::Vector2d, 4>& a,
+                        const std::array<Eigen::Vector2d, 4>& b) {
+  // footprint() lists corners as start(-y, +y), end(-y, +y): reorder into a cycle.
+  constexpr std::array<std::size_t, 4> cycle = {0, 1, 3, 2};
+  for (const auto* quad : {&a, &b}) {
+    for (std::size_t k = 0; k < 4; ++k) {
+      const Eigen::Vector2d edge = (*quad)[cycle[(k + 1) % 4]] - (*quad)[cycle[k]];
+      const Eigen::Vector2d axis(-edge.y(), edge.x());
+      double a_lo = kInf, a_hi = -kInf, b_lo = kInf, b_hi = -kInf;
+      for (std::size_t m = 0; m < 4; ++m) {
+        a_lo = std::min(a_lo, axis.dot(a[m])), a_hi = std::max(a_hi, axis.dot(a[m]));
+        b_lo = std::min(b_lo, axis.dot(b[m])), b_hi = std::max(b_hi, axis.dot(b[m]));
+      }
+      const double tolerance = 0.01 * axis.norm();
+      if (a_hi < b_lo - tolerance || b_hi < a_lo - tolerance) return false;
+    }
+  }
+  return true;
+}
+
 void hit_sphere(const Eigen::Vector3d& center, double radius, const Eigen::Vector3d& o,
                 const Eigen::Vector3d& d, Material material, Hit& hit) {
   const Eigen::Vector3d oc = o - center;
@@ -74,8 +95,8 @@ void hit_capsule(const Obstacle& c, const Eigen::Vector3d& o, const Eigen::Vecto
   hit_sphere(c.b, r, o, d, c.material, hit);
 }
 
-void hit_box(const Obstacle& box, const Eigen::Vector3d& o, const Eigen::Vector3d& d, Hit& hit) {
-  const double ca = std::cos(box.yaw_rad), sa = std::sin(box.yaw_rad);
+void hit_box(const Obstacle& box, double ca, double sa, const Eigen::Vector3d& o,
+             const Eigen::Vector3d& d, Hit& hit) {
   const Eigen::Vector3d p = rotate_z(o - box.a, ca, -sa);
   const Eigen::Vector3d dir = rotate_z(d, ca, -sa);
   double t_near = -kInf, t_far = kInf;
@@ -183,6 +204,7 @@ void World::build_index() {
   }
   for (std::size_t i = 0; i < obstacles_.size(); ++i) {
     obstacle_boxes_.push_back(obstacle_bounds(obstacles_[i]));
+    obstacle_yaw_.emplace_back(std::cos(obstacles_[i].yaw_rad), std::sin(obstacles_[i].yaw_rad));
     const auto& [lo, hi] = obstacle_boxes_.back();
     insert(lo.head<2>().array() - margin, hi.head<2>().array() + margin,
            [i](CellRange& r) { r.obstacles.push_back(static_cast<int>(i)); });
@@ -202,7 +224,9 @@ void World::build_index() {
           if (j == static_cast<int>(i)) continue;
           const auto& [lo, hi] = cell_boxes[static_cast<std::size_t>(j)];
           if ((lo.array() <= cell_boxes[i].second.array() + 0.01).all() &&
-              (hi.array() >= cell_boxes[i].first.array() - 0.01).all()) {
+              (hi.array() >= cell_boxes[i].first.array() - 0.01).all() &&
+              footprints_overlap(footprint(cells_[i]),
+                                 footprint(cells_[static_cast<std::size_t>(j)]))) {
             candidates.push_back(j);
           }
         }
@@ -282,8 +306,10 @@ Hit World::cast_roadway(const Eigen::Vector3d& origin, const Eigen::Vector3d& di
     detail::Interval next_interval;
     next_interval.hi = interval.hi + 1e-7;
     detail::LocalRay next_local{};
+    const Eigen::Vector3d exit_point = origin + interval.hi * direction;
     for (const int j : neighbours_[c]) {
       const auto k = static_cast<std::size_t>(j);
+      if (!detail::cell_contains(cells_[k], shapes_[k], exit_point, 1e-7)) continue;
       const detail::LocalRay l = detail::to_local(cells_[k], origin, direction);
       const detail::Interval iv =
           detail::cell_interval(cells_[k], shapes_[k], origin, direction, l);
@@ -318,7 +344,8 @@ void World::cast_obstacle(int index, const Eigen::Vector3d& origin,
       hit_capsule(o, origin, direction, hit);
       break;
     case Obstacle::Shape::kBox:
-      hit_box(o, origin, direction, hit);
+      hit_box(o, obstacle_yaw_[static_cast<std::size_t>(index)].x(),
+              obstacle_yaw_[static_cast<std::size_t>(index)].y(), origin, direction, hit);
       break;
   }
 }
@@ -368,8 +395,7 @@ VoxelState World::classify(const Eigen::Vector3d& center, double half_extent_m) 
   const double road = roadway_distance(center, *range);
   if (road < -half_extent_m) return VoxelState::kOutside;
   if (road <= half_extent_m) return VoxelState::kOccupied;
-  return solid_distance(center, *range) > half_extent_m ? VoxelState::kFree
-                                                        : VoxelState::kOccupied;
+  return solid_distance(center, *range) > half_extent_m ? VoxelState::kFree : VoxelState::kOccupied;
 }
 
 }  // namespace minemap::sim

@@ -139,8 +139,7 @@ class World {
   void build_index();
   [[nodiscard]] std::int64_t grid_key(int ix, int iy) const;
   [[nodiscard]] const CellRange* grid_at(const Eigen::Vector3d& point) const;
-  [[nodiscard]] double roadway_distance(const Eigen::Vector3d& point,
-                                        const CellRange& range) const;
+  [[nodiscard]] double roadway_distance(const Eigen::Vector3d& point, const CellRange& range) const;
   [[nodiscard]] double solid_distance(const Eigen::Vector3d& point, const CellRange& range) const;
 
   std::vector<Cell> cells_;
@@ -151,6 +150,7 @@ class World {
   std::vector<detail::SectionShape> shapes_;        // per cell
   std::vector<detail::SectionShape> inner_shapes_;  // per cell, shrunk by the rib depth
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> obstacle_boxes_;
+  std::vector<Eigen::Vector2d> obstacle_yaw_;  // (cos, sin) of each obstacle's yaw
   std::unordered_map<std::int64_t, CellRange> grid_;
   double grid_size_m_ = 8.0;
   Eigen::Vector3d bounds_min_ = Eigen::Vector3d::Zero();

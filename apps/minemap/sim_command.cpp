@@ -1,0 +1,141 @@
+// `minemap sim roadway`: a simulated mine roadway recording with exact ground truth.
+
+#include <spdlog/spdlog.h>
+
+#include <map>
+#include <memory>
+
+#include "commands.hpp"
+#include "minemap/core/error.hpp"
+#include "minemap/sim/recording.hpp"
+
+namespace minemap::app {
+
+namespace {
+
+struct SimOptions {
+  std::string preset = "clear";
+  std::string out;
+  bool force = false;
+  double length_m = 100.0;
+  std::uint64_t seed = 7;
+  double dust = 0.0;
+  std::string light = "lit";
+  double texture_contrast = 1.0;
+  std::string section = "auto";
+  double width_m = 4.5;
+  double height_m = 3.6;
+  double junction_spacing_m = 45.0;
+  bool no_furniture = false;
+  std::string mount = "vehicle";
+  double speed_mps = 1.5;
+  bool out_and_back = false;
+  int frames = 0;
+  int motion_blur = 1;
+  bool stereo = false;
+  bool ir_pattern = false;
+  double occupancy_m = 0.0;
+};
+
+// The preset's conditions; flags given explicitly win over them.
+void apply_preset(const std::string& preset, const CLI::App& cmd, sim::RecordingConfig& config) {
+  auto given = [&cmd](const char* flag) { return cmd.count(flag) > 0; };
+  if (preset == "dusty" && !given("--dust")) config.render.dust_density = 0.6;
+  if (preset == "dark" && !given("--light")) config.render.lighting = sim::Lighting::kDark;
+  if (preset == "weak-texture" && !given("--texture-contrast")) {
+    config.render.texture_contrast = 0.05;
+  }
+  if (preset == "loop") config.roadway.layout = sim::LayoutKind::kLoop;
+}
+
+sim::RecordingConfig recording_config(const SimOptions& o, const CLI::App& cmd) {
+  sim::RecordingConfig c;
+  c.preset = o.preset;
+  c.roadway.seed = o.seed;
+  c.roadway.length_m = o.length_m;
+  c.roadway.section = o.section == "rect"   ? sim::SectionKind::kRectangular
+                      : o.section == "arch" ? sim::SectionKind::kArched
+                                            : sim::SectionKind::kFromSeed;
+  c.roadway.width_m = o.width_m;
+  c.roadway.height_m = o.height_m;
+  c.roadway.junction_spacing_m = o.junction_spacing_m;
+  c.roadway.furniture = !o.no_furniture;
+  c.motion.mount = o.mount == "handheld" ? sim::RigMount::kHandheld : sim::RigMount::kVehicle;
+  c.motion.speed_mps = o.speed_mps;
+  c.motion.out_and_back = o.out_and_back;
+  c.motion.max_frames = o.frames;
+  c.render.seed = o.seed;
+  c.render.dust_density = o.dust;
+  c.render.lighting = o.light == "uneven" ? sim::Lighting::kUneven
+                      : o.light == "dark" ? sim::Lighting::kDark
+                                          : sim::Lighting::kLit;
+  c.render.texture_contrast = o.texture_contrast;
+  c.render.motion_blur_samples = o.motion_blur;
+  c.stereo = o.stereo || o.ir_pattern;
+  c.ir_pattern = o.ir_pattern;
+  c.occupancy_resolution_m = o.occupancy_m;
+  apply_preset(o.preset, cmd, c);
+  return c;
+}
+
+void run_roadway(const SimOptions& o, const CLI::App& cmd) {
+  if (o.frames < 0) throw InputError("--frames " + std::to_string(o.frames) + ": must be >= 0");
+  if (o.occupancy_m < 0.0) throw InputError("--occupancy: resolution must be positive");
+  const sim::RecordingConfig config = recording_config(o, cmd);
+  config.roadway.validate();
+  config.render.validate();
+  config.motion.validate();
+  sim::prepare_output_folder(o.out, o.force);
+  const sim::RecordingSummary s = sim::write_recording(o.out, config);
+  spdlog::info("sim: wrote {} frames ({:.1f} s, {:.1f} m path) to {}", s.frames, s.duration_s,
+               s.path_length_m, o.out);
+}
+
+}  // namespace
+
+void add_sim_command(CLI::App& root, Action& action) {
+  CLI::App* sim = root.add_subcommand("sim", "Simulated mine roadway recordings with ground truth");
+  sim->require_subcommand(1);
+  auto o = std::make_shared<SimOptions>();
+  CLI::App* cmd = sim->add_subcommand(
+      "roadway", "Procedural coal-mine roadway: TUM RGB-D recording, poses, occupancy");
+  cmd->add_option("--out", o->out, "Output folder (must be empty unless --force)")->required();
+  cmd->add_flag("--force", o->force, "Write into an existing, non-empty folder");
+  cmd->add_option("--preset", o->preset, "Conditions preset")
+      ->check(CLI::IsMember({"clear", "dusty", "dark", "weak-texture", "loop"}))
+      ->capture_default_str();
+  cmd->add_option("--length", o->length_m, "Main roadway length, m (loop: each leg)")
+      ->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed of the world, motion and noise")->capture_default_str();
+  cmd->add_option("--dust", o->dust, "Dust density 0..1")->capture_default_str();
+  cmd->add_option("--light", o->light, "Lighting")
+      ->check(CLI::IsMember({"lit", "uneven", "dark"}))
+      ->capture_default_str();
+  cmd->add_option("--texture-contrast", o->texture_contrast, "Rock texture contrast 0..1")
+      ->capture_default_str();
+  cmd->add_option("--section", o->section, "Cross-section")
+      ->check(CLI::IsMember({"rect", "arch", "auto"}))
+      ->capture_default_str();
+  cmd->add_option("--width", o->width_m, "Roadway width, m")->capture_default_str();
+  cmd->add_option("--height", o->height_m, "Roadway height, m")->capture_default_str();
+  cmd->add_option("--junction-spacing", o->junction_spacing_m, "Mean junction spacing, m (0: none)")
+      ->capture_default_str();
+  cmd->add_flag("--no-furniture", o->no_furniture, "No pipes, rails, piles or obstacles");
+  cmd->add_option("--mount", o->mount, "Camera rig")
+      ->check(CLI::IsMember({"vehicle", "handheld"}))
+      ->capture_default_str();
+  cmd->add_option("--speed", o->speed_mps, "Rig speed, m/s")->capture_default_str();
+  cmd->add_flag("--out-and-back", o->out_and_back, "Drive to the end, turn, drive back");
+  cmd->add_option("--frames", o->frames, "At most this many frames (0: whole route)")
+      ->capture_default_str();
+  cmd->add_option("--motion-blur", o->motion_blur, "RGB samples per frame for motion blur (1: off)")
+      ->capture_default_str();
+  cmd->add_flag("--stereo", o->stereo, "Also write the rectified mono pair (left/, right/)");
+  cmd->add_flag("--ir-pattern", o->ir_pattern, "Project the IR dot pattern on the stereo pair");
+  cmd->add_option("--occupancy", o->occupancy_m,
+                  "Write occupancy.mmocc at this resolution, m (0: none)")
+      ->capture_default_str();
+  cmd->callback([o, cmd, &action] { action = [o, cmd] { run_roadway(*o, *cmd); }; });
+}
+
+}  // namespace minemap::app

@@ -1,0 +1,186 @@
+#include "minemap/sim/recording.hpp"
+
+#include <spdlog/spdlog.h>
+#include <tbb/parallel_for.h>
+
+#include <chrono>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "minemap/core/error.hpp"
+#include "minemap/io/atomic_file.hpp"
+#include "minemap/io/camera_config.hpp"
+#include "minemap/io/image_io.hpp"
+#include "minemap/io/trajectory_io.hpp"
+#include "minemap/sim/occupancy_grid.hpp"
+
+namespace minemap::sim {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string stamp(double t) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.6f", t);
+  return buffer;
+}
+
+std::string frame_name(std::size_t i) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%06zu.png", i);
+  return buffer;
+}
+
+const char* lighting_name(Lighting l) {
+  return l == Lighting::kLit ? "lit" : l == Lighting::kUneven ? "uneven" : "dark";
+}
+
+nlohmann::json metadata(const RecordingConfig& c, const Roadway& roadway,
+                        const RecordingSummary& summary) {
+  const RoadwaySummary& r = roadway.summary;
+  return {{"generator", "minemap sim"},
+          {"preset", c.preset},
+          {"seed", c.roadway.seed},
+          {"world",
+           {{"layout", c.roadway.layout == LayoutKind::kLoop ? "loop" : "roadway"},
+            {"length_m", c.roadway.length_m},
+            {"section", r.section},
+            {"width_m", c.roadway.width_m},
+            {"height_m", c.roadway.height_m},
+            {"network_length_m", r.network_length_m},
+            {"cells", r.cells},
+            {"curves", r.curves},
+            {"t_junctions", r.t_junctions},
+            {"cross_junctions", r.cross_junctions},
+            {"obstacles", r.obstacles},
+            {"thin_obstacles", r.thin_obstacles},
+            {"rib_spacing_m", c.roadway.rib_spacing_m},
+            {"furniture", c.roadway.furniture},
+            {"bounds_min", {roadway.world.bounds_min().x(), roadway.world.bounds_min().y(), 0.0}},
+            {"bounds_max",
+             {roadway.world.bounds_max().x(), roadway.world.bounds_max().y(),
+              roadway.world.bounds_max().z()}}}},
+          {"conditions",
+           {{"lighting", lighting_name(c.render.lighting)},
+            {"dust_density", c.render.dust_density},
+            {"texture_contrast", c.render.texture_contrast},
+            {"motion_blur_samples", c.render.motion_blur_samples}}},
+          {"rig",
+           {{"mount", c.motion.mount == RigMount::kVehicle ? "vehicle" : "handheld"},
+            {"speed_mps", c.motion.speed_mps},
+            {"rate_hz", c.motion.rate_hz},
+            {"out_and_back", c.motion.out_and_back},
+            {"closed_loop", roadway.closed_route}}},
+          {"depth_sensor",
+           {{"baseline_m", c.render.depth.baseline_m},
+            {"disparity_noise_px", c.render.depth.disparity_noise_px},
+            {"subpixel_levels", c.render.depth.subpixel_levels},
+            {"min_range_m", c.render.depth.min_range_m},
+            {"max_range_m", c.render.depth.max_range_m},
+            {"depth_scale", 5000.0}}},
+          {"frames", summary.frames},
+          {"duration_s", summary.duration_s},
+          {"path_length_m", summary.path_length_m},
+          {"stereo", c.stereo},
+          {"ir_pattern", c.ir_pattern},
+          {"occupancy_resolution_m", c.occupancy_resolution_m}};
+}
+
+}  // namespace
+
+void prepare_output_folder(const fs::path& out, bool overwrite) {
+  if (fs::exists(out)) {
+    if (!fs::is_directory(out)) throw InputError(at_file(out, "exists and is not a folder"));
+    if (!fs::is_empty(out) && !overwrite) {
+      throw InputError(at_file(out, "output folder exists and is not empty (use --force)"));
+    }
+    for (const char* sub : {"rgb", "depth", "left", "right"}) fs::remove_all(out / sub);
+  }
+  io::ensure_directory(out);
+}
+
+RecordingSummary write_frames(const fs::path& out, const World& world, const Trajectory& trajectory,
+                              const RecordingConfig& config) {
+  for (const char* sub : {"rgb", "depth"}) io::ensure_directory(out / sub);
+  if (config.stereo) {
+    for (const char* sub : {"left", "right"}) io::ensure_directory(out / sub);
+  }
+  const Renderer renderer(oak_rgb_camera(), config.render);
+  const io::StereoPair stereo = oak_stereo_pair();
+  const Rigid3d rgb_from_left;  // the left mono camera sits at the rig origin
+  const auto start = std::chrono::steady_clock::now();
+  tbb::parallel_for(std::size_t{0}, trajectory.size(), [&](std::size_t i) {
+    const Rigid3d& pose = trajectory[i].world_from_camera;
+    const Rigid3d* previous = i > 0 ? &trajectory[i - 1].world_from_camera : nullptr;
+    const RenderedFrame frame = renderer.render(world, pose, i, previous);
+    io::write_image(out / "rgb" / frame_name(i), frame.rgb);
+    io::write_image(out / "depth" / frame_name(i), io::depth_to_u16(frame.depth_m, 5000.0));
+    if (config.stereo) {
+      const Rigid3d left = pose * rgb_from_left;
+      const Rigid3d right = left * stereo.right_from_left.inverse();
+      const Rigid3d projector = interpolate(left, right, 0.5);
+      io::write_image(
+          out / "left" / frame_name(i),
+          renderer.render_mono(world, stereo.left, left, projector, config.ir_pattern, i, 101));
+      io::write_image(
+          out / "right" / frame_name(i),
+          renderer.render_mono(world, stereo.right, right, projector, config.ir_pattern, i, 102));
+    }
+  });
+  RecordingSummary summary;
+  summary.render_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.frames = trajectory.size();
+  std::string rgb = "# color images\n# timestamp filename\n";
+  std::string depth = "# depth maps (16-bit PNG, 5000 units per metre)\n# timestamp filename\n";
+  std::string left = "# timestamp filename\n", right = left;
+  for (std::size_t i = 0; i < trajectory.size(); ++i) {
+    const std::string t = stamp(trajectory[i].timestamp_s);
+    rgb += t + " rgb/" + frame_name(i) + "\n";
+    depth += t + " depth/" + frame_name(i) + "\n";
+    left += t + " left/" + frame_name(i) + "\n";
+    right += t + " right/" + frame_name(i) + "\n";
+    if (i > 0) {
+      summary.path_length_m += (trajectory[i].world_from_camera.translation() -
+                                trajectory[i - 1].world_from_camera.translation())
+                                   .norm();
+    }
+  }
+  io::write_text_atomically(out / "rgb.txt", rgb);
+  io::write_text_atomically(out / "depth.txt", depth);
+  if (config.stereo) {
+    io::write_text_atomically(out / "left.txt", left);
+    io::write_text_atomically(out / "right.txt", right);
+  }
+  io::write_tum_trajectory(out / "groundtruth.txt", trajectory);
+  io::write_rig_config(out / "camera.yaml", oak_rig(config.stereo));
+  summary.duration_s = trajectory.empty() ? 0.0 : trajectory.back().timestamp_s;
+  return summary;
+}
+
+RecordingSummary write_recording(const fs::path& out, const RecordingConfig& config) {
+  config.render.validate();
+  config.motion.validate();
+  const Roadway roadway = generate_roadway(config.roadway);
+  RigMotionConfig motion = config.motion;
+  motion.seed = config.roadway.seed;
+  const Trajectory trajectory = rig_trajectory(roadway.route_xy, roadway.closed_route, motion);
+  spdlog::info("sim: {} roadway, {:.0f} m of network, {} cells, {} obstacles; {} frames",
+               roadway.summary.section, roadway.summary.network_length_m, roadway.summary.cells,
+               roadway.summary.obstacles, trajectory.size());
+  const RecordingSummary summary = write_frames(out, roadway.world, trajectory, config);
+  spdlog::info("sim: {} frames rendered and written in {:.1f} s ({:.1f} frames/s)", summary.frames,
+               summary.render_seconds, summary.frames / std::max(summary.render_seconds, 1e-9));
+  if (config.occupancy_resolution_m > 0.0) {
+    const OccupancyGrid grid = ground_truth_occupancy(roadway.world, config.occupancy_resolution_m);
+    write_occupancy_grid(out / "occupancy.mmocc", grid);
+    spdlog::info("sim: occupancy {}x{}x{} at {} m", grid.size.x(), grid.size.y(), grid.size.z(),
+                 grid.resolution_m);
+  }
+  io::write_text_atomically(out / "metadata.json",
+                            metadata(config, roadway, summary).dump(2) + "\n");
+  return summary;
+}
+
+}  // namespace minemap::sim

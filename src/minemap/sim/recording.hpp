@@ -1,0 +1,44 @@
+#pragma once
+// A simulated recording on disk: the TUM RGB-D layout (rgb/, depth/, rgb.txt,
+// depth.txt, groundtruth.txt), the rig file, metadata.json, optional rectified
+// stereo folders (left/, right/) and the ground-truth occupancy grid.
+
+#include <filesystem>
+#include <string>
+
+#include "minemap/sim/render.hpp"
+#include "minemap/sim/rig.hpp"
+#include "minemap/sim/roadway.hpp"
+
+namespace minemap::sim {
+
+struct RecordingConfig {
+  std::string preset = "custom";  // recorded in the metadata
+  RoadwayConfig roadway;
+  RigMotionConfig motion;
+  RenderConfig render;
+  bool stereo = false;                  // left/ and right/ mono images
+  bool ir_pattern = false;              // the IR dot projector on the stereo images
+  double occupancy_resolution_m = 0.0;  // > 0: occupancy.mmocc at this resolution
+};
+
+struct RecordingSummary {
+  std::size_t frames = 0;
+  double duration_s = 0.0;
+  double path_length_m = 0.0;
+  double render_seconds = 0.0;  // wall time spent rendering and writing frames
+};
+
+// Refuses (InputError) a folder that exists and is not empty unless overwrite;
+// with overwrite, clears the folders a recording writes.
+void prepare_output_folder(const std::filesystem::path& out, bool overwrite);
+
+// Generates the roadway and trajectory from the config and writes everything.
+RecordingSummary write_recording(const std::filesystem::path& out, const RecordingConfig& config);
+
+// The frames of a given world and trajectory (used by write_recording and the
+// real-mine mode); metadata is the caller's.
+RecordingSummary write_frames(const std::filesystem::path& out, const World& world,
+                              const Trajectory& trajectory, const RecordingConfig& config);
+
+}  // namespace minemap::sim

@@ -1,0 +1,72 @@
+// `minemap sim` as a user meets it: every preset, one-line errors, exit codes.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "minemap/io/tum_dataset.hpp"
+#include "support/cli.hpp"
+#include "support/test_data.hpp"
+
+namespace minemap::test {
+namespace {
+
+TEST(SimCli, EveryPresetMakesAShortRecording) {
+  for (const std::string preset : {"clear", "dusty", "dark", "weak-texture", "loop"}) {
+    const auto dir = scratch_dir() / preset;
+    const CliResult r = run_cli("-q sim roadway --preset " + preset +
+                                " --length 15 --frames 4 --seed 3 --out " + dir.string());
+    ASSERT_EQ(r.exit_code, 0) << preset << ": " << r.output;
+    EXPECT_EQ(io::TumDataset::open(dir).size(), 4u) << preset;
+    const nlohmann::json meta = nlohmann::json::parse(std::ifstream(dir / "metadata.json"));
+    EXPECT_EQ(meta["preset"], preset);
+  }
+}
+
+TEST(SimCli, OutAndBackHandheldWithOccupancy) {
+  const auto dir = scratch_dir();
+  const CliResult r = run_cli(
+      "-q sim roadway --length 10 --speed 3 --out-and-back --mount handheld "
+      "--occupancy 0.2 --dust 0.3 --light uneven --out " +
+      dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "occupancy.mmocc"));
+  const io::TumDataset dataset = io::TumDataset::open(dir);
+  const Trajectory& gt = *dataset.groundtruth();
+  // Back where it started, facing the other way.
+  EXPECT_LT((gt.front().world_from_camera.translation() - gt.back().world_from_camera.translation())
+                .head<2>()
+                .norm(),
+            0.5);
+  EXPECT_GT(
+      rotation_angle_rad(gt.front().world_from_camera.inverse() * gt.back().world_from_camera),
+      2.5);
+}
+
+void expect_one_line_error(const std::string& args, const std::string& needle) {
+  const CliResult r = run_cli(args);
+  EXPECT_EQ(r.exit_code, 1) << args << ": " << r.output;
+  EXPECT_NE(r.output.find(needle), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+}
+
+TEST(SimCli, BadArgumentsGiveOneLineErrors) {
+  const auto dir = scratch_dir();
+  const std::string out = " --out " + (dir / "x").string();
+  expect_one_line_error("-q sim roadway --length -5" + out, "length -5 m");
+  expect_one_line_error("-q sim roadway --dust 1.5" + out, "dust density 1.5");
+  expect_one_line_error("-q sim roadway --texture-contrast 2" + out, "texture contrast 2");
+  expect_one_line_error("-q sim roadway --speed 0" + out, "speed 0");
+  std::ofstream(dir / "keep.txt") << "x";
+  expect_one_line_error("-q sim roadway --length 10 --out " + dir.string(),
+                        "not empty (use --force)");
+  EXPECT_EQ(
+      run_cli("-q sim roadway --length 10 --frames 2 --force --out " + dir.string()).exit_code, 0);
+  EXPECT_EQ(run_cli("sim roadway --light purple" + out).exit_code, 2);
+  EXPECT_EQ(run_cli("sim roadway").exit_code, 2);
+}
+
+}  // namespace
+}  // namespace minemap::test
