@@ -7,6 +7,8 @@
 
 #include <benchmark/benchmark.h>
 #include <octomap/OcTree.h>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
 
 #include <algorithm>
 #include <chrono>
@@ -93,10 +95,13 @@ void BM_OursDepthFrame(benchmark::State& state) {
   }
   state.counters["rays"] = static_cast<double>(f.points_world.size());
 }
-BENCHMARK(BM_OursDepthFrame)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_OursDepthFrame)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_OursScan(benchmark::State& state) {
   const Frame& f = frame();
+  const tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
+                                    state.range(1) > 0 ? static_cast<std::size_t>(state.range(1))
+                                                       : tbb::info::default_concurrency());
   const PointCloud cloud =
       state.range(0) ? minemap::cloud::voxel_downsample(f.points_world, 0.05) : f.points_world;
   for (auto _ : state) {
@@ -107,10 +112,13 @@ void BM_OursScan(benchmark::State& state) {
   }
   state.counters["rays"] = static_cast<double>(cloud.size());
 }
+// {downsampled, threads (0: all)}
 BENCHMARK(BM_OursScan)
-    ->Arg(0)
-    ->Arg(1)
-    ->ArgName("downsampled")
+    ->Args({0, 0})
+    ->Args({0, 1})
+    ->Args({1, 0})
+    ->ArgNames({"downsampled", "threads"})
+    ->MeasureProcessCPUTime()
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
@@ -130,6 +138,7 @@ void BM_OctomapInsertPointCloud(benchmark::State& state) {
 }
 // 0: full scan, 1: voxel-downsampled scan, 2: full scan with discretize=true
 BENCHMARK(BM_OctomapInsertPointCloud)
+    ->MeasureProcessCPUTime()
     ->Arg(0)
     ->Arg(1)
     ->Arg(2)

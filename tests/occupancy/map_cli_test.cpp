@@ -84,7 +84,9 @@ TEST(MapCli, InsertInfoAndExportEveryFormat) {
   EXPECT_EQ(io::read_ply(f.dir / "room.ply").size(), ours.stats().occupied_voxels);
   r = test::run_cli("-q map info " + (f.dir / "room.bt").string() + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_EQ(nlohmann::json::parse(r.output)["occupied_voxels"].get<std::size_t>(),
+  // liboctomap itself notes "Reading binary octree" on stderr before our JSON.
+  EXPECT_EQ(nlohmann::json::parse(r.output.substr(r.output.find('{')))["occupied_voxels"]
+                .get<std::size_t>(),
             ours.stats().occupied_voxels);
 }
 

@@ -113,26 +113,83 @@ class DenseScanGrid {
     for (int i = 0; i < 3; ++i) n *= static_cast<std::size_t>(box.hi[i] - box.lo[i] + 18);
     return n;
   }
-  void mark(const VoxelKey& k, std::uint8_t mark) {
-    const std::size_t x = static_cast<std::size_t>(k.x - lo_[0]),
-                      y = static_cast<std::size_t>(k.y - lo_[1]),
-                      z = static_cast<std::size_t>(k.z - lo_[2]);
-    if (x >= size_[0] || y >= size_[1] || z >= size_[2]) return;
-    std::atomic_ref<std::uint8_t> cell(marks_[(z * size_[1] + y) * size_[0] + x]);
-    if (cell.load(std::memory_order_relaxed) == 0) cell.store(mark, std::memory_order_relaxed);
+  // One ray's walk on the grid's linear index. The DDA from the origin's voxel takes
+  // exactly the Manhattan distance between the two voxels in steps, so the walk needs
+  // no key comparisons.
+  struct Walk {
+    std::size_t index = 0;
+    int steps = 0;
+    double t[3] = {0, 0, 0}, t_delta[3] = {0, 0, 0};
+    std::ptrdiff_t delta[3] = {0, 0, 0};
+  };
+  [[nodiscard]] Walk start_walk(const Eigen::Vector3d& origin, const Eigen::Vector3d& end,
+                                double resolution) const {
+    const double inverse = 1.0 / resolution;
+    const VoxelKey key = key_of(origin, inverse), end_key = key_of(end, inverse);
+    const Eigen::Vector3d direction = (end - origin).normalized();
+    const std::ptrdiff_t stride[3] = {1, static_cast<std::ptrdiff_t>(size_[0]),
+                                      static_cast<std::ptrdiff_t>(size_[0] * size_[1])};
+    Walk w;
+    w.index = linear(key);
+    for (int i = 0; i < 3; ++i) {
+      w.steps += std::abs(end_key[i] - key[i]);
+      const int step = direction[i] > 0.0 ? 1 : direction[i] < 0.0 ? -1 : 0;
+      w.delta[i] = step * stride[i];
+      if (step != 0) {
+        w.t[i] = ((key[i] + (step > 0 ? 1.0 : 0.0)) * resolution - origin[i]) / direction[i];
+        w.t_delta[i] = resolution / std::abs(direction[i]);
+      } else {
+        w.t[i] = w.t_delta[i] = std::numeric_limits<double>::max();
+      }
+    }
+    return w;
+  }
+  // Marks the voxels of one walk free, as traverse_segment visits them. The walk's state
+  // stays in registers and the next axis is chosen without branches (it is unpredictable).
+  void mark_free(const Walk& walk) {
+    const std::size_t size = marks_.size();
+    std::uint8_t* marks = marks_.data();
+    std::size_t index = walk.index;
+    double tx = walk.t[0], ty = walk.t[1], tz = walk.t[2];
+    for (int n = 0; n < walk.steps; ++n) {
+      if (index < size) {
+        std::atomic_ref<std::uint8_t> cell(marks[index]);
+        if (cell.load(std::memory_order_relaxed) == 0) {
+          cell.store(kMarkFree, std::memory_order_relaxed);
+        }
+      }
+      // traverse_segment's tie rule: x if strictly first, else y if before z, else z.
+      const bool x_before_y = tx < ty;
+      const bool step_x = x_before_y && tx < tz;
+      const bool step_y = !x_before_y && ty < tz;
+      const bool step_z = !step_x && !step_y;
+      index += static_cast<std::size_t>(step_x   ? walk.delta[0]
+                                        : step_y ? walk.delta[1]
+                                                 : walk.delta[2]);
+      tx += step_x ? walk.t_delta[0] : 0.0;
+      ty += step_y ? walk.t_delta[1] : 0.0;
+      tz += step_z ? walk.t_delta[2] : 0.0;
+    }
   }
   void mark_occupied(const VoxelKey& k) {
-    const std::size_t x = static_cast<std::size_t>(k.x - lo_[0]),
-                      y = static_cast<std::size_t>(k.y - lo_[1]),
-                      z = static_cast<std::size_t>(k.z - lo_[2]);
-    if (x >= size_[0] || y >= size_[1] || z >= size_[2]) return;
-    std::atomic_ref<std::uint8_t>(marks_[(z * size_[1] + y) * size_[0] + x])
-        .store(kMarkOccupied, std::memory_order_relaxed);
+    const std::size_t index = linear(k);
+    if (index < marks_.size()) {
+      std::atomic_ref<std::uint8_t>(marks_[index]).store(kMarkOccupied, std::memory_order_relaxed);
+    }
   }
   // The marked blocks, in grid order.
   std::vector<OccupancyMap::BlockMarks> collect() const;
 
  private:
+  // Wraps to a huge value outside the grid (only ever by rounding at a ray's end).
+  [[nodiscard]] std::size_t linear(const VoxelKey& k) const {
+    const auto x = static_cast<std::size_t>(k.x - lo_[0]),
+               y = static_cast<std::size_t>(k.y - lo_[1]),
+               z = static_cast<std::size_t>(k.z - lo_[2]);
+    if (x >= size_[0] || y >= size_[1] || z >= size_[2])
+      return std::numeric_limits<std::size_t>::max();
+    return (z * size_[1] + y) * size_[0] + x;
+  }
   std::array<std::int32_t, 3> lo_{};
   std::array<std::size_t, 3> blocks_{}, size_{};
   std::vector<std::uint8_t> marks_;
@@ -235,11 +292,7 @@ std::vector<OccupancyMap::BlockMarks> mark_scan(const std::vector<PreparedRay>& 
   });
   tbb::parallel_for(all, [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t i = r.begin(); i < r.end(); ++i) {
-      if (!rays[i].valid) continue;
-      traverse_segment(rays[i].origin, rays[i].end, resolution, [&](const VoxelKey& k) {
-        grid.mark(k, kMarkFree);
-        return true;
-      });
+      if (rays[i].valid) grid.mark_free(grid.start_walk(rays[i].origin, rays[i].end, resolution));
     }
   });
   return grid.collect();
