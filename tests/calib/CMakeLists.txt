@@ -1,4 +1,5 @@
 minemap_test(calib_tests SOURCES board_test.cpp calibration_test.cpp real_photos_test.cpp
              DEPS minemap::calib minemap::io TBB::tbb)
-minemap_test(calib_cli_tests SOURCES calib_cli_test.cpp DEPS minemap::io nlohmann_json::nlohmann_json)
+minemap_test(calib_cli_tests SOURCES calib_cli_test.cpp
+             DEPS minemap::calib minemap::io TBB::tbb nlohmann_json::nlohmann_json)
 add_dependencies(calib_cli_tests minemap)

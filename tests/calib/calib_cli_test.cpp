@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "board_renderer.hpp"
 #include "minemap/io/camera_config.hpp"
 #include "support/cli.hpp"
 #include "support/test_data.hpp"
@@ -95,6 +96,53 @@ TEST(CalibCli, StereoChessboardPairsToRigAndJson) {
   EXPECT_EQ(q.size(), cv::Size(4, 4));
   EXPECT_TRUE(fs::exists(dir / "rig.left.residuals.png"));
   EXPECT_TRUE(fs::exists(dir / "rig.right.residuals.png"));
+}
+
+TEST(CalibCli, RgbdFolderOfRenderedViewsToRigWithRgbCamera) {
+  const fs::path dir = scratch_dir();
+  const calib::Board board(calib::parse_board_spec("charuco:5x7:0.04:0.02:DICT_6X6_250"));
+  PinholeCamera stereo_camera;
+  stereo_camera.width = 640;
+  stereo_camera.height = 400;
+  stereo_camera.fx = stereo_camera.fy = 450.0;
+  stereo_camera.cx = 320.0;
+  stereo_camera.cy = 200.0;
+  PinholeCamera rgb = stereo_camera;
+  rgb.width = 800;
+  rgb.height = 600;
+  rgb.fx = rgb.fy = 600.0;
+  rgb.cx = 400.0;
+  rgb.cy = 300.0;
+  const Rigid3d right_from_left(Eigen::Quaterniond::Identity(), {-0.075, 0.0, 0.0});
+  const Rigid3d rgb_from_left(Eigen::Quaterniond::Identity(), {-0.0375, 0.0, 0.0});
+  const BoardRenderer left_renderer(board, stereo_camera), rgb_renderer(board, rgb);
+  const std::vector<std::array<double, 5>> poses = {
+      {0.0, 0.45, 0.0, 0.0, 0.0}, {0.0, 0.45, 0.5, 0.0, 0.1},   {0.0, 0.45, -0.5, 0.0, -0.1},
+      {0.0, 0.45, 0.0, 0.5, 0.2}, {0.0, 0.45, 0.0, -0.5, -0.2}, {0.05, 0.5, 0.3, 0.3, 0.3}};
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const auto& p = poses[i];
+    const Rigid3d left_from_board = board_pose(board, {0.0375 + p[0], 0.0, p[1]}, p[2], p[3], p[4]);
+    const std::string n = std::to_string(i);
+    cv::imwrite((dir / (n + "_left.png")).string(), left_renderer.render(left_from_board));
+    cv::imwrite((dir / (n + "_right.png")).string(),
+                left_renderer.render(right_from_left * left_from_board));
+    cv::imwrite((dir / (n + "_rgb.png")).string(),
+                rgb_renderer.render(rgb_from_left * left_from_board));
+  }
+  const CliResult r =
+      run_cli("calib rgbd --images " + dir.string() +
+              " --subpixel-window 3 --fix-k3 --json --out " + (dir / "rig.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = json_of(r.output);
+  ASSERT_EQ(j["cameras"].size(), 3u);
+  EXPECT_EQ(j["cameras"][2]["label"], "rgb");
+  EXPECT_NEAR(j["rgb_from_left"]["baseline_m"].get<double>(), 0.0375, 0.002);
+  const io::RigConfig rig = io::read_rig_config(dir / "rig.json");
+  ASSERT_TRUE(rig.rgb_camera.has_value());
+  ASSERT_TRUE(rig.stereo.has_value());
+  EXPECT_EQ(rig.rgb_camera->width, 800);
+  EXPECT_NEAR(rig.rgb_camera->fx, 600.0, 3.0);
+  EXPECT_NEAR(rig.stereo->right_from_left.translation().norm(), 0.075, 0.002);
 }
 
 }  // namespace

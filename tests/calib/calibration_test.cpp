@@ -126,6 +126,55 @@ TEST(Calibration, StereoRecoversBaselineAndRectifies) {
   EXPECT_EQ(json["cameras"][1]["label"], "right");
 }
 
+TEST(Calibration, RgbdRecoversTheRgbExtrinsic) {
+  const Board board(parse_board_spec("charuco:5x7:0.04:0.02:DICT_6X6_250"));
+  PinholeCamera rgb;
+  rgb.width = 800;
+  rgb.height = 600;
+  rgb.fx = rgb.fy = 610.0;
+  rgb.cx = 401.5;
+  rgb.cy = 297.0;
+  rgb.distortion = {0.05, -0.02, 0.0, 0.0, 0.0};
+  const Rigid3d right_from_left(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-0.075, 0.0, 0.0));
+  const Rigid3d rgb_from_left(
+      Eigen::Quaterniond(Eigen::AngleAxisd(-0.02, Eigen::Vector3d::UnitY())),
+      Eigen::Vector3d(-0.0375, 0.002, 0.001));
+  std::vector<Rigid3d> left_poses = board_poses(board), right_poses, rgb_poses;
+  for (const Rigid3d& p : left_poses) {
+    right_poses.push_back(right_from_left * p);
+    rgb_poses.push_back(rgb_from_left * p);
+  }
+  const ViewList left = render_views(board, left_camera(), left_poses, 300);
+  const ViewList right = render_views(board, left_camera(), right_poses, 400);
+  const ViewList rgb_views = render_views(board, rgb, rgb_poses, 500);
+  const CalibrationResult result =
+      calibrate_rgbd(board, left, right, rgb_views, {640, 480}, {640, 480}, {800, 600}, {});
+  ASSERT_EQ(result.cameras.size(), 3u);
+  EXPECT_EQ(result.cameras[2].label, "rgb");
+  EXPECT_DOUBLE_EQ(result.cameras[2].threshold_px, 3.0);
+  // The poses were chosen for the left camera: the RGB camera sees the board off-centre and
+  // its principal point is less constrained (1.3 px in cy), the focal lengths are not.
+  const PinholeCamera& rgb_estimate = result.cameras[2].camera;
+  EXPECT_NEAR(rgb_estimate.fx / rgb.fx, 1.0, 0.002);
+  EXPECT_NEAR(rgb_estimate.fy / rgb.fy, 1.0, 0.002);
+  EXPECT_NEAR(rgb_estimate.cx, rgb.cx, 2.0);
+  EXPECT_NEAR(rgb_estimate.cy, rgb.cy, 2.0);
+  ASSERT_TRUE(result.rgb_from_left.has_value());
+  const Rigid3d& estimate = result.rgb_from_left->to_from_from;
+  EXPECT_LT((estimate.translation() - rgb_from_left.translation()).norm(), 0.001);
+  EXPECT_LT(rotation_angle_rad(estimate.inverse() * rgb_from_left), 0.005);
+  std::printf(
+      "rgb: fx %+.3f%% cy %+.2f px, rgb_from_left translation error %.2f mm, rotation %.4f rad\n",
+      100.0 * (rgb_estimate.fx / rgb.fx - 1.0), rgb_estimate.cy - rgb.cy,
+      1000.0 * (estimate.translation() - rgb_from_left.translation()).norm(),
+      rotation_angle_rad(estimate.inverse() * rgb_from_left));
+  const io::RigConfig rig = result.rig();
+  ASSERT_TRUE(rig.rgb_camera.has_value());
+  EXPECT_EQ(rig.rgb_camera->width, 800);
+  EXPECT_LT((rig.rgb_from_depth.translation() - rgb_from_left.translation()).norm(), 0.001);
+  EXPECT_NE(opencv_yaml(result).find("R_rgb"), std::string::npos);
+}
+
 TEST(Calibration, FailsItsThresholdWithAVerdict) {
   const Board board(parse_board_spec("charuco:5x7:0.04:0.02:DICT_6X6_250"));
   const ViewList views = render_views(board, left_camera(), board_poses(board), 1);
