@@ -28,6 +28,11 @@ struct StereoMatcherConfig {
 class StereoMatcher {
  public:
   explicit StereoMatcher(StereoMatcherConfig config);
+  // SGBM keeps work buffers: one matcher per sequence, moved, never shared between copies.
+  StereoMatcher(const StereoMatcher&) = delete;
+  StereoMatcher& operator=(const StereoMatcher&) = delete;
+  StereoMatcher(StereoMatcher&&) = default;
+  StereoMatcher& operator=(StereoMatcher&&) = default;
 
   // Rectified CV_8UC1 (or CV_8UC3) images of equal size; CV_32FC1 disparity of the left view [px].
   [[nodiscard]] cv::Mat disparity(const cv::Mat& left, const cv::Mat& right);
