@@ -185,6 +185,25 @@ TEST(Integration, NoBoundingBoxATwoKilometreRoadwayFits) {
   EXPECT_LT(map.memory_bytes(), 200'000u);
 }
 
+TEST(Integration, ScansTooLargeForTheDenseGridAreMarkedSparselyAlike) {
+  OccupancyConfig unlimited;
+  unlimited.max_range_m = 0.0;
+  OccupancyMap together(unlimited), apart(unlimited);
+  const Eigen::Vector3d origin(0.01, 0.01, 0.01);
+  const std::vector<Eigen::Vector3f> a{{300.0f, 0.01f, 0.01f}}, b{{0.01f, 300.0f, 0.01f}};
+  const std::vector<Eigen::Vector3f> both{a[0], b[0]};
+  together.integrate_scan(both, origin);  // a 6000 x 6000 voxel box: the sparse path
+  apart.integrate_scan(a, origin);        // thin boxes: the dense path
+  apart.integrate_scan(b, origin);
+  std::size_t known = 0;
+  apart.for_each_known_voxel([&](const VoxelKey& k, float) {
+    ASSERT_EQ(together.state(k), apart.state(k));
+    ++known;
+  });
+  EXPECT_EQ(known, 2u * 6000u + 1u);  // 2 x 6000 free sharing the origin voxel, 2 hits
+  EXPECT_EQ(together.state(Eigen::Vector3d(300.0, 0.01, 0.01)), VoxelState::kOccupied);
+}
+
 TEST(Changes, ReportExactlyTheVoxelsWhoseStateChanged) {
   OccupancyConfig config;
   config.track_changes = true;

@@ -2,6 +2,7 @@
 // Exact 3D DDA (Amanatides and Woo, 1987): the voxels a segment passes through, in order.
 
 #include <Eigen/Core>
+#include <cmath>
 #include <limits>
 
 #include "minemap/occupancy/voxel_key.hpp"
@@ -10,7 +11,9 @@ namespace minemap::occupancy {
 
 // Calls visit(key) for every voxel the segment origin -> end passes through, from the
 // origin's voxel up to but excluding the end's voxel (nothing when both share a voxel),
-// as OctoMap's computeRayKeys does, including its tie rule (z, then y, before x).
+// as OctoMap's computeRayKeys does, including its tie rule (z, then y, before x). The walk
+// takes exactly as many steps as the voxels are apart (Manhattan distance), so rounding
+// cannot end it early (OctoMap's length test can drop the voxel before the end).
 // visit returns false to stop early. Returns the number of voxels visited.
 template <class Visit>
 int traverse_segment(const Eigen::Vector3d& origin, const Eigen::Vector3d& end, double resolution,
@@ -18,20 +21,12 @@ int traverse_segment(const Eigen::Vector3d& origin, const Eigen::Vector3d& end, 
   const double inverse = 1.0 / resolution;
   VoxelKey key = key_of(origin, inverse);
   const VoxelKey end_key = key_of(end, inverse);
-  if (key == end_key) return 0;
-  const Eigen::Vector3d delta = end - origin;
-  const double length = delta.norm();
-  const Eigen::Vector3d direction = delta / length;
-  int step[3];
+  const Eigen::Vector3d direction = (end - origin).normalized();
+  int steps = 0, step[3];
   double t_max[3], t_delta[3];
   for (int i = 0; i < 3; ++i) {
-    if (direction[i] > 0.0) {
-      step[i] = 1;
-    } else if (direction[i] < 0.0) {
-      step[i] = -1;
-    } else {
-      step[i] = 0;
-    }
+    steps += std::abs(end_key[i] - key[i]);
+    step[i] = direction[i] > 0.0 ? 1 : direction[i] < 0.0 ? -1 : 0;
     if (step[i] != 0) {
       const double border = (key[i] + (step[i] > 0 ? 1.0 : 0.0)) * resolution;
       t_max[i] = (border - origin[i]) / direction[i];
@@ -41,19 +36,14 @@ int traverse_segment(const Eigen::Vector3d& origin, const Eigen::Vector3d& end, 
       t_delta[i] = std::numeric_limits<double>::max();
     }
   }
-  int visited = 1;
-  if (!visit(key)) return visited;
-  for (;;) {
+  for (int n = 0; n < steps; ++n) {
+    if (!visit(key)) return n + 1;
     const int dim =
         t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
     key[dim] += step[dim];
     t_max[dim] += t_delta[dim];
-    if (key == end_key) return visited;
-    // Past the end in world coordinates: rounding kept the end's voxel out of reach.
-    if (std::min(std::min(t_max[0], t_max[1]), t_max[2]) > length) return visited;
-    ++visited;
-    if (!visit(key)) return visited;
   }
+  return steps;
 }
 
 }  // namespace minemap::occupancy
