@@ -72,7 +72,9 @@ BENCHMARK(BM_Disparity)
     ->Args({1, 16, 0})
     ->Args({1, 32, 0})
     ->Args({1, 32, 1})
-    ->Unit(benchmark::kMillisecond);
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
 
 cv::Mat pipeline_depth() {
   depth::StereoDepth stereo(oak_like_pair(), {});
@@ -98,7 +100,11 @@ void BM_StereoToFilteredDepth(benchmark::State& state) {
     benchmark::DoNotOptimize(chain.apply(stereo.compute(p.left, p.right).depth_m).data);
   state.SetItemsProcessed(state.iterations());  // frames
 }
-BENCHMARK(BM_StereoToFilteredDepth)->Unit(benchmark::kMillisecond)->UseRealTime();
+// Process CPU time (all threads): the work per frame, which two idle cores share.
+BENCHMARK(BM_StereoToFilteredDepth)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
 
 }  // namespace
 
