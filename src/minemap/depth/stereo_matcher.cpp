@@ -111,11 +111,13 @@ void refine_subpixel(cv::Mat& disparity, const cv::Mat& left_gray, const cv::Mat
       if (x - d0 - 1 - half < 0 || d0 < 1) continue;
       int cost[3] = {0, 0, 0};
       for (int dy = -half; dy <= half; ++dy) {
-        const uchar* l = left_gray.ptr<uchar>(y + dy);
-        const uchar* r = right_gray.ptr<uchar>(y + dy);
-        for (int dx = -half; dx <= half; ++dx) {
-          const int lx = x + dx;
-          for (int k = 0; k < 3; ++k) cost[k] += std::abs(int(l[lx]) - int(r[lx - d0 + 1 - k]));
+        const uchar* l = left_gray.ptr<uchar>(y + dy) + x - half;
+        const uchar* r = right_gray.ptr<uchar>(y + dy) + x - half - d0 + 1;  // at d0 - 1
+        for (int i = 0; i < block_size; ++i) {
+          const int value = l[i];
+          cost[0] += std::abs(value - r[i]);
+          cost[1] += std::abs(value - r[i - 1]);
+          cost[2] += std::abs(value - r[i - 2]);
         }
       }
       // cost[0] at d0 - 1, cost[1] at d0, cost[2] at d0 + 1.
