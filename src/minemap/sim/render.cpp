@@ -17,7 +17,7 @@ namespace {
 
 constexpr int kBandRows = 16;
 constexpr double kCullRange_m = 30.0;
-constexpr std::size_t kMaxLamps = 3;
+constexpr std::size_t kMaxLamps = 2;
 
 enum Stream : std::uint64_t {
   kDropStream = 1,
@@ -178,8 +178,8 @@ float irradiance(Lighting lighting, const FrameContext& ctx, const Eigen::Vector
   double e = 0.0;
   switch (lighting) {
     case Lighting::kLit:
-      e = 0.25 + headlamp(1.5);
-      for (const Eigen::Vector3d& at : ctx.lamps) e += lamp(at, 8.0);
+      e = 0.12 + headlamp(1.5);
+      for (const Eigen::Vector3d& at : ctx.lamps) e += lamp(at, 4.0);
       break;
     case Lighting::kUneven:
       e = 0.01 + headlamp(14.0);
@@ -293,16 +293,25 @@ float triangular_noise(std::uint64_t bits) {
   return (a + b - 1023.0f) * (2.4494897f / 1024.0f);  // variance of the sum is 2/12
 }
 
+std::uint64_t frame_key(std::uint64_t seed, std::uint64_t frame_index) {
+  return hash_key(seed, 0xf4a3e, frame_index);
+}
+
+// One mix per draw: streams differ in the high bits, pixels (< 2^40) in the low ones.
+std::uint64_t pixel_draw(std::uint64_t frame_key, std::uint64_t stream, std::uint64_t pixel) {
+  return mix64(frame_key ^ (stream << 40) ^ pixel);
+}
+
 struct Shader {
   const World& world;
   const PinholeCamera& camera;
   const RenderConfig& config;
   const FrameContext& ctx;
   const NoiseTable& texture;
-  std::uint64_t frame_index;
+  std::uint64_t frame_key;
 
   [[nodiscard]] std::uint64_t draw(Stream stream, std::uint64_t pixel) const {
-    return hash_key(config.seed ^ mix64(frame_index), stream, pixel);
+    return pixel_draw(frame_key, stream, pixel);
   }
 
   [[nodiscard]] double drop_probability(const PixelHit& px, bool coal, double z) const {
@@ -335,7 +344,7 @@ struct Shader {
     color = s.albedo * (irradiance(config.lighting, ctx, p, px.hit.normal) * gain);
     const auto rho = static_cast<float>(config.dust_density);
     if (rho > 0.0f) {
-      const float transmission = std::exp(-0.3f * rho * static_cast<float>(px.hit.t));
+      const float transmission = std::exp(-0.12f * rho * static_cast<float>(px.hit.t));
       color = color * transmission + Eigen::Vector3f(1.0f, 0.95f, 0.85f) *
                                          (airlight(config.lighting) * rho * (1.0f - transmission));
     }
@@ -374,6 +383,7 @@ RenderedFrame Renderer::render(const World& world, const Rigid3d& world_from_cam
   frame.ideal_depth_m.create(camera_.height, camera_.width, CV_32FC1);
   const GammaTable gamma;
   const float read = read_noise(config_.lighting);
+  const std::uint64_t key = frame_key(config_.seed, frame_index);
   tbb::parallel_for(tbb::blocked_range<int>(0, camera_.height, 4), [&](const auto& rows) {
     for (int v = rows.begin(); v < rows.end(); ++v) {
       auto* rgb = frame.rgb.ptr<cv::Vec3b>(v);
@@ -382,14 +392,14 @@ RenderedFrame Renderer::render(const World& world, const Rigid3d& world_from_cam
       for (int u = 0; u < camera_.width; ++u) {
         Eigen::Vector3f sum = Eigen::Vector3f::Zero(), color;
         for (int k = 0; k < samples; ++k) {
-          const Shader shader{world,    camera_,    config_, contexts[static_cast<std::size_t>(k)],
-                              texture_, frame_index};
+          const Shader shader{world,    camera_, config_, contexts[static_cast<std::size_t>(k)],
+                              texture_, key};
           shader.pixel(u, v, k == 0, color, ideal + u, depth + u);
           sum += color;
         }
         sum /= static_cast<float>(samples);
-        const std::uint64_t noise = hash_key(config_.seed ^ mix64(frame_index), kColorNoiseStream,
-                                             static_cast<std::uint64_t>(v) * 65536u + u);
+        const std::uint64_t noise =
+            pixel_draw(key, kColorNoiseStream, static_cast<std::uint64_t>(v) * 65536u + u);
         for (int c = 0; c < 3; ++c) {
           const float value = gamma(sum[c]);
           const float sigma = read + 0.06f * std::sqrt(value);
@@ -411,8 +421,9 @@ cv::Mat Renderer::render_mono(const World& world, const PinholeCamera& camera,
   cv::Mat image(camera.height, camera.width, CV_8UC1);
   const GammaTable gamma;
   const float read = read_noise(config_.lighting);
+  const std::uint64_t key = frame_key(config_.seed, frame_index);
   tbb::parallel_for(tbb::blocked_range<int>(0, camera.height, 4), [&](const auto& rows) {
-    const Shader shader{world, camera, config_, ctx, texture_, frame_index};
+    const Shader shader{world, camera, config_, ctx, texture_, key};
     for (int v = rows.begin(); v < rows.end(); ++v) {
       auto* row = image.ptr<std::uint8_t>(v);
       for (int u = 0; u < camera.width; ++u) {
@@ -437,8 +448,8 @@ cv::Mat Renderer::render_mono(const World& world, const PinholeCamera& camera,
         }
         const float value = gamma(grey);
         const float sigma = read + 0.06f * std::sqrt(value);
-        const std::uint64_t noise = hash_key(config_.seed ^ mix64(frame_index), stream,
-                                             static_cast<std::uint64_t>(v) * 65536u + u);
+        const std::uint64_t noise =
+            pixel_draw(key, stream, static_cast<std::uint64_t>(v) * 65536u + u);
         row[u] = static_cast<std::uint8_t>(
             std::clamp(value + sigma * gaussian_like(noise) + 0.5f, 0.0f, 255.0f));
       }
