@@ -94,7 +94,7 @@ void run_slam(const SlamOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   for (std::size_t i = 0; i < frames; ++i) {
     const io::RgbdFrame frame = dataset.load(i);
-    const slam::FrameReport r = system.process(frame.timestamp_s, frame.rgb, frame.depth_m);
+    const slam::FrameReport r = system.process(frame);
     if (r.state == slam::TrackingState::kLost) {
       spdlog::warn("frame {} ({:.6f}): tracking lost", i, r.timestamp_s);
     }

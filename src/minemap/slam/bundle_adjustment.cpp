@@ -20,6 +20,7 @@ struct ObservationCost {
   Eigen::Vector3d observed;  // u, v, u_right
   double sqrt_information;
   double fx, fy, cx, cy, bf;
+  double sqrt_stereo_weight;
 
   template <typename T>
   bool operator()(const T* rotation, const T* translation, const T* point, T* residual) const {
@@ -32,7 +33,8 @@ struct ObservationCost {
     residual[0] = T(sqrt_information) * (T(observed.x()) - u);
     residual[1] = T(sqrt_information) * (T(observed.y()) - (T(fy) * p.y() * inv_z + T(cy)));
     if constexpr (kResiduals == 3) {
-      residual[2] = T(sqrt_information) * (T(observed.z()) - (u - T(bf) * inv_z));
+      residual[2] =
+          T(sqrt_information * sqrt_stereo_weight) * (T(observed.z()) - (u - T(bf) * inv_z));
     }
     return true;
   }
@@ -108,10 +110,12 @@ std::unique_ptr<ceres::CostFunction> make_observation_cost(const Feature& featur
   const double s = std::sqrt(information);
   if (feature.has_depth()) {
     return std::make_unique<ceres::AutoDiffCostFunction<ObservationCost<3>, 3, 4, 3, 3>>(
-        new ObservationCost<3>{observed, s, camera.fx, camera.fy, camera.cx, camera.cy, camera.bf});
+        new ObservationCost<3>{observed, s, camera.fx, camera.fy, camera.cx, camera.cy, camera.bf,
+                               std::sqrt(camera.stereo_weight)});
   }
   return std::make_unique<ceres::AutoDiffCostFunction<ObservationCost<2>, 2, 4, 3, 3>>(
-      new ObservationCost<2>{observed, s, camera.fx, camera.fy, camera.cx, camera.cy, camera.bf});
+      new ObservationCost<2>{observed, s, camera.fx, camera.fy, camera.cx, camera.cy, camera.bf,
+                             1.0});
 }
 
 LocalBundleAdjustmentResult local_bundle_adjustment(MapStore& map, KeyFrameId newest,

@@ -16,6 +16,7 @@ RgbdCamera RgbdCamera::create(const PinholeCamera& camera, const RgbdCameraConfi
   c.close_depth_m = config.close_depth_factor * config.virtual_baseline_m;
   c.min_depth_m = config.min_depth_m;
   c.max_depth_m = config.max_depth_m;
+  c.stereo_weight = config.stereo_weight;
   c.level_scales = level_scales;
   for (double s : level_scales) c.level_information.push_back(1.0 / (s * s));
   // Undistorted bounds: the extreme undistorted positions of the border pixels.
@@ -81,7 +82,9 @@ std::vector<int> FeatureGrid::features_in_area(const std::vector<Feature>& featu
 }
 
 Frame make_frame(std::size_t index, double timestamp_s, OrbFeatures orb, const cv::Mat& depth_m,
-                 const PinholeCamera& camera, const RgbdCamera& rgbd) {
+                 const PinholeCamera& camera, const RgbdCamera& rgbd,
+                 const Eigen::Quaterniond& depth_from_color) {
+  const bool rotate = !depth_from_color.coeffs().isApprox(Eigen::Quaterniond::Identity().coeffs());
   Frame frame;
   frame.index = index;
   frame.timestamp_s = timestamp_s;
@@ -92,8 +95,13 @@ Frame make_frame(std::size_t index, double timestamp_s, OrbFeatures orb, const c
     f.pixel = {rgbd.fx * ray.x() + rgbd.cx, rgbd.fy * ray.y() + rgbd.cy};
     f.octave = k.octave;
     f.angle_rad = k.angle_rad;
-    const int u = static_cast<int>(std::lround(k.pixel.x()));
-    const int v = static_cast<int>(std::lround(k.pixel.y()));
+    Eigen::Vector2d depth_pixel = k.pixel.cast<double>();
+    if (rotate) {
+      const std::optional<Eigen::Vector2d> p = camera.project(depth_from_color * ray);
+      if (p) depth_pixel = *p;
+    }
+    const int u = static_cast<int>(std::lround(depth_pixel.x()));
+    const int v = static_cast<int>(std::lround(depth_pixel.y()));
     if (!depth_m.empty() && u >= 0 && v >= 0 && u < depth_m.cols && v < depth_m.rows) {
       const double d = depth_m.at<float>(v, u);
       if (std::isfinite(d) && d >= rgbd.min_depth_m && d <= rgbd.max_depth_m) {

@@ -4,6 +4,7 @@
 // plus a grid for finding keypoints near a predicted pixel.
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 #include <vector>
 
@@ -17,6 +18,10 @@ struct RgbdCameraConfig {
   double close_depth_factor = 40.0;  // close points: depth < factor * baseline (ORB-SLAM ThDepth)
   double min_depth_m = 0.1;
   double max_depth_m = 8.0;
+  // Weight of the virtual-stereo residual relative to the image residuals. Below 1 because
+  // the depth image is taken up to ~20 ms apart from the colour image (TUM fr1), so under
+  // fast rotation the depth at a keypoint is less reliable than its pixel position.
+  double stereo_weight = 0.1;  // chosen on fr1_rpy (docs/slam.md)
 };
 
 // The undistorted pinhole model the whole SLAM works in, with the RGB-D extras.
@@ -25,6 +30,7 @@ struct RgbdCamera {
   double bf = 0.0;             // fx * virtual baseline [px m]
   double close_depth_m = 0.0;  // below this a point is "close" (reliable depth)
   double min_depth_m = 0.1, max_depth_m = 8.0;
+  double stereo_weight = 1.0;                                // see RgbdCameraConfig
   Eigen::Vector2d min_pixel{0.0, 0.0}, max_pixel{0.0, 0.0};  // undistorted image bounds
   std::vector<double> level_scales;                          // scale_factor^level
   std::vector<double> level_information;                     // 1 / scale^(2 level)
@@ -82,8 +88,11 @@ struct Frame {
 
 // Builds the frame from extracted ORB features and the registered depth image (metres,
 // CV_32FC1, 0 = invalid), undistorting keypoints with the colour camera model.
-[[nodiscard]] Frame make_frame(std::size_t index, double timestamp_s, OrbFeatures orb,
-                               const cv::Mat& depth_m, const PinholeCamera& camera,
-                               const RgbdCamera& rgbd);
+// The depth of a keypoint is read where its ray, rotated by depth_from_color (the camera's
+// turn between the two exposures), meets the depth image.
+[[nodiscard]] Frame make_frame(
+    std::size_t index, double timestamp_s, OrbFeatures orb, const cv::Mat& depth_m,
+    const PinholeCamera& camera, const RgbdCamera& rgbd,
+    const Eigen::Quaterniond& depth_from_color = Eigen::Quaterniond::Identity());
 
 }  // namespace minemap::slam

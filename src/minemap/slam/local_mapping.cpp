@@ -66,8 +66,7 @@ int LocalMapper::cull_recent_points(MapStore& map, KeyFrameId newest) {
     const MapPoint& point = map.point(p);
     const KeyFrameId age = newest - point.first_keyframe;
     if (point.found_ratio() < config_.recent_min_found_ratio ||
-        (age >= 2 &&
-         static_cast<int>(point.observations.size()) < config_.recent_min_observations)) {
+        (age >= 2 && map.observation_weight(p) <= config_.recent_min_observations)) {
       map.erase_map_point(p);
       ++culled;
     } else if (age < 3) {
@@ -96,8 +95,9 @@ int LocalMapper::fuse_into(MapStore& map, KeyFrameId target_id,
     if (m.feature < 0 || m.distance > config_.fuse_max_distance) continue;
     const Feature& f = target.frame.features[static_cast<std::size_t>(m.feature)];
     const double information = camera_.level_information[static_cast<std::size_t>(f.octave)];
-    Eigen::Vector3d error(f.pixel.x() - prediction->pixel.x(), f.pixel.y() - prediction->pixel.y(),
-                          f.has_depth() ? f.u_right - prediction->u_right : 0.0);
+    Eigen::Vector3d error(
+        f.pixel.x() - prediction->pixel.x(), f.pixel.y() - prediction->pixel.y(),
+        f.has_depth() ? std::sqrt(camera_.stereo_weight) * (f.u_right - prediction->u_right) : 0.0);
     if (error.squaredNorm() * information > (f.has_depth() ? 7.815 : 5.991)) continue;
     const MapPointId existing = target.points[static_cast<std::size_t>(m.feature)];
     if (existing == kNoId) {
@@ -155,7 +155,7 @@ int LocalMapper::cull_redundant_keyframes(MapStore& map, KeyFrameId newest) {
       if (p == kNoId || !f.has_depth() || f.depth_m > camera_.close_depth_m) continue;
       ++points;
       const MapPoint& point = map.point(p);
-      if (static_cast<int>(point.observations.size()) <= config_.redundant_observers) continue;
+      if (map.observation_weight(p) <= config_.redundant_observers) continue;
       int observers = 0;
       for (const auto& [other, feature] : point.observations) {
         if (other == k) continue;

@@ -18,8 +18,8 @@ struct LocalMappingConfig {
   double fuse_radius_px = 3.0;       // times the octave scale
   int fuse_max_distance = 50;
   double recent_min_found_ratio = 0.25;  // ORB-SLAM's recent-point culling
-  int recent_min_observations = 3;
-  double redundant_fraction = 0.9;  // keyframe culling
+  int recent_min_observations = 3;       // weighted (MapStore::observation_weight), kept above
+  double redundant_fraction = 0.9;       // keyframe culling
   int redundant_observers = 3;
 };
 

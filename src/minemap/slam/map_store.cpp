@@ -208,6 +208,14 @@ void MapStore::update_connections(KeyFrameId keyframe_id) {
   }
 }
 
+int MapStore::observation_weight(MapPointId point_id) const {
+  int weight = 0;
+  for (const auto& [kf_id, feature] : point(point_id).observations) {
+    weight += keyframe(kf_id).frame.features[static_cast<std::size_t>(feature)].has_depth() ? 2 : 1;
+  }
+  return weight;
+}
+
 std::vector<KeyFrameId> MapStore::best_covisible(KeyFrameId keyframe_id, std::size_t n) const {
   std::vector<std::pair<int, KeyFrameId>> ranked;
   for (const auto& [other, weight] : keyframe(keyframe_id).covisibility)

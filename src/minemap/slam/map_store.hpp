@@ -89,6 +89,9 @@ class MapStore {
   [[nodiscard]] const std::map<KeyFrameId, KeyFrame>& keyframes() const { return keyframes_; }
   [[nodiscard]] const std::map<MapPointId, MapPoint>& points() const { return points_; }
   // Up to n neighbours by decreasing weight (ties by id).
+  // Observations counted as ORB-SLAM does: 2 for one with depth (it constrains the point
+  // in 3D), 1 without.
+  [[nodiscard]] int observation_weight(MapPointId point) const;
   [[nodiscard]] std::vector<KeyFrameId> best_covisible(KeyFrameId keyframe, std::size_t n) const;
   // For live and erased keyframes alike; nullopt for an id never handed out.
   [[nodiscard]] std::optional<Rigid3d> world_from_keyframe(KeyFrameId keyframe) const;

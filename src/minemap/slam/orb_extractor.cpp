@@ -163,9 +163,10 @@ OrbExtractor::LevelFeatures OrbExtractor::extract_level(const cv::Mat& image, in
   for (const cv::KeyPoint& k : chosen) {
     const int x = static_cast<int>(k.pt.x), y = static_cast<int>(k.pt.y);
     const float angle = intensity_centroid_angle(image, x, y);
-    out.keypoints.push_back(
-        {Eigen::Vector2f(static_cast<float>(x) * scale, static_cast<float>(y) * scale), level,
-         angle, k.response});
+    // Pixel centres of a resized level sit at (x + 0.5) * scale - 0.5 in level 0.
+    const Eigen::Vector2f pixel((static_cast<float>(x) + 0.5f) * scale - 0.5f,
+                                (static_cast<float>(y) + 0.5f) * scale - 0.5f);
+    out.keypoints.push_back({pixel, level, angle, k.response});
     out.descriptors.push_back(steered_brief(blurred, x, y, angle, pattern_));
   }
   return out;

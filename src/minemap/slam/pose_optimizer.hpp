@@ -33,7 +33,8 @@ struct PoseOptimizationResult {
   int inliers = 0;
 };
 
-// The residual (observed minus predicted: u, v[, u_right]) and its Jacobian with respect
+// The residual (observed minus predicted: u, v[, u_right] scaled by sqrt(stereo_weight))
+// and its Jacobian with respect
 // to a left perturbation camera_from_world <- exp(delta) * camera_from_world, delta =
 // (rotation, translation). Rows beyond 2 are used only with depth.
 struct PoseResidual {

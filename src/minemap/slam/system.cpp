@@ -35,8 +35,21 @@ SlamSystem::SlamSystem(const PinholeCamera& camera, SlamConfig config)
   camera_.validate();
 }
 
-FrameReport SlamSystem::process(double timestamp_s, const cv::Mat& bgr, const cv::Mat& depth_m) {
+Eigen::Quaterniond SlamSystem::depth_from_color(const io::RgbdFrame& input) const {
+  const std::optional<Tracker::Motion> motion = tracker_.motion();
+  if (!config_.compensate_depth_delay || !motion || input.timestamp_s <= motion->last_timestamp_s) {
+    return Eigen::Quaterniond::Identity();
+  }
+  // The rotation over the depth-to-colour delay, a fraction of the last frame-to-frame one.
+  const double fraction = (input.depth_timestamp_s - input.timestamp_s) /
+                          (input.timestamp_s - motion->last_timestamp_s);
+  return Eigen::Quaterniond::Identity().slerp(fraction, motion->current_from_last.rotation());
+}
+
+FrameReport SlamSystem::process(const io::RgbdFrame& input) {
   const auto start = Clock::now();
+  const double timestamp_s = input.timestamp_s;
+  const cv::Mat& bgr = input.rgb;
   if (bgr.cols != camera_.width || bgr.rows != camera_.height) {
     throw InputError("frame at " + std::to_string(timestamp_s) + " s is " +
                      std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) +
@@ -52,8 +65,8 @@ FrameReport SlamSystem::process(double timestamp_s, const cv::Mat& bgr, const cv
   } else {
     gray = bgr;
   }
-  Frame frame =
-      make_frame(report.index, timestamp_s, extractor_.extract(gray), depth_m, camera_, rgbd_);
+  Frame frame = make_frame(report.index, timestamp_s, extractor_.extract(gray), input.depth_m,
+                           camera_, rgbd_, depth_from_color(input));
   report.times.extraction_ms = ms_since(start);
   report.features = static_cast<int>(frame.size());
   for (const Feature& f : frame.features) report.features_with_depth += f.has_depth() ? 1 : 0;
@@ -77,9 +90,12 @@ FrameReport SlamSystem::process(double timestamp_s, const cv::Mat& bgr, const cv
         report.new_keyframe = reference = stats.keyframe;
         report.times.local_mapping_ms = ms_since(mapping_start);
       }
-      const Rigid3d world_from_reference = *map_.world_from_keyframe(reference);
-      poses_.push_back({timestamp_s, reference,
-                        world_from_reference.inverse() * tracked.camera_from_world.inverse()});
+      // A keyframe's own frame is the keyframe: bundle adjustment may have moved it since.
+      const Rigid3d keyframe_from_camera = report.new_keyframe != kNoId
+                                               ? Rigid3d()
+                                               : map_.world_from_keyframe(reference)->inverse() *
+                                                     tracked.camera_from_world.inverse();
+      poses_.push_back({timestamp_s, reference, keyframe_from_camera});
     }
   }
   report.total_ms = ms_since(start);

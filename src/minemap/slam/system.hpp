@@ -7,6 +7,7 @@
 
 #include "minemap/geometry/camera.hpp"
 #include "minemap/geometry/point_cloud.hpp"
+#include "minemap/io/tum_dataset.hpp"
 #include "minemap/slam/frame.hpp"
 #include "minemap/slam/local_mapping.hpp"
 #include "minemap/slam/map_store.hpp"
@@ -21,6 +22,7 @@ struct SlamConfig {
   TrackingConfig tracking;
   LocalMappingConfig local_mapping;
   int min_initial_depth_features = 500;  // ORB-SLAM's stereo/RGB-D initialization
+  bool compensate_depth_delay = true;
 };
 
 struct FrameReport {
@@ -40,8 +42,10 @@ class SlamSystem {
   // camera: the colour camera (its distortion is removed from keypoints).
   SlamSystem(const PinholeCamera& camera, SlamConfig config = {});
 
-  // bgr: CV_8UC3 (or CV_8UC1 gray); depth_m: CV_32FC1 metres registered to it, 0 = invalid.
-  FrameReport process(double timestamp_s, const cv::Mat& bgr, const cv::Mat& depth_m);
+  // rgb: CV_8UC3 BGR (or CV_8UC1 gray); depth_m: CV_32FC1 metres registered to it,
+  // 0 = invalid. The depth image's own stamp is used to undo the camera's rotation
+  // between the two exposures (predicted by the motion model).
+  FrameReport process(const io::RgbdFrame& input);
 
   // Every frame with a pose (tracked or relocalized), expressed through its reference
   // keyframe so that later keyframe corrections carry over.
@@ -58,6 +62,7 @@ class SlamSystem {
     Rigid3d keyframe_from_camera;
   };
   void initialize(Frame frame, FrameReport& report);
+  [[nodiscard]] Eigen::Quaterniond depth_from_color(const io::RgbdFrame& input) const;
 
   PinholeCamera camera_;
   SlamConfig config_;

@@ -80,6 +80,11 @@ TrackingResult Tracker::track(const Frame& frame, MapStore& map) {
   return result;
 }
 
+std::optional<Tracker::Motion> Tracker::motion() const {
+  if (!velocity_ || !last_) return std::nullopt;
+  return Motion{*velocity_, last_->frame.timestamp_s};
+}
+
 void Tracker::keyframe_inserted(const MapStore& map, KeyFrameId keyframe) {
   const KeyFrame& kf = map.keyframe(keyframe);
   reference_keyframe_ = keyframe;
@@ -223,10 +228,10 @@ std::optional<PoseEstimate> Tracker::track_local_map(const Frame& frame, MapStor
 bool Tracker::needs_keyframe(const Frame& frame, const MapStore& map,
                              const TrackingResult& result) const {
   if (!map.has_keyframe(reference_keyframe_)) return true;
-  const std::size_t min_observations = map.keyframes().size() <= 2 ? 2 : 3;
+  const int min_observations = map.keyframes().size() <= 2 ? 2 : 3;
   int reference_points = 0;
   for (MapPointId p : map.keyframe(reference_keyframe_).points) {
-    if (p != kNoId && map.point(p).observations.size() >= min_observations) ++reference_points;
+    if (p != kNoId && map.observation_weight(p) >= min_observations) ++reference_points;
   }
   int close_tracked = 0, close_untracked = 0;
   for (std::size_t i = 0; i < frame.size(); ++i) {

@@ -63,6 +63,12 @@ class Tracker {
 
   // map is read, and its points' visible/found counters are updated.
   [[nodiscard]] TrackingResult track(const Frame& frame, MapStore& map);
+  struct Motion {
+    Rigid3d current_from_last;  // the constant-velocity model, per frame interval
+    double last_timestamp_s = 0.0;
+  };
+  // The motion model while tracking; nullopt before two frames are tracked or when lost.
+  [[nodiscard]] std::optional<Motion> motion() const;
   // After local mapping has processed the keyframe made from the last tracked frame.
   void keyframe_inserted(const MapStore& map, KeyFrameId keyframe);
 
