@@ -1,3 +1,4 @@
 minemap_test(slam_tests
-  SOURCES pose_optimizer_test.cpp
+  SOURCES orb_extractor_test.cpp map_store_test.cpp matcher_test.cpp pose_optimizer_test.cpp
+          bundle_adjustment_test.cpp relocalization_test.cpp
   DEPS minemap::slam)

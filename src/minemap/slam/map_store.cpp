@@ -152,6 +152,8 @@ void MapStore::update_point_statistics(MapPointId point_id) {
     direction_sum += (p.position_world - kf.center_world()).normalized();
   }
   if (descriptors.empty()) return;
+  if (!p.observations.contains(p.reference_keyframe))
+    p.reference_keyframe = p.observations.begin()->first;
   p.viewing_direction = direction_sum.normalized();
   int best_median = 1 << 30;
   for (const Descriptor& candidate : descriptors) {
