@@ -182,7 +182,7 @@ TEST(Integration, NoBoundingBoxATwoKilometreRoadwayFits) {
     EXPECT_EQ(map.state(Eigen::Vector3d(x + 0.5, 0.0, 0.0)), VoxelState::kOccupied);
     EXPECT_EQ(map.state(Eigen::Vector3d(x + 0.2, 0.0, 0.0)), VoxelState::kFree);
   }
-  EXPECT_LT(map.memory_bytes(), 200'000u);
+  EXPECT_LT(map.memory_bytes(), 2'000'000u);  // one 1 MiB chunk of dense children, small index
 }
 
 TEST(Integration, ScansTooLargeForTheDenseGridAreMarkedSparselyAlike) {

@@ -77,8 +77,7 @@ std::uint32_t OccupancyMap::allocate_child() {
     free_dense_.pop_back();
     return index;
   }
-  dense_.emplace_back();
-  return static_cast<std::uint32_t>(dense_.size() - 1);
+  return dense_.push();
 }
 
 void OccupancyMap::release_child(std::uint32_t index) { free_dense_.push_back(index); }
@@ -204,7 +203,7 @@ std::vector<VoxelKey> OccupancyMap::take_changes() {
 std::size_t OccupancyMap::memory_bytes() const {
   return sizeof(*this) + blocks_.capacity() * sizeof(Block) +
          block_coords_.capacity() * sizeof(VoxelKey) + index_.memory_bytes() +
-         dense_.capacity() * sizeof(Child) + free_dense_.capacity() * sizeof(std::uint32_t) +
+         dense_.memory_bytes() + free_dense_.capacity() * sizeof(std::uint32_t) +
          changes_.capacity() * sizeof(VoxelKey);
 }
 

@@ -185,6 +185,30 @@ class OccupancyMap {
     std::array<std::uint32_t, kBlockChildren> dense;  // index into dense_, or kUniform
   };
   using Child = std::array<float, kChildVoxels>;
+  // Dense children in chunks of fixed capacity, so that memory grows linearly with the
+  // map instead of doubling as one vector would.
+  class ChildPool {
+   public:
+    static constexpr std::uint32_t kChunk = 4096;  // 1 MiB of children
+    Child& operator[](std::uint32_t i) { return chunks_[i / kChunk][i % kChunk]; }
+    const Child& operator[](std::uint32_t i) const { return chunks_[i / kChunk][i % kChunk]; }
+    std::uint32_t push() {
+      if (chunks_.empty() || chunks_.back().size() == kChunk) {
+        chunks_.emplace_back();
+        chunks_.back().reserve(kChunk);
+      }
+      chunks_.back().emplace_back();
+      return static_cast<std::uint32_t>((chunks_.size() - 1) * kChunk + chunks_.back().size() - 1);
+    }
+    [[nodiscard]] std::size_t memory_bytes() const {
+      std::size_t bytes = chunks_.capacity() * sizeof(std::vector<Child>);
+      for (const auto& chunk : chunks_) bytes += chunk.capacity() * sizeof(Child);
+      return bytes;
+    }
+
+   private:
+    std::vector<std::vector<Child>> chunks_;
+  };
 
   static std::uint64_t pack(const VoxelKey& block);
   [[nodiscard]] std::uint32_t find_block(const VoxelKey& block) const {
@@ -207,7 +231,7 @@ class OccupancyMap {
   std::vector<Block> blocks_;
   std::vector<VoxelKey> block_coords_;
   BlockIndex index_;
-  std::vector<Child> dense_;
+  ChildPool dense_;
   std::vector<std::uint32_t> free_dense_;
   std::vector<VoxelKey> changes_;
 };
