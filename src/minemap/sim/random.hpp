@@ -36,34 +36,8 @@ namespace minemap::sim {
   return (sum - 2.0f) * 1.7320508f;  // variance of the sum is 4/12
 }
 
-// Smooth 3D value noise in [0, 1] on an integer lattice (one octave).
-[[nodiscard]] inline float value_noise(std::uint64_t seed, float x, float y, float z) {
-  const float fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
-  const auto ix = static_cast<std::int64_t>(fx), iy = static_cast<std::int64_t>(fy),
-             iz = static_cast<std::int64_t>(fz);
-  const float tx = x - fx, ty = y - fy, tz = z - fz;
-  const float sx = tx * tx * (3.0f - 2.0f * tx), sy = ty * ty * (3.0f - 2.0f * ty),
-              sz = tz * tz * (3.0f - 2.0f * tz);
-  auto lattice = [seed](std::int64_t a, std::int64_t b, std::int64_t c) {
-    const auto key = static_cast<std::uint64_t>(a * 73856093LL ^ b * 19349663LL ^ c * 83492791LL);
-    return unit_float(mix64(seed ^ mix64(key)));
-  };
-  float corner[2][2][2];
-  for (int dz = 0; dz < 2; ++dz) {
-    for (int dy = 0; dy < 2; ++dy) {
-      for (int dx = 0; dx < 2; ++dx) corner[dz][dy][dx] = lattice(ix + dx, iy + dy, iz + dz);
-    }
-  }
-  auto lerp = [](float a, float b, float t) { return a + (b - a) * t; };
-  const float y0 = lerp(lerp(corner[0][0][0], corner[0][0][1], sx),
-                        lerp(corner[0][1][0], corner[0][1][1], sx), sy);
-  const float y1 = lerp(lerp(corner[1][0][0], corner[1][0][1], sx),
-                        lerp(corner[1][1][0], corner[1][1][1], sx), sy);
-  return lerp(y0, y1, sz);
-}
-
-// Value noise from a periodic 64^3 lattice table: the same smooth noise as
-// value_noise at a fraction of the cost (table lookups instead of hashes).
+// Smooth 3D value noise in [0, 1] from a periodic 64^3 lattice of seeded values
+// (table lookups, trilinear with smoothstep weights).
 class NoiseTable {
  public:
   explicit NoiseTable(std::uint64_t seed) : values_(kSize * kSize * kSize) {
