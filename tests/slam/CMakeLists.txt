@@ -2,3 +2,7 @@ minemap_test(slam_tests
   SOURCES orb_extractor_test.cpp map_store_test.cpp matcher_test.cpp pose_optimizer_test.cpp
           bundle_adjustment_test.cpp relocalization_test.cpp
   DEPS minemap::slam)
+minemap_test(slam_e2e_tests
+  SOURCES slam_e2e_test.cpp
+  DEPS minemap::slam minemap::eval nlohmann_json::nlohmann_json
+  TIMEOUT 600)
