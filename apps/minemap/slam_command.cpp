@@ -27,6 +27,7 @@ struct SlamOptions {
   std::string dataset, camera, out;
   std::size_t max_frames = 0;
   int features = 1000;
+  double stereo_weight = slam::RgbdCameraConfig{}.stereo_weight;
 };
 
 nlohmann::json report_json(const slam::FrameReport& r) {
@@ -88,6 +89,7 @@ void run_slam(const SlamOptions& o) {
   io::ensure_directory(o.out);
   slam::SlamConfig config;
   config.orb.features = o.features;
+  config.rgbd.stereo_weight = o.stereo_weight;
   slam::SlamSystem system(rig.color_camera(), config);
   const std::size_t frames =
       o.max_frames > 0 ? std::min(o.max_frames, dataset.size()) : dataset.size();
@@ -133,6 +135,10 @@ void add_slam_command(CLI::App& root, Action& action) {
   sub->add_option("--features", options->features, "ORB features per frame")
       ->capture_default_str()
       ->check(CLI::Range(100, 20000));
+  sub->add_option("--stereo-weight", options->stereo_weight,
+                  "Weight of the RGB-D virtual-stereo residual (1: as image residuals)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 10.0));
   sub->callback([options, &action]() { action = [options]() { run_slam(*options); }; });
 }
 
