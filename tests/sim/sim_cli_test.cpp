@@ -25,24 +25,15 @@ TEST(SimCli, EveryPresetMakesAShortRecording) {
   }
 }
 
-TEST(SimCli, OutAndBackHandheldWithOccupancy) {
+TEST(SimCli, HandheldUnevenDustyWithOccupancy) {
   const auto dir = scratch_dir();
   const CliResult r = run_cli(
-      "-q sim roadway --length 10 --speed 3 --out-and-back --mount handheld "
-      "--occupancy 0.2 --dust 0.3 --light uneven --out " +
+      "-q sim roadway --length 10 --out-and-back --mount handheld --occupancy 0.2 --dust 0.3 "
+      "--light uneven --motion-blur 2 --frames 6 --out " +
       dir.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(std::filesystem::exists(dir / "occupancy.mmocc"));
-  const io::TumDataset dataset = io::TumDataset::open(dir);
-  const Trajectory& gt = *dataset.groundtruth();
-  // Back where it started, facing the other way.
-  EXPECT_LT((gt.front().world_from_camera.translation() - gt.back().world_from_camera.translation())
-                .head<2>()
-                .norm(),
-            0.5);
-  EXPECT_GT(
-      rotation_angle_rad(gt.front().world_from_camera.inverse() * gt.back().world_from_camera),
-      2.5);
+  EXPECT_EQ(io::TumDataset::open(dir).size(), 6u);
 }
 
 void expect_one_line_error(const std::string& args, const std::string& needle) {

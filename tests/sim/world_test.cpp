@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 #include "minemap/core/error.hpp"
 #include "minemap/sim/random.hpp"
@@ -143,6 +144,28 @@ TEST(SimWorld, GeneratedRoadwaysCastOntoTheirDistanceZeroLevel) {
   expect_casts_match_distance(generate_roadway(loop), 4);
 }
 
+TEST(SimWorld, DistanceIsNotCutShortAtJointsBetweenCells) {
+  RoadwayConfig config;
+  config.length_m = 120.0;
+  config.furniture = false;
+  config.curve_fraction = 0.6;
+  const Roadway roadway = generate_roadway(config);
+  ASSERT_GT(roadway.summary.curves, 0);
+  // On the centre line at 1.5 m the nearest surface is the floor or a rib.
+  for (std::size_t i = 0; i + 1 < roadway.route_xy.size(); ++i) {
+    for (double f = 0.0; f < 1.0; f += 0.05) {
+      const Eigen::Vector2d xy =
+          roadway.route_xy[i] + f * (roadway.route_xy[i + 1] - roadway.route_xy[i]);
+      if ((xy - roadway.route_xy.front()).norm() < 2.0 ||
+          (xy - roadway.route_xy.back()).norm() < 2.0) {
+        continue;  // the dead ends
+      }
+      ASSERT_GT(roadway.world.distance({xy.x(), xy.y(), 1.5}), 1.45) << i << " " << f;
+      ASSERT_EQ(roadway.world.classify({xy.x(), xy.y(), 1.5}, 0.5), VoxelState::kFree);
+    }
+  }
+}
+
 TEST(SimWorld, GenerationIsDeterministicAndScales) {
   RoadwayConfig config;
   config.length_m = 2000.0;
@@ -158,6 +181,46 @@ TEST(SimWorld, GenerationIsDeterministicAndScales) {
   EXPECT_NEAR(length, 2000.0, 5.0);
   config.seed = 8;
   EXPECT_GT((generate_roadway(config).route_xy.back() - a.route_xy.back()).norm(), 1.0);
+}
+
+TEST(SimRig, OutAndBackReturnsFacingTheOtherWay) {
+  RoadwayConfig config;
+  config.length_m = 30.0;
+  const Roadway roadway = generate_roadway(config);
+  RigMotionConfig motion;
+  motion.out_and_back = true;
+  motion.mount = RigMount::kHandheld;
+  const Trajectory gt = rig_trajectory(roadway.route_xy, false, motion);
+  const double drive_s = (30.0 - 3.0) / motion.speed_mps;
+  EXPECT_NEAR(gt.back().timestamp_s, 2.0 * drive_s + std::numbers::pi / 0.6, 0.05);
+  const Rigid3d& first = gt.front().world_from_camera;
+  const Rigid3d& last = gt.back().world_from_camera;
+  EXPECT_LT((first.translation() - last.translation()).head<2>().norm(), 0.3);
+  // Both look along the roadway's axis, in opposite directions.
+  EXPECT_LT(first.rotation_matrix().col(2).dot(last.rotation_matrix().col(2)), -0.9);
+  for (std::size_t i = 1; i < gt.size(); ++i) {
+    ASSERT_LT(
+        (gt[i].world_from_camera.translation() - gt[i - 1].world_from_camera.translation()).norm(),
+        0.1);
+    ASSERT_GT(roadway.world.distance(gt[i].world_from_camera.translation()), 0.3);
+  }
+}
+
+TEST(SimRig, LoopReturnsToItsStart) {
+  RoadwayConfig config;
+  config.layout = LayoutKind::kLoop;
+  config.length_m = 30.0;
+  const Roadway roadway = generate_roadway(config);
+  ASSERT_TRUE(roadway.closed_route);
+  const Trajectory gt = rig_trajectory(roadway.route_xy, true, RigMotionConfig{});
+  EXPECT_NEAR(gt.back().timestamp_s * 1.5, 2.0 * (30.0 + 24.0), 0.1);
+  EXPECT_LT((gt.front().world_from_camera.translation() - gt.back().world_from_camera.translation())
+                .head<2>()
+                .norm(),
+            0.3);
+  for (const StampedPose& p : gt) {
+    ASSERT_GT(roadway.world.distance(p.world_from_camera.translation()), 0.3);
+  }
 }
 
 TEST(SimWorld, BadConfigurationsAreRejected) {

@@ -95,6 +95,9 @@ void append_cells(const Leg& leg, const CrossSection& section, double rib_spacin
     const double clear_start = i == 0 ? leg.start_clearance_m : kRibClearance_m;
     const double clear_end = i + 1 == n ? leg.end_clearance_m : kRibClearance_m;
     set_ribs(cell, leg.segments[i], length, clear_start, clear_end, rib_spacing, ribs.thickness_m);
+    const int index = static_cast<int>(cells.size());
+    if (i > 0) cell.start_neighbour = index - 1;
+    if (i + 1 < n) cell.end_neighbour = index + 1;
     cells.push_back(cell);
   }
 }

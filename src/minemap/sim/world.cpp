@@ -360,11 +360,34 @@ Hit World::cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction)
   return hit;
 }
 
+// Inside distance of cell k continued through its joints: a joint plane is no
+// boundary, the next cell's walls take over (up to kJointDepth cells on, which
+// covers kDistanceCap_m for cells of 1 m and more).
+double World::cell_distance(std::size_t k, const Eigen::Vector3d& point, int direction,
+                            int depth) const {
+  const Cell& cell = cells_[k];
+  const Eigen::Vector2d p = point.head<2>();
+  const double y = (p - cell.origin_xy).dot(detail::perpendicular(cell.axis_xy));
+  double d = detail::section_inside_distance(shapes_[k], y, point.z(), true);
+  for (const int side : {-1, 1}) {
+    if (direction != 0 && side != direction) continue;
+    const bool at_end = side > 0;
+    double plane = at_end ? cell.end_normal_xy.dot(p - cell.end_point_xy)
+                          : cell.start_normal_xy.dot(p - cell.start_point_xy);
+    const int next = at_end ? cell.end_neighbour : cell.start_neighbour;
+    if (next >= 0 && depth > 0) {
+      plane =
+          std::max(plane, cell_distance(static_cast<std::size_t>(next), point, side, depth - 1));
+    }
+    d = std::min(d, plane);
+  }
+  return d;
+}
+
 double World::roadway_distance(const Eigen::Vector3d& point, const CellRange& range) const {
   double d = -kDistanceCap_m;
   for (const int i : range.cells) {
-    const auto k = static_cast<std::size_t>(i);
-    d = std::max(d, detail::cell_inside_distance(cells_[k], shapes_[k], point));
+    d = std::max(d, cell_distance(static_cast<std::size_t>(i), point, 0, kJointDepth));
   }
   return std::min(d, kDistanceCap_m);
 }

@@ -62,6 +62,9 @@ struct Cell {
   Eigen::Vector2d end_point_xy = Eigen::Vector2d::UnitX();
   Eigen::Vector2d end_normal_xy = -Eigen::Vector2d::UnitX();
   CrossSection section;
+  // The cells continuing the roadway through the start and end planes (-1: a wall).
+  int start_neighbour = -1;
+  int end_neighbour = -1;
   // Ribs at rib_first_m + k * rib_spacing_m <= rib_last_m (local x); none if spacing <= 0.
   double rib_spacing_m = 0.0;
   double rib_first_m = 0.0;
@@ -139,6 +142,10 @@ class World {
   void build_index();
   [[nodiscard]] std::int64_t grid_key(int ix, int iy) const;
   [[nodiscard]] const CellRange* grid_at(const Eigen::Vector3d& point) const;
+  static constexpr int kJointDepth = 4;
+  // direction 0: both ends; -1 / +1: only through the start / end plane.
+  [[nodiscard]] double cell_distance(std::size_t cell, const Eigen::Vector3d& point, int direction,
+                                     int depth) const;
   [[nodiscard]] double roadway_distance(const Eigen::Vector3d& point, const CellRange& range) const;
   [[nodiscard]] double solid_distance(const Eigen::Vector3d& point, const CellRange& range) const;
 
