@@ -246,21 +246,25 @@ Renderer::Renderer(PinholeCamera camera, RenderConfig config)
 
 namespace {
 
-// Linear intensity [0, 1] to 8-bit sRGB-like values by table.
-class GammaTable {
+// Linear intensity [0, 1] to an 8-bit sRGB-like value and the sensor noise
+// sigma there (read noise plus shot noise), by table.
+class ToneTable {
  public:
-  GammaTable() {
-    for (std::size_t i = 0; i < table_.size(); ++i) {
-      table_[i] = 255.0f * std::pow(static_cast<float>(i) / (table_.size() - 1), 1.0f / 2.2f);
+  explicit ToneTable(float read_noise) {
+    for (std::size_t i = 0; i < kSize; ++i) {
+      value_[i] = 255.0f * std::pow(static_cast<float>(i) / (kSize - 1), 1.0f / 2.2f);
+      sigma_[i] = read_noise + 0.06f * std::sqrt(value_[i]);
     }
   }
-  [[nodiscard]] float operator()(float linear) const {
-    const float clamped = std::clamp(linear, 0.0f, 1.0f);
-    return table_[static_cast<std::size_t>(clamped * (table_.size() - 1) + 0.5f)];
+  [[nodiscard]] std::size_t index(float linear) const {
+    return static_cast<std::size_t>(std::clamp(linear, 0.0f, 1.0f) * (kSize - 1) + 0.5f);
   }
+  [[nodiscard]] float value(std::size_t i) const { return value_[i]; }
+  [[nodiscard]] float sigma(std::size_t i) const { return sigma_[i]; }
 
  private:
-  std::array<float, 4096> table_{};
+  static constexpr std::size_t kSize = 4096;
+  std::array<float, kSize> value_{}, sigma_{};
 };
 
 float read_noise(Lighting lighting) {
@@ -381,8 +385,7 @@ RenderedFrame Renderer::render(const World& world, const Rigid3d& world_from_cam
   frame.rgb.create(camera_.height, camera_.width, CV_8UC3);
   frame.depth_m.create(camera_.height, camera_.width, CV_32FC1);
   frame.ideal_depth_m.create(camera_.height, camera_.width, CV_32FC1);
-  const GammaTable gamma;
-  const float read = read_noise(config_.lighting);
+  const ToneTable tone(read_noise(config_.lighting));
   const std::uint64_t key = frame_key(config_.seed, frame_index);
   tbb::parallel_for(tbb::blocked_range<int>(0, camera_.height, 4), [&](const auto& rows) {
     for (int v = rows.begin(); v < rows.end(); ++v) {
@@ -401,9 +404,8 @@ RenderedFrame Renderer::render(const World& world, const Rigid3d& world_from_cam
         const std::uint64_t noise =
             pixel_draw(key, kColorNoiseStream, static_cast<std::uint64_t>(v) * 65536u + u);
         for (int c = 0; c < 3; ++c) {
-          const float value = gamma(sum[c]);
-          const float sigma = read + 0.06f * std::sqrt(value);
-          const float noisy = value + sigma * triangular_noise(noise >> (20 * c));
+          const std::size_t t = tone.index(sum[c]);
+          const float noisy = tone.value(t) + tone.sigma(t) * triangular_noise(noise >> (20 * c));
           rgb[u][2 - c] = static_cast<std::uint8_t>(std::clamp(noisy + 0.5f, 0.0f, 255.0f));
         }
       }
@@ -419,8 +421,7 @@ cv::Mat Renderer::render_mono(const World& world, const PinholeCamera& camera,
   const Rigid3d projector_from_world = world_from_projector.inverse();
   const std::uint64_t pattern_seed = mix64(config_.seed ^ 0xd075ULL);
   cv::Mat image(camera.height, camera.width, CV_8UC1);
-  const GammaTable gamma;
-  const float read = read_noise(config_.lighting);
+  const ToneTable tone(read_noise(config_.lighting));
   const std::uint64_t key = frame_key(config_.seed, frame_index);
   tbb::parallel_for(tbb::blocked_range<int>(0, camera.height, 4), [&](const auto& rows) {
     const Shader shader{world, camera, config_, ctx, texture_, key};
@@ -446,8 +447,8 @@ cv::Mat Renderer::render_mono(const World& world, const PinholeCamera& camera,
             }
           }
         }
-        const float value = gamma(grey);
-        const float sigma = read + 0.06f * std::sqrt(value);
+        const std::size_t t = tone.index(grey);
+        const float value = tone.value(t), sigma = tone.sigma(t);
         const std::uint64_t noise =
             pixel_draw(key, stream, static_cast<std::uint64_t>(v) * 65536u + u);
         row[u] = static_cast<std::uint8_t>(
