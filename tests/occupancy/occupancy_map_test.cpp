@@ -100,6 +100,21 @@ TEST(Integration, EachVoxelIsUpdatedOncePerScanAndOccupiedWins) {
   EXPECT_EQ(stats.voxels_missed, 39u);  // voxels 0..39 along x, except the hit at 20
 }
 
+TEST(Integration, RayBundleWithItsOwnOriginsIsOneScan) {
+  OccupancyMap map;
+  // Two sensors whose rays cross: the crossing voxel is free (passed by both, updated
+  // once); each end is occupied, even where the other ray passes it.
+  const std::vector<Ray> rays{{{0.01, 0.01, 0.01}, {1.01, 0.01, 0.01}},
+                              {{0.51, -0.49, 0.01}, {0.51, 0.51, 0.01}},
+                              {{1.01, -0.49, 0.01}, {1.01, 0.51, 0.01}}};
+  const IntegrationStats stats = map.integrate_rays(rays);
+  EXPECT_EQ(stats.rays, 3u);
+  EXPECT_EQ(map.log_odds(map.key({0.51, 0.01, 0.01})), map.model().miss);
+  EXPECT_EQ(map.log_odds(map.key({1.01, 0.01, 0.01})), map.model().hit);
+  EXPECT_EQ(map.log_odds(map.key({0.51, 0.51, 0.01})), map.model().hit);
+  EXPECT_EQ(map.state(Eigen::Vector3d(0.51, -0.45, 0.01)), VoxelState::kFree);
+}
+
 TEST(Integration, RaysBeyondMaxRangeOnlyCarveFreeSpaceUpToTheRange) {
   OccupancyConfig config;
   config.max_range_m = 1.0;
