@@ -1,9 +1,12 @@
 // Stereo 640x400 to filtered depth, stage by stage (issue target: >= 30 frames/s for the
-// whole pipeline on the 2-core machine).
+// whole pipeline on the 2-core machine). Every benchmark reports wall time and the process
+// CPU time of all threads: on a loaded machine the wall time grows, the CPU time much less.
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 #include "minemap/depth/filters.hpp"
 #include "minemap/depth/stereo_depth.hpp"
@@ -13,6 +16,14 @@ namespace {
 using namespace minemap;
 
 constexpr int kWidth = 640, kHeight = 400;
+
+// Milliseconds, wall and process CPU time, and with --benchmark_repetitions the minimum: the
+// figure least disturbed by other work on a shared machine.
+void timed(benchmark::internal::Benchmark* b) {
+  b->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+  b->ComputeStatistics(
+      "min", [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); });
+}
 
 // A textured slanted plane: disparity from 20 px (top) to 60 px (bottom).
 struct Pair {
@@ -54,12 +65,14 @@ void BM_Rectify(benchmark::State& state) {
     benchmark::DoNotOptimize(r.rectify_right(p.right).data);
   }
 }
-BENCHMARK(BM_Rectify)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Rectify)->Apply(timed);
 
-// Arguments: left-right check, subpixel levels, extended disparity.
+// Arguments: left-right check (0: none, else the right view's downscale: 2 default, 1 full
+// resolution), subpixel levels, extended disparity.
 void BM_Disparity(benchmark::State& state) {
   depth::StereoMatcherConfig config;
   config.left_right_check = state.range(0) != 0;
+  config.left_right_downscale = std::max(1, static_cast<int>(state.range(0)));
   config.subpixel_levels = static_cast<int>(state.range(1));
   config.extended_disparity = state.range(2) != 0;
   depth::StereoMatcher matcher(config);
@@ -67,14 +80,14 @@ void BM_Disparity(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(matcher.disparity(p.left, p.right).data);
 }
 BENCHMARK(BM_Disparity)
-    ->ArgNames({"lr", "subpixel", "extended"})
+    ->ArgNames({"lr_downscale", "subpixel", "extended"})
     ->Args({0, 16, 0})
-    ->Args({1, 16, 0})
+    ->Args({0, 32, 0})
+    ->Args({2, 16, 0})
+    ->Args({2, 32, 0})
     ->Args({1, 32, 0})
-    ->Args({1, 32, 1})
-    ->Unit(benchmark::kMillisecond)
-    ->MeasureProcessCPUTime()
-    ->UseRealTime();
+    ->Args({2, 32, 1})
+    ->Apply(timed);
 
 cv::Mat pipeline_depth() {
   depth::StereoDepth stereo(oak_like_pair(), {});
@@ -90,7 +103,14 @@ void BM_Filter(benchmark::State& state) {
   depth::DepthFilterChain chain({stage});
   for (auto _ : state) benchmark::DoNotOptimize(chain.apply(depth_m).data);
 }
-BENCHMARK(BM_Filter)->DenseRange(0, 4)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Filter)->DenseRange(0, 4)->Apply(timed);
+
+void BM_FilterChain(benchmark::State& state) {
+  const cv::Mat depth_m = pipeline_depth();
+  depth::DepthFilterChain chain(depth::default_chain());
+  for (auto _ : state) benchmark::DoNotOptimize(chain.apply(depth_m).data);
+}
+BENCHMARK(BM_FilterChain)->Apply(timed);
 
 void BM_StereoToFilteredDepth(benchmark::State& state) {
   depth::StereoDepth stereo(oak_like_pair(), {});
@@ -100,11 +120,9 @@ void BM_StereoToFilteredDepth(benchmark::State& state) {
     benchmark::DoNotOptimize(chain.apply(stereo.compute(p.left, p.right).depth_m).data);
   state.SetItemsProcessed(state.iterations());  // frames
 }
-// Process CPU time (all threads): the work per frame, which two idle cores share.
-BENCHMARK(BM_StereoToFilteredDepth)
-    ->Unit(benchmark::kMillisecond)
-    ->MeasureProcessCPUTime()
-    ->UseRealTime();
+// Process CPU time (all threads): the work per frame, which two idle cores share; 60 ms of it
+// is 30 frames/s on two cores.
+BENCHMARK(BM_StereoToFilteredDepth)->Apply(timed);
 
 }  // namespace
 

@@ -119,6 +119,9 @@ TEST(StereoMatcher, RejectsBadConfigurations) {
   config = {};
   config.subpixel_levels = 8;
   EXPECT_THROW(StereoMatcher{config}, InputError);
+  config = {};
+  config.left_right_downscale = 3;
+  EXPECT_THROW(StereoMatcher{config}, InputError);
   StereoMatcher matcher{StereoMatcherConfig{}};
   EXPECT_THROW((void)matcher.disparity(cv::Mat(10, 10, CV_8UC1), cv::Mat(10, 12, CV_8UC1)),
                InputError);
@@ -149,7 +152,7 @@ TEST(StereoDepth, RectifiedPairGivesFocalTimesBaselineOverDisparity) {
 
 // The Middlebury 2006 Aloe pair: GT disparity in pixels at this full size (0 = unknown).
 struct AloeFigures {
-  DisparityAccuracy opencv_default, ours_without_lr, ours, ours_filtered;
+  DisparityAccuracy opencv_default, ours_without_lr, ours, ours_second_pass, ours_filtered;
 };
 constexpr int kRange = 224;  // the truth reaches 211 px
 
@@ -174,6 +177,8 @@ AloeFigures aloe_figures(const std::filesystem::path& data) {
   config.left_right_check = true;
   const cv::Mat disparity = StereoMatcher(config).disparity(left, right);
   f.ours = compare_disparity(disparity, truth);
+  config.left_right_downscale = 1;
+  f.ours_second_pass = compare_disparity(StereoMatcher(config).disparity(left, right), truth);
   // The depth filters on depth = 1 / disparity (any f * B), converted back for the comparison.
   SpatialConfig spatial;
   spatial.max_hole_px = 32;  // Aloe is 1282 px wide, twice the 640 px the default is sized for
@@ -195,10 +200,12 @@ TEST(StereoMatcher, MiddleburyAloeFewerBadPixelsThanOpenCvDefaults) {
   print("opencv sgbm defaults", f.opencv_default);
   print("ours, no LR check", f.ours_without_lr);
   print("ours", f.ours);
+  print("ours, full-res LR check", f.ours_second_pass);
   print("ours + median/speckle/spatial", f.ours_filtered);
   EXPECT_LT(f.ours.bad1, f.opencv_default.bad1);
   EXPECT_LT(f.ours.bad2, f.opencv_default.bad2);
   EXPECT_LT(f.ours.bad2, f.ours_without_lr.bad2);  // the check removes mismatches
+  EXPECT_LT(f.ours_second_pass.bad2, f.ours_without_lr.bad2);
   EXPECT_LT(f.ours_filtered.bad2, f.opencv_default.bad2);
   EXPECT_GE(f.ours_filtered.density, f.opencv_default.density);
 }

@@ -1,10 +1,12 @@
 #include "minemap/depth/filters.hpp"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <opencv2/imgproc.hpp>
 
 #include "minemap/core/error.hpp"
@@ -22,38 +24,77 @@ bool close(float a, float b, float max_relative_step) {
   return std::abs(a - b) <= max_relative_step * std::min(a, b);
 }
 
-// One causal plus one anti-causal recursive pass along a line of n samples `stride` apart.
-void smooth_line(float* line, int n, int stride, float alpha, float step) {
+// One causal plus one anti-causal recursive pass along a row of n samples.
+void smooth_line(float* line, int n, float alpha, float step) {
   for (int pass = 0; pass < 2; ++pass) {
     const int begin = pass == 0 ? 1 : n - 2, end = pass == 0 ? n : -1, dir = pass == 0 ? 1 : -1;
     for (int i = begin; i != end; i += dir) {
-      float& z = line[i * stride];
-      const float previous = line[(i - dir) * stride];
+      float& z = line[i];
+      const float previous = line[i - dir];
       if (z > 0.0f && previous > 0.0f && close(z, previous, step))
         z = alpha * previous + (1.0f - alpha) * z;
     }
   }
 }
 
+// The same two passes down every column of x0..x1, a row at a time (contiguous, vectorised).
+void smooth_columns(cv::Mat& depth, int x0, int x1, float alpha, float step) {
+  for (int pass = 0; pass < 2; ++pass) {
+    const int begin = pass == 0 ? 1 : depth.rows - 2, end = pass == 0 ? depth.rows : -1;
+    const int dir = pass == 0 ? 1 : -1;
+    for (int y = begin; y != end; y += dir) {
+      float* z = depth.ptr<float>(y);
+      const float* previous = depth.ptr<float>(y - dir);
+      for (int x = x0; x < x1; ++x) {
+        const bool smooth = z[x] > 0.0f && previous[x] > 0.0f &&
+                            std::abs(z[x] - previous[x]) <= step * std::min(z[x], previous[x]);
+        z[x] = smooth ? alpha * previous[x] + (1.0f - alpha) * z[x] : z[x];
+      }
+    }
+  }
+}
+
 // Fills runs of invalid samples up to max_hole long: interpolated when the two ends agree,
 // else (with far_fill) with the farther end.
-void fill_line(float* line, int n, int stride, int max_hole, float step, bool far_fill) {
+void fill_line(float* line, int n, int max_hole, float step, bool far_fill) {
   int last_valid = -1;
   for (int i = 0; i < n; ++i) {
-    const float z = line[i * stride];
+    const float z = line[i];
     if (z <= 0.0f) continue;
     const int gap = i - last_valid - 1;
     if (last_valid >= 0 && gap > 0 && gap <= max_hole) {
-      const float a = line[last_valid * stride];
+      const float a = line[last_valid];
       if (close(a, z, step)) {
         for (int k = 1; k <= gap; ++k)
-          line[(last_valid + k) * stride] =
-              a + (z - a) * static_cast<float>(k) / static_cast<float>(gap + 1);
+          line[last_valid + k] = a + (z - a) * static_cast<float>(k) / static_cast<float>(gap + 1);
       } else if (far_fill) {
-        for (int k = 1; k <= gap; ++k) line[(last_valid + k) * stride] = std::max(a, z);
+        for (int k = 1; k <= gap; ++k) line[last_valid + k] = std::max(a, z);
       }
     }
     last_valid = i;
+  }
+}
+
+// fill_line (interpolation only) down every column of x0..x1, a row at a time.
+void fill_columns(cv::Mat& depth, int x0, int x1, int max_hole, float step) {
+  std::vector<int> last_valid(static_cast<std::size_t>(x1 - x0), -1);
+  for (int y = 0; y < depth.rows; ++y) {
+    const float* row = depth.ptr<float>(y);
+    for (int x = x0; x < x1; ++x) {
+      const float z = row[x];
+      if (z <= 0.0f) continue;
+      int& last = last_valid[static_cast<std::size_t>(x - x0)];
+      const int gap = y - last - 1;
+      if (last >= 0 && gap > 0 && gap <= max_hole) {
+        const float a = depth.at<float>(last, x);
+        if (close(a, z, step)) {
+          for (int k = 1; k <= gap; ++k)
+            depth.at<float>(last + k, x) =
+                a + (z - a) * static_cast<float>(k) / static_cast<float>(gap + 1);
+        }
+      }
+      last = y;
+    }
   }
 }
 
@@ -106,19 +147,19 @@ cv::Mat spatial_filter(const cv::Mat& depth_m, const SpatialConfig& config) {
   const int stride = static_cast<int>(out.step1());
   for (int iteration = 0; iteration < config.iterations; ++iteration) {
     tbb::parallel_for(0, rows, [&](int y) {
-      smooth_line(data + y * stride, cols, 1, config.alpha, config.max_relative_step);
+      smooth_line(data + y * stride, cols, config.alpha, config.max_relative_step);
     });
-    tbb::parallel_for(0, cols, [&](int x) {
-      smooth_line(data + x, rows, stride, config.alpha, config.max_relative_step);
+    tbb::parallel_for(tbb::blocked_range<int>(0, cols, 64), [&](const tbb::blocked_range<int>& r) {
+      smooth_columns(out, r.begin(), r.end(), config.alpha, config.max_relative_step);
     });
   }
   if (config.max_hole_px > 0) {
     tbb::parallel_for(0, rows, [&](int y) {
-      fill_line(data + y * stride, cols, 1, config.max_hole_px, config.max_relative_step,
+      fill_line(data + y * stride, cols, config.max_hole_px, config.max_relative_step,
                 config.fill_occlusions);
     });
-    tbb::parallel_for(0, cols, [&](int x) {
-      fill_line(data + x, rows, stride, config.max_hole_px, config.max_relative_step, false);
+    tbb::parallel_for(tbb::blocked_range<int>(0, cols, 64), [&](const tbb::blocked_range<int>& r) {
+      fill_columns(out, r.begin(), r.end(), config.max_hole_px, config.max_relative_step);
     });
   }
   return out;
@@ -139,36 +180,37 @@ cv::Mat range_filter(const cv::Mat& depth_m, const RangeConfig& config) {
 
 cv::Mat remove_speckles(const cv::Mat& depth_m, const SpeckleConfig& config) {
   require_depth(depth_m);
-  cv::Mat out = depth_m.clone();
-  cv::Mat label(depth_m.size(), CV_32SC1, cv::Scalar(0));
-  std::vector<cv::Point> stack, region;
-  int next_label = 0;
-  for (int y = 0; y < out.rows; ++y) {
-    for (int x = 0; x < out.cols; ++x) {
-      if (out.at<float>(y, x) <= 0.0f || label.at<int>(y, x) != 0) continue;
-      // Flood fill one region of smoothly connected depths.
-      region.clear();
-      stack.assign(1, {x, y});
-      label.at<int>(y, x) = ++next_label;
-      while (!stack.empty()) {
-        const cv::Point p = stack.back();
-        stack.pop_back();
-        region.push_back(p);
-        const float z = out.at<float>(p);
-        for (const cv::Point d :
-             {cv::Point(1, 0), cv::Point(-1, 0), cv::Point(0, 1), cv::Point(0, -1)}) {
-          const cv::Point q = p + d;
-          if (q.x < 0 || q.y < 0 || q.x >= out.cols || q.y >= out.rows || label.at<int>(q) != 0)
-            continue;
-          const float zq = out.at<float>(q);
-          if (zq <= 0.0f || !close(z, zq, config.max_relative_step)) continue;
-          label.at<int>(q) = next_label;
-          stack.push_back(q);
-        }
-      }
-      if (static_cast<int>(region.size()) < config.max_size_px) {
-        for (const cv::Point& p : region) out.at<float>(p) = 0.0f;
-      }
+  cv::Mat out = depth_m.clone();  // continuous
+  const int rows = out.rows, cols = out.cols;
+  float* z = out.ptr<float>(0);
+  std::vector<std::uint8_t> seen(static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols),
+                                 0);
+  std::vector<int> stack, region;
+  const auto visit = [&](int from, int to) {
+    if (seen[static_cast<std::size_t>(to)] || z[to] <= 0.0f ||
+        !close(z[from], z[to], config.max_relative_step))
+      return;
+    seen[static_cast<std::size_t>(to)] = 1;
+    stack.push_back(to);
+  };
+  for (int start = 0; start < rows * cols; ++start) {
+    if (z[start] <= 0.0f || seen[static_cast<std::size_t>(start)]) continue;
+    // Flood fill one region of smoothly connected depths.
+    region.clear();
+    stack.assign(1, start);
+    seen[static_cast<std::size_t>(start)] = 1;
+    while (!stack.empty()) {
+      const int i = stack.back();
+      stack.pop_back();
+      region.push_back(i);
+      const int y = i / cols, x = i - y * cols;
+      if (x > 0) visit(i, i - 1);
+      if (x + 1 < cols) visit(i, i + 1);
+      if (y > 0) visit(i, i - cols);
+      if (y + 1 < rows) visit(i, i + cols);
+    }
+    if (static_cast<int>(region.size()) < config.max_size_px) {
+      for (const int i : region) z[i] = 0.0f;
     }
   }
   return out;

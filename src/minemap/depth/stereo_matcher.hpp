@@ -18,10 +18,13 @@ struct StereoMatcherConfig {
   int p2 = 32;                      // (OpenCV's stereo_match sample: 8 and 32)
   int uniqueness_ratio = 10;        // [%] the best cost must beat the second best by this
   bool left_right_check = true;
-  float left_right_max_diff_px = 1.0f;
-  int subpixel_levels = 32;  // seed: 32; 16 keeps SGBM's own fixed-point result
+  // The right view is matched on the mirrored pair at 1/left_right_downscale resolution: 2
+  // costs 1/8 of the left pass (the tolerance grows to 2 px); 1 is the full-resolution check.
+  int left_right_downscale = 2;
+  float left_right_max_diff_px = 1.0f;  // at full resolution
+  int subpixel_levels = 32;             // seed: 32; 16 keeps SGBM's own fixed-point result
   int pre_filter_cap = 63;
-  bool full_dp = false;  // 8 paths (slow) instead of SGBM's 3-way mode
+  bool full_dp = false;  // 8 paths (slow) instead of SGBM's 3-way mode (the fastest, measured)
 };
 
 // Invalid pixels are 0 in every disparity map (a disparity must be positive to give depth).
@@ -39,10 +42,12 @@ class StereoMatcher {
   [[nodiscard]] const StereoMatcherConfig& config() const { return config_; }
 
  private:
-  [[nodiscard]] cv::Mat raw_disparity(const cv::Mat& left, const cv::Mat& right);
+  [[nodiscard]] cv::Mat right_disparity(const cv::Mat& left_gray, const cv::Mat& right_gray);
+  [[nodiscard]] int range() const;
 
   StereoMatcherConfig config_;
-  cv::Ptr<cv::StereoSGBM> sgbm_;
+  cv::Ptr<cv::StereoSGBM> sgbm_;        // the left view
+  cv::Ptr<cv::StereoSGBM> sgbm_right_;  // the mirrored right view, run alongside
 };
 
 // Invalidates left disparities whose match in the right view does not point back within
