@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <opencv2/aruco/charuco.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "minemap/calib/calibration.hpp"
 #include "minemap/calib/rectification.hpp"
@@ -21,24 +23,64 @@ ViewList detect_all(const std::filesystem::path& folder, const std::vector<std::
   return views;
 }
 
+const std::vector<std::string> kTutorialImages = {"img_00.jpg", "img_01.jpg", "img_02.jpg",
+                                                  "img_03.jpg"};
+
+// OpenCV's calibrate_camera_charuco sample, step by step, with the OpenCV installed here:
+// markers, corners, a marker-based calibration, corners interpolated again from that camera,
+// then calibrateCameraCharuco, whose RMS the sample writes as avg_reprojection_error.
+double opencv_sample_rms(const std::filesystem::path& folder, const Board& board) {
+  const cv::Ptr<cv::aruco::CharucoBoard>& charuco = board.charuco();
+  const cv::Ptr<cv::aruco::DetectorParameters> parameters = cv::aruco::DetectorParameters::create();
+  std::vector<cv::Mat> images;
+  std::vector<std::vector<std::vector<cv::Point2f>>> markers;
+  std::vector<std::vector<int>> marker_ids;
+  std::vector<std::vector<cv::Point2f>> all_markers;
+  std::vector<int> all_ids, markers_per_view;
+  for (const std::string& name : kTutorialImages) {
+    images.push_back(cv::imread((folder / name).string(), cv::IMREAD_COLOR));
+    std::vector<std::vector<cv::Point2f>> corners, rejected;
+    std::vector<int> ids;
+    cv::aruco::detectMarkers(images.back(), charuco->dictionary, corners, ids, parameters,
+                             rejected);
+    all_markers.insert(all_markers.end(), corners.begin(), corners.end());
+    all_ids.insert(all_ids.end(), ids.begin(), ids.end());
+    markers_per_view.push_back(static_cast<int>(ids.size()));
+    markers.push_back(std::move(corners));
+    marker_ids.push_back(std::move(ids));
+  }
+  const cv::Size size = images.front().size();
+  cv::Mat k, d;
+  cv::aruco::calibrateCameraAruco(all_markers, all_ids, markers_per_view, charuco, size, k, d);
+  std::vector<cv::Mat> corners(images.size()), ids(images.size());
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    cv::aruco::interpolateCornersCharuco(markers[i], marker_ids[i], images[i], charuco, corners[i],
+                                         ids[i], k, d);
+  }
+  return cv::aruco::calibrateCameraCharuco(corners, ids, charuco, size, k, d);
+}
+
 TEST(RealPhotos, CharucoTutorialMatchesOpenCvsOwnCalibration) {
   MINEMAP_REQUIRE_DATA(data, "opencv_charuco_tutorial_photos");
   const Board board(parse_board_spec("charuco:5x7:0.04:0.02:DICT_6X6_250"));
   cv::Size size;
-  const ViewList views = detect_all(
-      data / "images", {"img_00.jpg", "img_01.jpg", "img_02.jpg", "img_03.jpg"}, board, size);
+  const ViewList views = detect_all(data / "images", kTutorialImages, board, size);
   for (const auto& v : views) ASSERT_TRUE(v.has_value());
   const CalibrationResult result = calibrate_mono(board, views, size, {});
   const CameraCalibration& c = result.cameras[0];
+  const double opencv_rms = opencv_sample_rms(data / "images", board);
+  std::cout << "charuco tutorial: fx " << c.camera.fx << " fy " << c.camera.fy << " cx "
+            << c.camera.cx << " cy " << c.camera.cy << " rms " << c.rms_px
+            << " px; OpenCV's sample with this OpenCV: rms " << opencv_rms << " px\n";
   // tutorial_camera_charuco.yml: fx 452.51, fy 456.77, avg_reprojection_error 0.1823 px.
   EXPECT_NEAR(c.camera.fx / 452.51, 1.0, 0.02);
   EXPECT_NEAR(c.camera.fy / 456.77, 1.0, 0.02);
-  // Ours is 0.188 px: OpenCV 4.6's detection gives slightly different corners than the
-  // version that wrote the file (see docs/calibration.md); no worse than 5% above.
-  EXPECT_LE(c.rms_px, 0.1823 * 1.05);
+  // The same error (RMS over all corners) as OpenCV's own sample on the same photos: no worse.
+  EXPECT_LE(c.rms_px, opencv_rms);
+  // The file's 0.1823 px came from an older OpenCV (December 2021), whose detection this one
+  // does not reproduce (docs/calibration.md): within 3% of it.
+  EXPECT_LE(c.rms_px, 0.1823 * 1.03);
   EXPECT_TRUE(result.passed());
-  std::cout << "charuco tutorial: fx " << c.camera.fx << " fy " << c.camera.fy << " cx "
-            << c.camera.cx << " cy " << c.camera.cy << " rms " << c.rms_px << " px\n";
 }
 
 TEST(RealPhotos, OccludedCharucoPhotoStillYieldsCorners) {
