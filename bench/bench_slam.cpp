@@ -45,7 +45,9 @@ void BM_SlamFirst150Frames(benchmark::State& state) {
   for (std::size_t i = 0; i < 150; ++i) frames.push_back(dataset.load(i));
   std::vector<double> extraction, frame_to_frame, local_map, tracking, mapping;
   for (auto _ : state) {
-    minemap::slam::SlamSystem system(minemap::io::tum_freiburg1_rig().depth_camera);
+    minemap::slam::SlamConfig config;
+    config.rgbd.stereo_weight = minemap::slam::kTumStereoWeight;
+    minemap::slam::SlamSystem system(minemap::io::tum_freiburg1_rig().depth_camera, config);
     for (const auto& frame : frames) {
       const minemap::slam::FrameReport r = system.process(frame);
       extraction.push_back(r.times.extraction_ms);

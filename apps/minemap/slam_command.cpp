@@ -27,7 +27,7 @@ struct SlamOptions {
   std::string dataset, camera, out;
   std::size_t max_frames = 0;
   int features = 1000;
-  double stereo_weight = slam::RgbdCameraConfig{}.stereo_weight;
+  double stereo_weight = -1.0;  // unset: 0.1 for the TUM default camera, else 1
 };
 
 nlohmann::json report_json(const slam::FrameReport& r) {
@@ -89,7 +89,9 @@ void run_slam(const SlamOptions& o) {
   io::ensure_directory(o.out);
   slam::SlamConfig config;
   config.orb.features = o.features;
-  config.rgbd.stereo_weight = o.stereo_weight;
+  config.rgbd.stereo_weight = o.stereo_weight >= 0.0 ? o.stereo_weight
+                              : o.camera.empty()     ? slam::kTumStereoWeight
+                                                     : slam::RgbdCameraConfig{}.stereo_weight;
   slam::SlamSystem system(rig.color_camera(), config);
   const std::size_t frames =
       o.max_frames > 0 ? std::min(o.max_frames, dataset.size()) : dataset.size();
@@ -136,8 +138,8 @@ void add_slam_command(CLI::App& root, Action& action) {
       ->capture_default_str()
       ->check(CLI::Range(100, 20000));
   sub->add_option("--stereo-weight", options->stereo_weight,
-                  "Weight of the RGB-D virtual-stereo residual (1: as image residuals)")
-      ->capture_default_str()
+                  "Weight of the virtual-stereo (depth) residual; default 0.1 with the TUM "
+                  "camera (unsynchronized Kinect depth), 1 with --camera")
       ->check(CLI::Range(0.0, 10.0));
   sub->callback([options, &action]() { action = [options]() { run_slam(*options); }; });
 }

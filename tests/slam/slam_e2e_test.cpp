@@ -23,6 +23,12 @@ namespace fs = std::filesystem;
 
 constexpr const char* kRpy = "tum_rgbd_freiburg1_rpy";
 
+SlamConfig tum_config() {
+  SlamConfig config;
+  config.rgbd.stereo_weight = kTumStereoWeight;
+  return config;
+}
+
 double ape_rmse(const Trajectory& reference, const Trajectory& estimate) {
   eval::ApeConfig config;
   config.alignment = eval::Alignment::kSe3;
@@ -32,7 +38,7 @@ double ape_rmse(const Trajectory& reference, const Trajectory& estimate) {
 TEST(SlamEndToEnd, TracksTheFirst100FramesOfFr1RpyWithinTheApeBound) {
   MINEMAP_REQUIRE_DATA(data, kRpy);
   const io::TumDataset dataset = io::TumDataset::open(data);
-  SlamSystem system(io::tum_freiburg1_rig().depth_camera);
+  SlamSystem system(io::tum_freiburg1_rig().depth_camera, tum_config());
   for (std::size_t i = 0; i < 100; ++i) {
     const FrameReport report = system.process(dataset.load(i));
     EXPECT_TRUE(report.state == TrackingState::kTracked ||
@@ -52,7 +58,7 @@ TEST(SlamEndToEnd, TracksTheFirst100FramesOfFr1RpyWithinTheApeBound) {
 void run_with_damage(bool black) {
   MINEMAP_REQUIRE_DATA(data, kRpy);
   const io::TumDataset dataset = io::TumDataset::open(data);
-  SlamSystem system(io::tum_freiburg1_rig().depth_camera);
+  SlamSystem system(io::tum_freiburg1_rig().depth_camera, tum_config());
   for (std::size_t i = 0; i < 30; ++i) {
     io::RgbdFrame frame = dataset.load(i);
     if (i >= 10 && i < 15) {

@@ -111,7 +111,7 @@ std::unique_ptr<ceres::CostFunction> make_observation_cost(const Feature& featur
   if (feature.has_depth()) {
     return std::make_unique<ceres::AutoDiffCostFunction<ObservationCost<3>, 3, 4, 3, 3>>(
         new ObservationCost<3>{observed, s, camera.fx, camera.fy, camera.cx, camera.cy, camera.bf,
-                               std::sqrt(camera.stereo_weight)});
+                               std::sqrt(feature.stereo_weight)});
   }
   return std::make_unique<ceres::AutoDiffCostFunction<ObservationCost<2>, 2, 4, 3, 3>>(
       new ObservationCost<2>{observed, s, camera.fx, camera.fy, camera.cx, camera.cy, camera.bf,

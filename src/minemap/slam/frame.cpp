@@ -16,7 +16,6 @@ RgbdCamera RgbdCamera::create(const PinholeCamera& camera, const RgbdCameraConfi
   c.close_depth_m = config.close_depth_factor * config.virtual_baseline_m;
   c.min_depth_m = config.min_depth_m;
   c.max_depth_m = config.max_depth_m;
-  c.stereo_weight = config.stereo_weight;
   c.level_scales = level_scales;
   for (double s : level_scales) c.level_information.push_back(1.0 / (s * s));
   // Undistorted bounds: the extreme undistorted positions of the border pixels.
@@ -83,7 +82,7 @@ std::vector<int> FeatureGrid::features_in_area(const std::vector<Feature>& featu
 
 Frame make_frame(std::size_t index, double timestamp_s, OrbFeatures orb, const cv::Mat& depth_m,
                  const PinholeCamera& camera, const RgbdCamera& rgbd,
-                 const Eigen::Quaterniond& depth_from_color) {
+                 const Eigen::Quaterniond& depth_from_color, double stereo_weight) {
   const bool rotate = !depth_from_color.coeffs().isApprox(Eigen::Quaterniond::Identity().coeffs());
   Frame frame;
   frame.index = index;
@@ -107,6 +106,7 @@ Frame make_frame(std::size_t index, double timestamp_s, OrbFeatures orb, const c
       if (std::isfinite(d) && d >= rgbd.min_depth_m && d <= rgbd.max_depth_m) {
         f.depth_m = d;
         f.u_right = f.pixel.x() - rgbd.bf / d;
+        f.stereo_weight = stereo_weight;
       }
     }
     frame.features.push_back(f);

@@ -18,11 +18,14 @@ struct RgbdCameraConfig {
   double close_depth_factor = 40.0;  // close points: depth < factor * baseline (ORB-SLAM ThDepth)
   double min_depth_m = 0.1;
   double max_depth_m = 8.0;
-  // Weight of the virtual-stereo residual relative to the image residuals. Below 1 because
-  // the depth image is taken up to ~20 ms apart from the colour image (TUM fr1), so under
-  // fast rotation the depth at a keypoint is less reliable than its pixel position.
-  double stereo_weight = 0.1;  // chosen on fr1_rpy (docs/slam.md)
+  // Weight of the virtual-stereo residual relative to the image residuals: 1 for a sensor
+  // that exposes depth and colour together (minemap sim, OAK-D). The Kinect of TUM fr1 takes
+  // depth up to 17 ms apart from colour, so under fast rotation the depth at a keypoint is
+  // less reliable than its pixel position: 0.1 there (kTumStereoWeight, docs/slam.md).
+  double stereo_weight = 1.0;
 };
+
+inline constexpr double kTumStereoWeight = 0.1;  // chosen on fr1_rpy
 
 // The undistorted pinhole model the whole SLAM works in, with the RGB-D extras.
 struct RgbdCamera {
@@ -30,7 +33,6 @@ struct RgbdCamera {
   double bf = 0.0;             // fx * virtual baseline [px m]
   double close_depth_m = 0.0;  // below this a point is "close" (reliable depth)
   double min_depth_m = 0.1, max_depth_m = 8.0;
-  double stereo_weight = 1.0;                                // see RgbdCameraConfig
   Eigen::Vector2d min_pixel{0.0, 0.0}, max_pixel{0.0, 0.0};  // undistorted image bounds
   std::vector<double> level_scales;                          // scale_factor^level
   std::vector<double> level_information;                     // 1 / scale^(2 level)
@@ -54,8 +56,9 @@ struct Feature {
   Eigen::Vector2d pixel;  // undistorted
   int octave = 0;
   float angle_rad = 0.0f;
-  double depth_m = -1.0;  // < 0: no valid depth
-  double u_right = -1.0;  // < 0: no virtual stereo observation
+  double depth_m = -1.0;       // < 0: no valid depth
+  double u_right = -1.0;       // < 0: no virtual stereo observation
+  double stereo_weight = 1.0;  // of the u_right residual, see RgbdCameraConfig
   [[nodiscard]] bool has_depth() const { return depth_m > 0.0; }
 };
 
@@ -93,6 +96,7 @@ struct Frame {
 [[nodiscard]] Frame make_frame(
     std::size_t index, double timestamp_s, OrbFeatures orb, const cv::Mat& depth_m,
     const PinholeCamera& camera, const RgbdCamera& rgbd,
-    const Eigen::Quaterniond& depth_from_color = Eigen::Quaterniond::Identity());
+    const Eigen::Quaterniond& depth_from_color = Eigen::Quaterniond::Identity(),
+    double stereo_weight = 1.0);
 
 }  // namespace minemap::slam

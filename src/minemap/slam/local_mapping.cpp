@@ -97,7 +97,7 @@ int LocalMapper::fuse_into(MapStore& map, KeyFrameId target_id,
     const double information = camera_.level_information[static_cast<std::size_t>(f.octave)];
     Eigen::Vector3d error(
         f.pixel.x() - prediction->pixel.x(), f.pixel.y() - prediction->pixel.y(),
-        f.has_depth() ? std::sqrt(camera_.stereo_weight) * (f.u_right - prediction->u_right) : 0.0);
+        f.has_depth() ? std::sqrt(f.stereo_weight) * (f.u_right - prediction->u_right) : 0.0);
     if (error.squaredNorm() * information > (f.has_depth() ? 7.815 : 5.991)) continue;
     const MapPointId existing = target.points[static_cast<std::size_t>(m.feature)];
     if (existing == kNoId) {

@@ -36,7 +36,7 @@ PoseResidual pose_residual(const PoseObservation& o, const Rigid3d& camera_from_
       0.0, camera.fy * inv_z, -camera.fy * p.y() * inv_z * inv_z,              //
       camera.fx * inv_z, 0.0, -camera.fx * p.x() * inv_z * inv_z + camera.bf * inv_z * inv_z;
   if (o.has_depth) {
-    const double s = std::sqrt(camera.stereo_weight);
+    const double s = std::sqrt(o.stereo_weight);
     r.residual.z() = s * (o.u_right - (u - camera.bf * inv_z));
     d_projection.row(2) *= s;
   } else {

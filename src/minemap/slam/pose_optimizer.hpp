@@ -16,7 +16,8 @@ struct PoseObservation {
   Eigen::Vector2d pixel;  // undistorted
   double u_right = 0.0;   // virtual right-image u, used when has_depth
   bool has_depth = false;
-  double information = 1.0;  // 1 / sigma^2 of the keypoint's octave
+  double information = 1.0;    // 1 / sigma^2 of the keypoint's octave
+  double stereo_weight = 1.0;  // of the u_right residual
 };
 
 struct PoseOptimizerConfig {

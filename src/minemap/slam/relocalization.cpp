@@ -18,7 +18,8 @@ std::vector<PoseObservation> observations_of(const Frame& frame,
     if (matches[i] == kNoId || !map.has_point(matches[i])) continue;
     const Feature& f = frame.features[i];
     observations.push_back({map.point(matches[i]).position_world, f.pixel, f.u_right, f.has_depth(),
-                            camera.level_information[static_cast<std::size_t>(f.octave)]});
+                            camera.level_information[static_cast<std::size_t>(f.octave)],
+                            f.stereo_weight});
     features.push_back(i);
   }
   return observations;

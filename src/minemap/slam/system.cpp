@@ -1,6 +1,7 @@
 #include "minemap/slam/system.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <opencv2/imgproc.hpp>
 
 #include "minemap/core/error.hpp"
@@ -66,7 +67,7 @@ FrameReport SlamSystem::process(const io::RgbdFrame& input) {
     gray = bgr;
   }
   Frame frame = make_frame(report.index, timestamp_s, extractor_.extract(gray), input.depth_m,
-                           camera_, rgbd_, depth_from_color(input));
+                           camera_, rgbd_, depth_from_color(input), config_.rgbd.stereo_weight);
   report.times.extraction_ms = ms_since(start);
   report.features = static_cast<int>(frame.size());
   for (const Feature& f : frame.features) report.features_with_depth += f.has_depth() ? 1 : 0;
