@@ -101,6 +101,22 @@ bool is_outlier(const ceres::Problem& problem, const Residual& r) {
   return 2.0 * cost > r.threshold;  // cost is half the squared whitened error
 }
 
+// Observations that stayed outliers, or were dropped in between, leave the map.
+int erase_outliers(MapStore& map, const ceres::Problem& problem, const std::vector<Residual>& all,
+                   const std::vector<Residual>& kept) {
+  std::set<std::pair<MapPointId, KeyFrameId>> kept_pairs;
+  for (const Residual& r : kept) {
+    if (!is_outlier(problem, r)) kept_pairs.insert({r.point, r.keyframe});
+  }
+  int erased = 0;
+  for (const Residual& r : all) {
+    if (kept_pairs.contains({r.point, r.keyframe}) || !map.has_point(r.point)) continue;
+    map.erase_observation(r.point, r.keyframe);
+    ++erased;
+  }
+  return erased;
+}
+
 }  // namespace
 
 std::unique_ptr<ceres::CostFunction> make_observation_cost(const Feature& feature,
@@ -187,16 +203,7 @@ LocalBundleAdjustmentResult local_bundle_adjustment(MapStore& map, KeyFrameId ne
 
   for (KeyFrameId k : window.optimized) map.set_keyframe_pose(k, from_block(poses.at(k)));
   for (const auto& [p, position] : points) map.set_point_position(p, position);
-  // Observations that stayed outliers, or were dropped in between, leave the map.
-  std::set<std::pair<MapPointId, KeyFrameId>> kept_pairs;
-  for (const Residual& r : kept) {
-    if (!is_outlier(problem, r)) kept_pairs.insert({r.point, r.keyframe});
-  }
-  for (const Residual& r : residuals) {
-    if (kept_pairs.contains({r.point, r.keyframe}) || !map.has_point(r.point)) continue;
-    map.erase_observation(r.point, r.keyframe);
-    ++result.outliers_removed;
-  }
+  result.outliers_removed = erase_outliers(map, problem, residuals, kept);
   for (const auto& [p, position] : points) {
     if (map.has_point(p)) map.update_point_statistics(p);
   }
