@@ -3,6 +3,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -11,12 +12,16 @@
 #include "commands.hpp"
 #include "minemap/cloud/ray_grid.hpp"
 #include "minemap/cloud/voxel_filter.hpp"
+#include "minemap/depth/filters.hpp"
+#include "minemap/eval/map_metrics.hpp"
 #include "minemap/eval/trajectory_metrics.hpp"
 #include "minemap/io/atomic_file.hpp"
 #include "minemap/io/camera_config.hpp"
 #include "minemap/io/ply.hpp"
 #include "minemap/io/trajectory_io.hpp"
 #include "minemap/io/tum_dataset.hpp"
+#include "minemap/occupancy/map_file.hpp"
+#include "minemap/occupancy/octomap_interop.hpp"
 #include "minemap/sim/recording.hpp"
 
 namespace minemap::app {
@@ -45,33 +50,71 @@ sim::RecordingConfig demo_recording(const DemoOptions& o) {
   return config;
 }
 
-// Stage: dense point cloud (seed Algorithm 1) fused with the ground-truth poses,
+// Stages: depth filtering, the dense point cloud (seed Algorithm 1) and the
+// occupancy octree (the feasible domain), built from the ground-truth poses and
 // scored against the simulated world's surfaces.
-nlohmann::json fuse_cloud(const fs::path& recording, const sim::World& world, const fs::path& out) {
+nlohmann::json map_recording(const fs::path& recording, const sim::World& world,
+                             const fs::path& out) {
   const io::TumDataset dataset = io::TumDataset::open(recording);
   const io::RigConfig rig = io::read_rig_config(recording / "camera.yaml");
   const cloud::RayGrid rays(rig.depth_camera);
+  depth::DepthFilterChain filters(depth::default_chain());
+  occupancy::OccupancyMap map;
   PointCloud fused;
-  for (std::size_t i = 0; i < dataset.size(); i += 5) {
+  const auto start = std::chrono::steady_clock::now();
+  double map_seconds = 0.0;
+  for (std::size_t i = 0; i < dataset.size(); i += 3) {
     const io::RgbdFrame frame = dataset.load(i);
     const auto pose = pose_at(*dataset.groundtruth(), frame.timestamp_s, 0.02);
     if (!pose) continue;
-    fused.append(transformed(
-        cloud::backproject_colored(frame.depth_m, frame.rgb, rays, {0.1f, 6.0f, 2}), *pose));
+    const cv::Mat depth_m = filters.apply(frame.depth_m);
+    fused.append(
+        transformed(cloud::backproject_colored(depth_m, frame.rgb, rays, {0.1f, 6.0f, 2}), *pose));
+    const auto map_start = std::chrono::steady_clock::now();
+    map.integrate_depth(depth_m, rays, *pose);
+    map_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - map_start).count();
   }
   const PointCloud downsampled = cloud::voxel_downsample(fused, 0.05);
   io::write_ply(out / "dense_cloud.ply", downsampled);
   double sum = 0.0;
-  for (const Eigen::Vector3f& p : downsampled.points)
+  for (const Eigen::Vector3f& p : downsampled.points) {
     sum += std::abs(world.distance(p.cast<double>()));
+  }
   const double accuracy = downsampled.empty() ? 0.0 : sum / static_cast<double>(downsampled.size());
   spdlog::info(
       "cloud: {} points fused, {} after 0.05 m voxel filter, mean distance to the true "
       "surface {:.4f} m",
       fused.size(), downsampled.size(), accuracy);
-  return {{"fused_points", fused.size()},
-          {"voxel_points", downsampled.size()},
-          {"mean_surface_distance_m", accuracy}};
+
+  occupancy::save_map(out / "map.mmap", map);
+  occupancy::write_octomap_bt(out / "map.bt", map);
+  const occupancy::MapStats stats = map.stats();
+  const eval::OccupancyScore score =
+      eval::score_occupancy(map, [&](const Eigen::Vector3d& p) { return world.distance(p); });
+  spdlog::info(
+      "map: {} free and {} occupied voxels at {} m, {:.1f} MB, {:.2f} s; free voxels "
+      "inside rock: {} ({:.4f} %), phantom obstacles {:.2f} %",
+      stats.free_voxels, stats.occupied_voxels, map.resolution(), stats.memory_bytes / 1e6,
+      map_seconds, score.free_in_solid, 100.0 * score.free_in_solid_fraction(),
+      100.0 * score.phantom_fraction());
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return {{"cloud",
+           {{"fused_points", fused.size()},
+            {"voxel_points", downsampled.size()},
+            {"mean_surface_distance_m", accuracy}}},
+          {"map",
+           {{"resolution_m", map.resolution()},
+            {"free_voxels", stats.free_voxels},
+            {"occupied_voxels", stats.occupied_voxels},
+            {"memory_bytes", stats.memory_bytes},
+            {"integration_seconds", map_seconds},
+            {"free_in_solid", score.free_in_solid},
+            {"free_on_surface", score.free_on_surface},
+            {"phantom_occupied", score.occupied_in_free_space},
+            {"free_in_solid_fraction", score.free_in_solid_fraction()}}},
+          {"seconds", seconds}};
 }
 
 void run_demo(const DemoOptions& o) {
@@ -86,7 +129,7 @@ void run_demo(const DemoOptions& o) {
   const Trajectory groundtruth = io::read_tum_trajectory(out / "sim" / "groundtruth.txt");
   io::write_tum_trajectory(out / "groundtruth.txt", groundtruth);
 
-  const nlohmann::json cloud_report = fuse_cloud(out / "sim", roadway.world, out);
+  const nlohmann::json mapping = map_recording(out / "sim", roadway.world, out);
 
   // Stage: trajectory evaluation of a perturbed estimate (a stand-in until SLAM is wired in).
   std::mt19937 rng(o.seed);
@@ -103,21 +146,22 @@ void run_demo(const DemoOptions& o) {
   spdlog::info("eval: APE rmse {:.4f} m over {} poses (1 cm noise added)", ape.statistics.rmse,
                ape.statistics.pairs);
 
-  const std::vector<std::string> missing = {"calib (ChArUco calibration)",
-                                            "depth (stereo + filters)", "slam (RGB-D SLAM)",
-                                            "occupancy (octree map)", "feasible (vehicle queries)"};
-  const nlohmann::json report = {{"stages_run", {"sim", "cloud", "eval"}},
-                                 {"stages_missing", missing},
-                                 {"sim",
-                                  {{"folder", (out / "sim").string()},
-                                   {"frames", recording.frames},
-                                   {"path_length_m", recording.path_length_m},
-                                   {"render_seconds", recording.render_seconds}}},
-                                 {"cloud", cloud_report},
-                                 {"ape",
-                                  {{"rmse", ape.statistics.rmse},
-                                   {"mean", ape.statistics.mean},
-                                   {"pairs", ape.statistics.pairs}}}};
+  const std::vector<std::string> missing = {"slam in the demo (the demo fuses ground-truth poses)",
+                                            "feasible (vehicle queries)"};
+  const nlohmann::json report = {
+      {"stages_run", {"sim", "depth filters", "cloud", "occupancy", "eval"}},
+      {"stages_missing", missing},
+      {"sim",
+       {{"folder", (out / "sim").string()},
+        {"frames", recording.frames},
+        {"path_length_m", recording.path_length_m},
+        {"render_seconds", recording.render_seconds}}},
+      {"cloud", mapping["cloud"]},
+      {"map", mapping["map"]},
+      {"ape",
+       {{"rmse", ape.statistics.rmse},
+        {"mean", ape.statistics.mean},
+        {"pairs", ape.statistics.pairs}}}};
   io::write_text_atomically(out / "report.json", report.dump(2) + "\n");
   for (const std::string& stage : missing) spdlog::warn("stage not implemented yet: {}", stage);
   spdlog::info("report: {}", (out / "report.json").string());
