@@ -1,4 +1,5 @@
-// `minemap sim roadway`: a simulated mine roadway recording with exact ground truth.
+// `minemap sim roadway`: a simulated mine roadway recording with exact ground truth;
+// `minemap sim scan`: a recording rendered through a scanned real drift.
 
 #include <spdlog/spdlog.h>
 
@@ -8,6 +9,7 @@
 #include "commands.hpp"
 #include "minemap/core/error.hpp"
 #include "minemap/sim/recording.hpp"
+#include "minemap/sim/scan.hpp"
 
 namespace minemap::app {
 
@@ -91,6 +93,55 @@ void run_roadway(const SimOptions& o, const CLI::App& cmd) {
                s.path_length_m, o.out);
 }
 
+struct ScanOptions {
+  std::string cloud;
+  std::string out;
+  bool force = false;
+  int frames = 300;
+  std::uint64_t seed = 7;
+  double speed_mps = 1.5;
+  double voxel_m = 0.05;
+  bool no_noise = false;
+};
+
+void run_scan(const ScanOptions& o) {
+  if (o.frames < 0) throw InputError("--frames " + std::to_string(o.frames) + ": must be >= 0");
+  sim::ScanRecordingConfig config;
+  config.cloud = o.cloud;
+  config.scan.voxel_m = o.voxel_m;
+  config.motion.speed_mps = o.speed_mps;
+  config.motion.max_frames = o.frames;
+  config.render.seed = o.seed;
+  config.render.depth.noise = !o.no_noise;
+  config.scan.validate();
+  config.motion.validate();
+  if (!std::filesystem::is_regular_file(o.cloud)) {
+    throw InputError(at_file(o.cloud, "no such point cloud file"));
+  }
+  sim::prepare_output_folder(o.out, o.force);
+  const sim::RecordingSummary s = sim::write_scan_recording(o.out, config);
+  spdlog::info("sim scan: wrote {} frames ({:.1f} s, {:.1f} m path) to {}", s.frames, s.duration_s,
+               s.path_length_m, o.out);
+}
+
+void add_scan_command(CLI::App& sim, Action& action) {
+  auto o = std::make_shared<ScanOptions>();
+  CLI::App* cmd = sim.add_subcommand(
+      "scan", "Real drift: TUM RGB-D recording rendered through a LiDAR scan (.pcd/.ply)");
+  cmd->add_option("--cloud", o->cloud, "The scanned drift (PCD)")->required();
+  cmd->add_option("--out", o->out, "Output folder (must be empty unless --force)")->required();
+  cmd->add_flag("--force", o->force, "Write into an existing, non-empty folder");
+  cmd->add_option("--frames", o->frames, "At most this many frames (0: the whole drift)")
+      ->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed of the texture and noise")->capture_default_str();
+  cmd->add_option("--speed", o->speed_mps, "Camera speed along the drift, m/s")
+      ->capture_default_str();
+  cmd->add_option("--voxel", o->voxel_m, "Voxel grid of the render cloud, m")
+      ->capture_default_str();
+  cmd->add_flag("--no-noise", o->no_noise, "Ideal depth (no sensor noise or dropouts)");
+  cmd->callback([o, &action] { action = [o] { run_scan(*o); }; });
+}
+
 }  // namespace
 
 void add_sim_command(CLI::App& root, Action& action) {
@@ -136,6 +187,7 @@ void add_sim_command(CLI::App& root, Action& action) {
                   "Write occupancy.mmocc at this resolution, m (0: none)")
       ->capture_default_str();
   cmd->callback([o, cmd, &action] { action = [o, cmd] { run_roadway(*o, *cmd); }; });
+  add_scan_command(*sim, action);
 }
 
 }  // namespace minemap::app

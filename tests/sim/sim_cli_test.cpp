@@ -6,6 +6,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "minemap/io/pcd.hpp"
 #include "minemap/io/tum_dataset.hpp"
 #include "support/cli.hpp"
 #include "support/test_data.hpp"
@@ -57,6 +58,39 @@ TEST(SimCli, BadArgumentsGiveOneLineErrors) {
       run_cli("-q sim roadway --length 10 --frames 2 --force --out " + dir.string()).exit_code, 0);
   EXPECT_EQ(run_cli("sim roadway --light purple" + out).exit_code, 2);
   EXPECT_EQ(run_cli("sim roadway").exit_code, 2);
+}
+
+TEST(SimCli, ScanModeWritesATumRecording) {
+  MINEMAP_REQUIRE_DATA(data, "jinchuan_mine_lidar_pcd/dataset/2025-04-21-11-04-46.pcd");
+  const auto dir = scratch_dir();
+  const CliResult r =
+      run_cli("-q sim scan --cloud " + data.string() + " --frames 4 --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const io::TumDataset dataset = io::TumDataset::open(dir);
+  ASSERT_EQ(dataset.size(), 4u);
+  const io::RgbdFrame frame = dataset.load(3);
+  EXPECT_EQ(frame.depth_m.cols, 640);
+  EXPECT_GT(cv::countNonZero(frame.depth_m), 640 * 480 / 2);
+  EXPECT_TRUE(std::filesystem::exists(dir / "groundtruth.txt"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "camera.yaml"));
+  const nlohmann::json meta = nlohmann::json::parse(std::ifstream(dir / "metadata.json"));
+  EXPECT_EQ(meta["preset"], "scan");
+  EXPECT_GT(meta["world"]["min_clearance_m"].get<double>(), 0.5);
+}
+
+TEST(SimCli, ScanModeBadInputGivesOneLineErrors) {
+  const auto dir = scratch_dir();
+  const std::string out = " --out " + (dir / "x").string();
+  expect_one_line_error("-q sim scan --cloud " + (dir / "missing.pcd").string() + out,
+                        "missing.pcd: no such point cloud file");
+  PointCloud tiny;
+  for (int i = 0; i < 50; ++i) tiny.points.emplace_back(0.1f * static_cast<float>(i), 0.0f, 0.0f);
+  io::write_pcd(dir / "tiny.pcd", tiny);
+  expect_one_line_error("-q sim scan --cloud " + (dir / "tiny.pcd").string() + out,
+                        "tiny.pcd: 50 points");
+  expect_one_line_error("-q sim scan --speed 0 --cloud " + (dir / "tiny.pcd").string() + out,
+                        "speed 0");
+  EXPECT_EQ(run_cli("sim scan --out " + (dir / "y").string()).exit_code, 2);
 }
 
 }  // namespace

@@ -100,32 +100,20 @@ void prepare_output_folder(const fs::path& out, bool overwrite) {
   io::ensure_directory(out);
 }
 
-RecordingSummary write_frames(const fs::path& out, const World& world, const Trajectory& trajectory,
-                              const RecordingConfig& config) {
+RecordingSummary write_frame_sequence(const fs::path& out, const Trajectory& trajectory,
+                                      bool stereo, const FrameRenderFn& render) {
   for (const char* sub : {"rgb", "depth"}) io::ensure_directory(out / sub);
-  if (config.stereo) {
+  if (stereo) {
     for (const char* sub : {"left", "right"}) io::ensure_directory(out / sub);
   }
-  const Renderer renderer(oak_rgb_camera(), config.render);
-  const io::StereoPair stereo = oak_stereo_pair();
-  const Rigid3d rgb_from_left;  // the left mono camera sits at the rig origin
   const auto start = std::chrono::steady_clock::now();
   tbb::parallel_for(std::size_t{0}, trajectory.size(), [&](std::size_t i) {
-    const Rigid3d& pose = trajectory[i].world_from_camera;
-    const Rigid3d* previous = i > 0 ? &trajectory[i - 1].world_from_camera : nullptr;
-    const RenderedFrame frame = renderer.render(world, pose, i, previous);
+    const FrameImages frame = render(i);
     io::write_image(out / "rgb" / frame_name(i), frame.rgb);
     io::write_image(out / "depth" / frame_name(i), io::depth_to_u16(frame.depth_m, 5000.0));
-    if (config.stereo) {
-      const Rigid3d left = pose * rgb_from_left;
-      const Rigid3d right = left * stereo.right_from_left.inverse();
-      const Rigid3d projector = interpolate(left, right, 0.5);
-      io::write_image(
-          out / "left" / frame_name(i),
-          renderer.render_mono(world, stereo.left, left, projector, config.ir_pattern, i, 101));
-      io::write_image(
-          out / "right" / frame_name(i),
-          renderer.render_mono(world, stereo.right, right, projector, config.ir_pattern, i, 102));
+    if (stereo) {
+      io::write_image(out / "left" / frame_name(i), frame.left);
+      io::write_image(out / "right" / frame_name(i), frame.right);
     }
   });
   RecordingSummary summary;
@@ -149,14 +137,37 @@ RecordingSummary write_frames(const fs::path& out, const World& world, const Tra
   }
   io::write_text_atomically(out / "rgb.txt", rgb);
   io::write_text_atomically(out / "depth.txt", depth);
-  if (config.stereo) {
+  if (stereo) {
     io::write_text_atomically(out / "left.txt", left);
     io::write_text_atomically(out / "right.txt", right);
   }
   io::write_tum_trajectory(out / "groundtruth.txt", trajectory);
-  io::write_rig_config(out / "camera.yaml", oak_rig(config.stereo));
+  io::write_rig_config(out / "camera.yaml", oak_rig(stereo));
   summary.duration_s = trajectory.empty() ? 0.0 : trajectory.back().timestamp_s;
   return summary;
+}
+
+RecordingSummary write_frames(const fs::path& out, const World& world, const Trajectory& trajectory,
+                              const RecordingConfig& config) {
+  const Renderer renderer(oak_rgb_camera(), config.render);
+  const io::StereoPair stereo = oak_stereo_pair();
+  const Rigid3d rgb_from_left;  // the left mono camera sits at the rig origin
+  return write_frame_sequence(out, trajectory, config.stereo, [&](std::size_t i) {
+    const Rigid3d& pose = trajectory[i].world_from_camera;
+    const Rigid3d* previous = i > 0 ? &trajectory[i - 1].world_from_camera : nullptr;
+    RenderedFrame frame = renderer.render(world, pose, i, previous);
+    FrameImages images{frame.rgb, frame.depth_m, {}, {}};
+    if (config.stereo) {
+      const Rigid3d left = pose * rgb_from_left;
+      const Rigid3d right = left * stereo.right_from_left.inverse();
+      const Rigid3d projector = interpolate(left, right, 0.5);
+      images.left =
+          renderer.render_mono(world, stereo.left, left, projector, config.ir_pattern, i, 101);
+      images.right =
+          renderer.render_mono(world, stereo.right, right, projector, config.ir_pattern, i, 102);
+    }
+    return images;
+  });
 }
 
 RecordingSummary write_recording(const fs::path& out, const RecordingConfig& config) {

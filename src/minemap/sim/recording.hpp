@@ -4,6 +4,7 @@
 // stereo folders (left/, right/) and the ground-truth occupancy grid.
 
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include "minemap/sim/render.hpp"
@@ -35,6 +36,21 @@ void prepare_output_folder(const std::filesystem::path& out, bool overwrite);
 
 // Generates the roadway and trajectory from the config and writes everything.
 RecordingSummary write_recording(const std::filesystem::path& out, const RecordingConfig& config);
+
+// One frame's images; left and right stay empty without stereo.
+struct FrameImages {
+  cv::Mat rgb;      // CV_8UC3, BGR
+  cv::Mat depth_m;  // CV_32FC1, 0 = no return
+  cv::Mat left, right;
+};
+// Renders frame i; called concurrently for different frames.
+using FrameRenderFn = std::function<FrameImages(std::size_t frame)>;
+
+// Renders every pose of the trajectory (in parallel) and writes the TUM layout,
+// groundtruth.txt and camera.yaml (the OAK rig); metadata is the caller's.
+RecordingSummary write_frame_sequence(const std::filesystem::path& out,
+                                      const Trajectory& trajectory, bool stereo,
+                                      const FrameRenderFn& render);
 
 // The frames of a given world and trajectory (used by write_recording and the
 // real-mine mode); metadata is the caller's.
