@@ -127,7 +127,7 @@ void run_scan(const ScanOptions& o) {
 void add_scan_command(CLI::App& sim, Action& action) {
   auto o = std::make_shared<ScanOptions>();
   CLI::App* cmd = sim.add_subcommand(
-      "scan", "Real drift: TUM RGB-D recording rendered through a LiDAR scan (.pcd/.ply)");
+      "scan", "Real drift: TUM RGB-D recording rendered through a LiDAR scan (PCD)");
   cmd->add_option("--cloud", o->cloud, "The scanned drift (PCD)")->required();
   cmd->add_option("--out", o->out, "Output folder (must be empty unless --force)")->required();
   cmd->add_flag("--force", o->force, "Write into an existing, non-empty folder");

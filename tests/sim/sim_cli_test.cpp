@@ -88,6 +88,13 @@ TEST(SimCli, ScanModeBadInputGivesOneLineErrors) {
   io::write_pcd(dir / "tiny.pcd", tiny);
   expect_one_line_error("-q sim scan --cloud " + (dir / "tiny.pcd").string() + out,
                         "tiny.pcd: 50 points");
+  PointCloud floor;  // enough points, but no drift around the camera
+  for (int i = 0; i < 3600; ++i) {
+    floor.points.emplace_back(0.1f * static_cast<float>(i % 60), 0.1f * static_cast<float>(i / 60),
+                              0.0f);
+  }
+  io::write_pcd(dir / "floor.pcd", floor);
+  expect_one_line_error("-q sim scan --cloud " + (dir / "floor.pcd").string() + out, "floor.pcd: ");
   expect_one_line_error("-q sim scan --speed 0 --cloud " + (dir / "tiny.pcd").string() + out,
                         "speed 0");
   EXPECT_EQ(run_cli("sim scan --out " + (dir / "y").string()).exit_code, 2);

@@ -277,8 +277,12 @@ double min_clearance_m(const ScanScene& scene, const Trajectory& trajectory) {
 RecordingSummary write_scan_recording(const fs::path& out, const ScanRecordingConfig& config) {
   config.render.validate();
   const ScanScene scene = load_scan(config.cloud, config.scan);
-  const Trajectory trajectory =
-      path_trajectory(drift_centre_line(scene, config.scan), config.motion);
+  Trajectory trajectory;
+  try {
+    trajectory = path_trajectory(drift_centre_line(scene, config.scan), config.motion);
+  } catch (const InputError& e) {
+    throw InputError(at_file(config.cloud, e.what()));
+  }
   const double clearance = min_clearance_m(scene, trajectory);
   if (clearance < config.scan.min_clearance_m) {
     throw InputError(
