@@ -6,12 +6,12 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
-#include <random>
 
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "minemap/cloud/ray_grid.hpp"
 #include "minemap/cloud/voxel_filter.hpp"
+#include "minemap/core/error.hpp"
 #include "minemap/depth/filters.hpp"
 #include "minemap/eval/map_metrics.hpp"
 #include "minemap/eval/trajectory_metrics.hpp"
@@ -23,6 +23,7 @@
 #include "minemap/occupancy/map_file.hpp"
 #include "minemap/occupancy/octomap_interop.hpp"
 #include "minemap/sim/recording.hpp"
+#include "minemap/slam/system.hpp"
 
 namespace minemap::app {
 
@@ -43,7 +44,7 @@ sim::RecordingConfig demo_recording(const DemoOptions& o) {
   config.roadway.seed = o.seed;
   config.roadway.length_m = 16.0;
   config.render.seed = o.seed;
-  config.render.dust_density = 0.1;
+  config.render.dust_density = 0.0;
   config.motion.seed = o.seed;
   config.motion.max_frames = o.frames;
   config.occupancy_resolution_m = 0.1;
@@ -53,8 +54,8 @@ sim::RecordingConfig demo_recording(const DemoOptions& o) {
 // Stages: depth filtering, the dense point cloud (seed Algorithm 1) and the
 // occupancy octree (the feasible domain), built from the ground-truth poses and
 // scored against the simulated world's surfaces.
-nlohmann::json map_recording(const fs::path& recording, const sim::World& world,
-                             const fs::path& out) {
+nlohmann::json map_recording(const fs::path& recording, const Trajectory& poses,
+                             const sim::World& world, const fs::path& out) {
   const io::TumDataset dataset = io::TumDataset::open(recording);
   const io::RigConfig rig = io::read_rig_config(recording / "camera.yaml");
   const cloud::RayGrid rays(rig.depth_camera);
@@ -65,7 +66,7 @@ nlohmann::json map_recording(const fs::path& recording, const sim::World& world,
   double map_seconds = 0.0;
   for (std::size_t i = 0; i < dataset.size(); i += 3) {
     const io::RgbdFrame frame = dataset.load(i);
-    const auto pose = pose_at(*dataset.groundtruth(), frame.timestamp_s, 0.02);
+    const auto pose = pose_at(poses, frame.timestamp_s, 0.02);
     if (!pose) continue;
     const cv::Mat depth_m = filters.apply(frame.depth_m);
     fused.append(
@@ -117,6 +118,48 @@ nlohmann::json map_recording(const fs::path& recording, const sim::World& world,
           {"seconds", seconds}};
 }
 
+// Stage: our RGB-D SLAM over every frame. Its world frame is the first camera's;
+// the machine's known start pose puts it into the roadway's frame (no fitting).
+Trajectory run_slam(const fs::path& recording, const Trajectory& groundtruth, const fs::path& out,
+                    nlohmann::json& report) {
+  const io::TumDataset dataset = io::TumDataset::open(recording);
+  const io::RigConfig rig = io::read_rig_config(recording / "camera.yaml");
+  slam::SlamSystem system(rig.color_camera(), slam::SlamConfig{});
+  std::size_t lost = 0;
+  for (std::size_t i = 0; i < dataset.size(); ++i) {
+    lost += system.process(dataset.load(i)).state == slam::TrackingState::kLost;
+  }
+  Trajectory estimate = system.trajectory();
+  if (estimate.empty()) throw InputError("slam: no frame was tracked in the demo recording");
+  const auto start = pose_at(groundtruth, estimate.front().timestamp_s, 0.02);
+  const Rigid3d world_from_slam =
+      (start ? *start : Rigid3d()) * estimate.front().world_from_camera.inverse();
+  for (StampedPose& p : estimate) p.world_from_camera = world_from_slam * p.world_from_camera;
+  io::write_tum_trajectory(out / "slam_trajectory.txt", estimate);
+
+  const eval::PoseErrorResult ape = eval::compute_ape(
+      groundtruth, estimate, {{}, eval::Alignment::kSe3, -1, eval::PoseRelation::kTranslation});
+  const eval::PoseErrorResult start_aligned = eval::compute_ape(
+      groundtruth, estimate, {{}, eval::Alignment::kNone, -1, eval::PoseRelation::kTranslation});
+  spdlog::info(
+      "slam: {} of {} frames tracked, {} keyframes; APE rmse {:.4f} m (SE(3) aligned), "
+      "{:.4f} m from the start pose alone",
+      estimate.size(), dataset.size(), system.keyframe_trajectory().size(), ape.statistics.rmse,
+      start_aligned.statistics.rmse);
+  report = {{"frames", dataset.size()},
+            {"tracked", estimate.size()},
+            {"lost_reports", lost},
+            {"keyframes", system.keyframe_trajectory().size()},
+            {"ape_se3",
+             {{"rmse", ape.statistics.rmse},
+              {"mean", ape.statistics.mean},
+              {"median", ape.statistics.median},
+              {"std", ape.statistics.std},
+              {"pairs", ape.statistics.pairs}}},
+            {"ape_from_start_pose_rmse", start_aligned.statistics.rmse}};
+  return estimate;
+}
+
 void run_demo(const DemoOptions& o) {
   const fs::path out = o.out;
   io::ensure_directory(out);
@@ -127,41 +170,23 @@ void run_demo(const DemoOptions& o) {
   const sim::RecordingSummary recording = sim::write_recording(out / "sim", config);
   const sim::Roadway roadway = sim::generate_roadway(config.roadway);
   const Trajectory groundtruth = io::read_tum_trajectory(out / "sim" / "groundtruth.txt");
-  io::write_tum_trajectory(out / "groundtruth.txt", groundtruth);
 
-  const nlohmann::json mapping = map_recording(out / "sim", roadway.world, out);
+  nlohmann::json slam_report;
+  const Trajectory estimate = run_slam(out / "sim", groundtruth, out, slam_report);
+  const nlohmann::json mapping = map_recording(out / "sim", estimate, roadway.world, out);
 
-  // Stage: trajectory evaluation of a perturbed estimate (a stand-in until SLAM is wired in).
-  std::mt19937 rng(o.seed);
-  std::normal_distribution<double> noise(0.0, 0.01);
-  Trajectory estimate = groundtruth;
-  for (StampedPose& p : estimate) {
-    p.world_from_camera = Rigid3d(
-        p.world_from_camera.rotation(),
-        p.world_from_camera.translation() + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
-  }
-  io::write_tum_trajectory(out / "estimate_perturbed.txt", estimate);
-  const eval::PoseErrorResult ape = eval::compute_ape(
-      groundtruth, estimate, {{}, eval::Alignment::kSe3, -1, eval::PoseRelation::kTranslation});
-  spdlog::info("eval: APE rmse {:.4f} m over {} poses (1 cm noise added)", ape.statistics.rmse,
-               ape.statistics.pairs);
-
-  const std::vector<std::string> missing = {"slam in the demo (the demo fuses ground-truth poses)",
-                                            "feasible (vehicle queries)"};
+  const std::vector<std::string> missing = {"feasible (vehicle queries)"};
   const nlohmann::json report = {
-      {"stages_run", {"sim", "depth filters", "cloud", "occupancy", "eval"}},
+      {"stages_run", {"sim", "slam", "eval", "depth filters", "cloud", "occupancy"}},
       {"stages_missing", missing},
       {"sim",
        {{"folder", (out / "sim").string()},
         {"frames", recording.frames},
         {"path_length_m", recording.path_length_m},
         {"render_seconds", recording.render_seconds}}},
+      {"slam", slam_report},
       {"cloud", mapping["cloud"]},
-      {"map", mapping["map"]},
-      {"ape",
-       {{"rmse", ape.statistics.rmse},
-        {"mean", ape.statistics.mean},
-        {"pairs", ape.statistics.pairs}}}};
+      {"map", mapping["map"]}};
   io::write_text_atomically(out / "report.json", report.dump(2) + "\n");
   for (const std::string& stage : missing) spdlog::warn("stage not implemented yet: {}", stage);
   spdlog::info("report: {}", (out / "report.json").string());

@@ -123,7 +123,13 @@ TEST(Cli, DemoRunsAndWritesItsReport) {
   std::ifstream report(dir / "demo/report.json");
   const nlohmann::json j = nlohmann::json::parse(report);
   EXPECT_TRUE(j.contains("stages_run"));
-  EXPECT_LT(j["ape"]["rmse"].get<double>(), 0.05);
+  // 30 frames of a clear simulated roadway: SLAM tracks them all within a few cm, the
+  // fused cloud lies on the true surfaces and the map claims almost no rock as free.
+  EXPECT_EQ(j["slam"]["tracked"].get<int>(), 30);
+  EXPECT_LT(j["slam"]["ape_se3"]["rmse"].get<double>(), 0.05);
+  EXPECT_LT(j["cloud"]["mean_surface_distance_m"].get<double>(), 0.05);
+  EXPECT_LT(j["map"]["free_in_solid_fraction"].get<double>(), 0.001);
+  EXPECT_TRUE(std::filesystem::exists(dir / "demo/map.bt"));
 }
 
 }  // namespace
