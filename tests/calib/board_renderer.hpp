@@ -16,6 +16,20 @@
 
 namespace minemap::test {
 
+// The camera the synthetic calibration views are rendered with: known intrinsics
+// and a mild Brown-Conrady distortion.
+inline PinholeCamera synthetic_camera() {
+  PinholeCamera c;
+  c.width = 640;
+  c.height = 480;
+  c.fx = 520.0;
+  c.fy = 515.0;
+  c.cx = 322.3;
+  c.cy = 238.7;
+  c.distortion = {-0.12, 0.06, 0.0008, -0.0005, 0.0};
+  return c;
+}
+
 class BoardRenderer {
  public:
   BoardRenderer(const calib::Board& board, const PinholeCamera& camera, int supersampling = 3)

@@ -11,18 +11,6 @@
 namespace minemap::calib {
 namespace {
 
-PinholeCamera test_camera() {
-  PinholeCamera c;
-  c.width = 640;
-  c.height = 480;
-  c.fx = 520.0;
-  c.fy = 515.0;
-  c.cx = 322.3;
-  c.cy = 238.7;
-  c.distortion = {-0.12, 0.06, 0.0008, -0.0005, 0.0};
-  return c;
-}
-
 TEST(BoardSpec, ParsesCharucoAndChessboard) {
   const BoardSpec charuco = parse_board_spec("charuco:5x7:0.04:0.02:DICT_6X6_250");
   EXPECT_EQ(charuco.kind, BoardKind::kCharuco);
@@ -79,7 +67,7 @@ TEST(BoardRender, PngAndSvgHaveExactMillimetreScale) {
 
 TEST(Detection, FindsEveryCharucoCornerAtItsProjection) {
   const Board board(parse_board_spec("charuco:5x7:0.04:0.02:DICT_6X6_250"));
-  const PinholeCamera camera = test_camera();
+  const PinholeCamera camera = test::synthetic_camera();
   const test::BoardRenderer renderer(board, camera);
   const Rigid3d camera_from_board = test::board_pose(board, {0.0, 0.0, 0.45}, 0.3, -0.2, 0.1);
   DetectionConfig config;
@@ -100,7 +88,7 @@ TEST(Detection, FindsEveryCharucoCornerAtItsProjection) {
 
 TEST(Detection, PartlyOccludedCharucoBoardStillYieldsCorners) {
   const Board board(parse_board_spec("charuco:5x7:0.04:0.02:DICT_6X6_250"));
-  const PinholeCamera camera = test_camera();
+  const PinholeCamera camera = test::synthetic_camera();
   const test::BoardRenderer renderer(board, camera);
   cv::Mat image = renderer.render(test::board_pose(board, {0.0, 0.0, 0.45}, 0.1, 0.1, 0.0));
   // A dark object over the board's left third: its corners are lost, the rest are found.
@@ -113,7 +101,7 @@ TEST(Detection, PartlyOccludedCharucoBoardStillYieldsCorners) {
 
 TEST(Detection, ChessboardCornersInRowOrder) {
   const Board board(parse_board_spec("chessboard:9x6:0.025"));
-  const PinholeCamera camera = test_camera();
+  const PinholeCamera camera = test::synthetic_camera();
   const test::BoardRenderer renderer(board, camera);
   const Rigid3d camera_from_board = test::board_pose(board, {0.0, 0.0, 0.5}, 0.2, 0.2, 0.05);
   const auto view = detect_board(renderer.render(camera_from_board), board, {});

@@ -12,17 +12,7 @@
 namespace minemap::calib {
 namespace {
 
-PinholeCamera left_camera() {
-  PinholeCamera c;
-  c.width = 640;
-  c.height = 480;
-  c.fx = 520.0;
-  c.fy = 515.0;
-  c.cx = 322.3;
-  c.cy = 238.7;
-  c.distortion = {-0.12, 0.06, 0.0008, -0.0005, 0.0};
-  return c;
-}
+PinholeCamera left_camera() { return test::synthetic_camera(); }
 
 PinholeCamera right_camera() {
   PinholeCamera c = left_camera();
