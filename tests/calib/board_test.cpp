@@ -11,6 +11,21 @@
 namespace minemap::calib {
 namespace {
 
+// Largest distance in pixels between a detected corner and its true projection.
+template <class View>
+double worst_corner_error(const Board& board, const PinholeCamera& camera,
+                          const Rigid3d& camera_from_board, const View& view) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i < view.ids.size(); ++i) {
+    const cv::Point3f c = board.corner(view.ids[i]);
+    const Eigen::Vector2d truth =
+        *camera.project(camera_from_board * Eigen::Vector3d(c.x, c.y, c.z));
+    worst = std::max(
+        worst, std::hypot(truth.x() - view.image_points[i].x, truth.y() - view.image_points[i].y));
+  }
+  return worst;
+}
+
 TEST(BoardSpec, ParsesCharucoAndChessboard) {
   const BoardSpec charuco = parse_board_spec("charuco:5x7:0.04:0.02:DICT_6X6_250");
   EXPECT_EQ(charuco.kind, BoardKind::kCharuco);
@@ -75,15 +90,7 @@ TEST(Detection, FindsEveryCharucoCornerAtItsProjection) {
   const auto view = detect_board(renderer.render(camera_from_board), board, config);
   ASSERT_TRUE(view.has_value());
   EXPECT_EQ(view->ids.size(), 24u);
-  double worst = 0.0;
-  for (std::size_t i = 0; i < view->ids.size(); ++i) {
-    const cv::Point3f c = board.corner(view->ids[i]);
-    const Eigen::Vector2d truth =
-        *camera.project(camera_from_board * Eigen::Vector3d(c.x, c.y, c.z));
-    worst = std::max(worst, std::hypot(truth.x() - view->image_points[i].x,
-                                       truth.y() - view->image_points[i].y));
-  }
-  EXPECT_LT(worst, 0.25);
+  EXPECT_LT(worst_corner_error(board, camera, camera_from_board, *view), 0.25);
 }
 
 TEST(Detection, PartlyOccludedCharucoBoardStillYieldsCorners) {
@@ -107,15 +114,7 @@ TEST(Detection, ChessboardCornersInRowOrder) {
   const auto view = detect_board(renderer.render(camera_from_board), board, {});
   ASSERT_TRUE(view.has_value());
   ASSERT_EQ(view->ids.size(), 54u);
-  double worst = 0.0;
-  for (std::size_t i = 0; i < view->ids.size(); ++i) {
-    const cv::Point3f c = board.corner(view->ids[i]);
-    const Eigen::Vector2d truth =
-        *camera.project(camera_from_board * Eigen::Vector3d(c.x, c.y, c.z));
-    worst = std::max(worst, std::hypot(truth.x() - view->image_points[i].x,
-                                       truth.y() - view->image_points[i].y));
-  }
-  EXPECT_LT(worst, 0.25);
+  EXPECT_LT(worst_corner_error(board, camera, camera_from_board, *view), 0.25);
 }
 
 TEST(Detection, NoBoardGivesNothing) {
