@@ -7,6 +7,7 @@
 #include <chrono>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "cli_support.hpp"
 #include "commands.hpp"
@@ -28,6 +29,14 @@ struct SlamOptions {
   std::size_t max_frames = 0;
   int features = 1000;
   double stereo_weight = -1.0;  // unset: 0.1 for the TUM default camera, else 1
+  bool threaded = false;
+  bool realtime = false;  // feed frames at their time stamps' pace
+};
+
+// How the run kept pace with the recording's clock (--realtime).
+struct Pacing {
+  bool realtime = false;
+  std::vector<double> late_ms;  // per frame: processing started this long after it was due
 };
 
 nlohmann::json report_json(const slam::FrameReport& r) {
@@ -38,6 +47,7 @@ nlohmann::json report_json(const slam::FrameReport& r) {
           {"features_with_depth", r.features_with_depth},
           {"inliers", r.inliers},
           {"keyframe", r.new_keyframe},
+          {"keyframe_declined", r.keyframe_declined},
           {"ms",
            {{"extraction", r.times.extraction_ms},
             {"frame_to_frame", r.times.frame_to_frame_ms},
@@ -54,8 +64,38 @@ double median(std::vector<double> values) {
   return values[values.size() / 2];
 }
 
+double max_of(const std::vector<double>& values) {
+  return values.empty() ? 0.0 : *std::max_element(values.begin(), values.end());
+}
+
+// The mapping stage of the threaded mode: did it keep up?
+nlohmann::json mapping_json(const slam::SlamSystem& system, const Pacing& pacing) {
+  std::vector<double> wait, mapping, snapshot;
+  std::size_t max_queue = 0;
+  for (const slam::KeyframeRecord& r : system.mapping_records()) {
+    wait.push_back(r.wait_ms);
+    mapping.push_back(r.mapping_ms);
+    snapshot.push_back(r.snapshot_ms);
+    max_queue = std::max(max_queue, r.queue_length);
+  }
+  int declined = 0;
+  for (const slam::FrameReport& r : system.reports()) declined += r.keyframe_declined ? 1 : 0;
+  const auto late = std::count_if(pacing.late_ms.begin(), pacing.late_ms.end(),
+                                  [](double ms) { return ms > 1000.0 / 30.0; });
+  return {{"keyframes_mapped", mapping.size()},
+          {"keyframes_declined", declined},
+          {"max_queue_length", max_queue},
+          {"median_wait_ms", median(wait)},
+          {"max_wait_ms", max_of(wait)},
+          {"median_mapping_ms", median(mapping)},
+          {"max_mapping_ms", max_of(mapping)},
+          {"median_snapshot_ms", median(snapshot)},
+          {"frames_late_over_one_period", pacing.realtime ? late : 0},
+          {"median_late_ms", median(pacing.late_ms)}};
+}
+
 nlohmann::json summary_json(const std::vector<slam::FrameReport>& reports,
-                            const slam::SlamSystem& system) {
+                            const slam::SlamSystem& system, const Pacing& pacing) {
   std::map<std::string, int> states;
   std::vector<double> tracking_ms, total_ms;
   for (const slam::FrameReport& r : reports) {
@@ -69,15 +109,18 @@ nlohmann::json summary_json(const std::vector<slam::FrameReport>& reports,
           {"keyframes", system.map().keyframes().size()},
           {"map_points", system.map().points().size()},
           {"median_tracking_ms", median(tracking_ms)},
-          {"median_total_ms", median(total_ms)}};
+          {"median_total_ms", median(total_ms)},
+          {"threaded", system.threaded()},
+          {"realtime", pacing.realtime},
+          {"mapping_stage", system.threaded() ? mapping_json(system, pacing) : nlohmann::json()}};
 }
 
-void write_outputs(const fs::path& out, const slam::SlamSystem& system) {
+void write_outputs(const fs::path& out, const slam::SlamSystem& system, const Pacing& pacing) {
   io::write_tum_trajectory(out / "trajectory.txt", system.trajectory());
   io::write_tum_trajectory(out / "keyframes.txt", system.keyframe_trajectory());
   nlohmann::json frames = nlohmann::json::array();
   for (const slam::FrameReport& r : system.reports()) frames.push_back(report_json(r));
-  const nlohmann::json document = {{"summary", summary_json(system.reports(), system)},
+  const nlohmann::json document = {{"summary", summary_json(system.reports(), system, pacing)},
                                    {"frames", frames}};
   io::write_text_atomically(out / "tracking.json", document.dump(1) + "\n");
   io::write_ply(out / "map.ply", system.sparse_map());
@@ -92,12 +135,23 @@ void run_slam(const SlamOptions& o) {
   config.rgbd.stereo_weight = o.stereo_weight >= 0.0 ? o.stereo_weight
                               : o.camera.empty()     ? slam::kTumStereoWeight
                                                      : slam::RgbdCameraConfig{}.stereo_weight;
+  config.threaded = o.threaded;
   slam::SlamSystem system(rig.color_camera(), config);
   const std::size_t frames =
       o.max_frames > 0 ? std::min(o.max_frames, dataset.size()) : dataset.size();
   const auto start = std::chrono::steady_clock::now();
+  Pacing pacing{o.realtime, {}};
   for (std::size_t i = 0; i < frames; ++i) {
     const io::RgbdFrame frame = dataset.load(i);
+    if (o.realtime) {
+      const auto due =
+          start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                      std::chrono::duration<double>(frame.timestamp_s - dataset.timestamp(0)));
+      std::this_thread::sleep_until(due);
+      pacing.late_ms.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - due)
+              .count());
+    }
     const slam::FrameReport r = system.process(frame);
     if (r.state == slam::TrackingState::kLost) {
       spdlog::warn("frame {} ({:.6f}): tracking lost", i, r.timestamp_s);
@@ -108,8 +162,9 @@ void run_slam(const SlamOptions& o) {
                    system.map().points().size(), r.total_ms);
     }
   }
-  write_outputs(o.out, system);
-  const nlohmann::json summary = summary_json(system.reports(), system);
+  system.finish();
+  write_outputs(o.out, system, pacing);
+  const nlohmann::json summary = summary_json(system.reports(), system, pacing);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   spdlog::info("slam: {} frames in {:.1f} s, states {}, {} keyframes, {} points -> {}", frames,
@@ -141,6 +196,11 @@ void add_slam_command(CLI::App& root, Action& action) {
                   "Weight of the virtual-stereo (depth) residual; default 0.1 with the TUM "
                   "camera (unsynchronized Kinect depth), 1 with --camera")
       ->check(CLI::Range(0.0, 10.0));
+  sub->add_flag("--threaded", options->threaded,
+                "Local mapping on its own thread (not deterministic; default: one thread, "
+                "every frame in order)");
+  sub->add_flag("--realtime", options->realtime,
+                "Feed frames at the pace of their time stamps, as a live camera would");
   sub->callback([options, &action]() { action = [options]() { run_slam(*options); }; });
 }
 

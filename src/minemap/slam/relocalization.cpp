@@ -114,28 +114,43 @@ std::optional<PoseEstimate> try_candidate(const Frame& frame, const MapStore& ma
 
 }  // namespace
 
+std::vector<RelocalizationCandidate> relocalization_candidates(const Frame& frame,
+                                                               const MapStore& map,
+                                                               const KeyframeIndex* index,
+                                                               const RelocalizationConfig& config) {
+  std::vector<RelocalizationCandidate> candidates;
+  if (index != nullptr && index->trained()) {
+    for (const IndexMatch& m : index->query(frame, config.index_candidates)) {
+      if (map.has_keyframe(m.keyframe)) candidates.push_back({m.keyframe, {}, 0});
+    }
+  } else {
+    for (const auto& [id, kf] : map.keyframes()) candidates.push_back({id, {}, 0});
+  }
+  tbb::parallel_for(std::size_t{0}, candidates.size(), [&](std::size_t i) {
+    RelocalizationCandidate& c = candidates[i];
+    c.matches = match_by_descriptor(map.keyframe(c.keyframe), frame, {});
+    c.count = static_cast<int>(
+        std::count_if(c.matches.begin(), c.matches.end(), [](MapPointId p) { return p != kNoId; }));
+  });
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const RelocalizationCandidate& a, const RelocalizationCandidate& b) {
+                     return a.count > b.count || (a.count == b.count && a.keyframe < b.keyframe);
+                   });
+  return candidates;
+}
+
 std::optional<PoseEstimate> relocalize(const Frame& frame, const MapStore& map,
                                        const RgbdCamera& camera, const RelocalizationConfig& config,
-                                       const PoseOptimizerConfig& pose_config) {
+                                       const PoseOptimizerConfig& pose_config,
+                                       const KeyframeIndex* index) {
   if (frame.size() == 0 || map.keyframes().empty()) return std::nullopt;
-  std::vector<KeyFrameId> ids;
-  for (const auto& [id, kf] : map.keyframes()) ids.push_back(id);
-  std::vector<std::vector<MapPointId>> matches(ids.size());
-  std::vector<int> counts(ids.size(), 0);
-  tbb::parallel_for(std::size_t{0}, ids.size(), [&](std::size_t i) {
-    matches[i] = match_by_descriptor(map.keyframe(ids[i]), frame, {});
-    counts[i] = static_cast<int>(std::count_if(matches[i].begin(), matches[i].end(),
-                                               [](MapPointId p) { return p != kNoId; }));
-  });
-  std::vector<std::size_t> order(ids.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t a, std::size_t b) { return counts[a] > counts[b]; });
-  for (std::size_t rank = 0; rank < order.size() && rank < config.max_candidates; ++rank) {
-    const std::size_t i = order[rank];
-    if (counts[i] < config.min_candidate_matches) break;
-    if (auto estimate =
-            try_candidate(frame, map, ids[i], matches[i], camera, config, pose_config)) {
+  std::vector<RelocalizationCandidate> candidates =
+      relocalization_candidates(frame, map, index, config);
+  for (std::size_t rank = 0; rank < candidates.size() && rank < config.max_candidates; ++rank) {
+    RelocalizationCandidate& c = candidates[rank];
+    if (c.count < config.min_candidate_matches) break;
+    if (auto estimate = try_candidate(frame, map, c.keyframe, std::move(c.matches), camera, config,
+                                      pose_config)) {
       return estimate;
     }
   }

@@ -1,13 +1,14 @@
 #pragma once
-// Relocalization: when tracking is lost, the frame is matched by descriptor against the
-// keyframes (every keyframe, best first: no offline vocabulary is available), and the pose
-// of the best candidates is found by PnP RANSAC, refined by motion-only optimization and
-// confirmed by a projection search of the candidate's points.
+// Relocalization: when tracking is lost, the frame is matched by descriptor against
+// candidate keyframes (the keyframe index's best once it is trained, every keyframe before
+// that), and the pose of the best candidates is found by PnP RANSAC, refined by
+// motion-only optimization and confirmed by a projection search of the candidate's points.
 
 #include <optional>
 #include <vector>
 
 #include "minemap/slam/frame.hpp"
+#include "minemap/slam/keyframe_index.hpp"
 #include "minemap/slam/map_store.hpp"
 #include "minemap/slam/matcher.hpp"
 #include "minemap/slam/pose_optimizer.hpp"
@@ -15,6 +16,7 @@
 namespace minemap::slam {
 
 struct RelocalizationConfig {
+  std::size_t index_candidates = 20;  // keyframes taken from the index for descriptor matching
   std::size_t max_candidates = 5;
   int min_candidate_matches = 15;
   int ransac_iterations = 300;
@@ -42,10 +44,23 @@ struct PnpResult {
     const std::vector<Eigen::Vector3d>& points_world, const std::vector<Eigen::Vector2d>& pixels,
     const RgbdCamera& camera, const RelocalizationConfig& config);
 
+// Keyframes matched by descriptor against the frame, most matches first (ties in id
+// order): the index's index_candidates best when it is given and trained, else every
+// keyframe (brute force).
+struct RelocalizationCandidate {
+  KeyFrameId keyframe = kNoId;
+  std::vector<MapPointId> matches;  // per frame feature
+  int count = 0;
+};
+[[nodiscard]] std::vector<RelocalizationCandidate> relocalization_candidates(
+    const Frame& frame, const MapStore& map, const KeyframeIndex* index,
+    const RelocalizationConfig& config);
+
 [[nodiscard]] std::optional<PoseEstimate> relocalize(const Frame& frame, const MapStore& map,
                                                      const RgbdCamera& camera,
                                                      const RelocalizationConfig& config,
-                                                     const PoseOptimizerConfig& pose_config);
+                                                     const PoseOptimizerConfig& pose_config,
+                                                     const KeyframeIndex* index = nullptr);
 
 // Observations for the pose optimizer from matched map points.
 [[nodiscard]] std::vector<PoseObservation> observations_of(const Frame& frame,

@@ -32,9 +32,16 @@ SlamSystem::SlamSystem(const PinholeCamera& camera, SlamConfig config)
       rgbd_(RgbdCamera::create(camera, config.rgbd, extractor_.level_scales())),
       map_(map_config(config.orb)),
       tracker_(config.tracking, rgbd_),
-      mapper_(config.local_mapping, rgbd_) {
+      mapper_(config.local_mapping, rgbd_),
+      index_(config.index) {
   camera_.validate();
+  if (config_.threaded) {
+    stage_ = std::make_unique<MappingStage>(MapStore(map_config(config.orb)), mapper_,
+                                            KeyframeIndex(config.index), config.mapping_stage);
+  }
 }
+
+SlamSystem::~SlamSystem() = default;  // the mapping stage, if any, stops and joins
 
 Eigen::Quaterniond SlamSystem::depth_from_color(const io::RgbdFrame& input) const {
   const std::optional<Tracker::Motion> motion = tracker_.motion();
@@ -72,36 +79,44 @@ FrameReport SlamSystem::process(const io::RgbdFrame& input) {
   report.features = static_cast<int>(frame.size());
   for (const Feature& f : frame.features) report.features_with_depth += f.has_depth() ? 1 : 0;
 
-  if (map_.keyframes().empty()) {
+  if (stage_) {
+    track_threaded(std::move(frame), report);
+  } else if (map_.keyframes().empty()) {
     initialize(std::move(frame), report);
   } else {
-    const TrackingResult tracked = tracker_.track(frame, map_);
-    report.state = tracked.state;
-    report.inliers = tracked.inliers;
-    report.times.frame_to_frame_ms = tracked.times.frame_to_frame_ms;
-    report.times.relocalization_ms = tracked.times.relocalization_ms;
-    report.times.local_map_ms = tracked.times.local_map_ms;
-    if (tracked.state == TrackingState::kTracked || tracked.state == TrackingState::kRelocalized) {
-      KeyFrameId reference = tracked.reference_keyframe;
-      if (tracked.needs_keyframe) {
-        const auto mapping_start = Clock::now();
-        const LocalMappingStats stats = mapper_.process(
-            map_, std::move(frame), tracked.camera_from_world, tracked.matches, false);
-        tracker_.keyframe_inserted(map_, stats.keyframe);
-        report.new_keyframe = reference = stats.keyframe;
-        report.times.local_mapping_ms = ms_since(mapping_start);
-      }
-      // A keyframe's own frame is the keyframe: bundle adjustment may have moved it since.
-      const Rigid3d keyframe_from_camera = report.new_keyframe != kNoId
-                                               ? Rigid3d()
-                                               : map_.world_from_keyframe(reference)->inverse() *
-                                                     tracked.camera_from_world.inverse();
-      poses_.push_back({timestamp_s, reference, keyframe_from_camera});
-    }
+    track(std::move(frame), report);
   }
   report.total_ms = ms_since(start);
   reports_.push_back(report);
   return report;
+}
+
+void SlamSystem::track(Frame frame, FrameReport& report) {
+  const TrackingResult tracked = tracker_.track(frame, map_, &index_);
+  report.state = tracked.state;
+  report.inliers = tracked.inliers;
+  report.times.frame_to_frame_ms = tracked.times.frame_to_frame_ms;
+  report.times.relocalization_ms = tracked.times.relocalization_ms;
+  report.times.local_map_ms = tracked.times.local_map_ms;
+  if (tracked.state != TrackingState::kTracked && tracked.state != TrackingState::kRelocalized) {
+    return;
+  }
+  KeyFrameId reference = tracked.reference_keyframe;
+  if (tracked.needs_keyframe) {
+    const auto mapping_start = Clock::now();
+    const LocalMappingStats stats =
+        mapper_.process(map_, std::move(frame), tracked.camera_from_world, tracked.matches, false);
+    index_.update(map_);
+    tracker_.keyframe_inserted(map_, stats.keyframe);
+    report.new_keyframe = reference = stats.keyframe;
+    report.times.local_mapping_ms = ms_since(mapping_start);
+  }
+  // A keyframe's own frame is the keyframe: bundle adjustment may have moved it since.
+  const Rigid3d keyframe_from_camera =
+      report.new_keyframe != kNoId
+          ? Rigid3d()
+          : map_.world_from_keyframe(reference)->inverse() * tracked.camera_from_world.inverse();
+  poses_.push_back({report.timestamp_s, reference, keyframe_from_camera});
 }
 
 void SlamSystem::initialize(Frame frame, FrameReport& report) {
@@ -110,6 +125,7 @@ void SlamSystem::initialize(Frame frame, FrameReport& report) {
   const auto start = Clock::now();
   const double timestamp_s = frame.timestamp_s;
   const LocalMappingStats stats = mapper_.process(map_, std::move(frame), Rigid3d(), {}, true);
+  index_.update(map_);
   tracker_.keyframe_inserted(map_, stats.keyframe);
   report.state = TrackingState::kTracked;
   report.new_keyframe = stats.keyframe;
@@ -121,6 +137,7 @@ void SlamSystem::initialize(Frame frame, FrameReport& report) {
 Trajectory SlamSystem::trajectory() const {
   Trajectory trajectory;
   for (const FramePose& pose : poses_) {
+    if (pose.reference == kNoId) continue;  // threaded: its keyframe is not mapped yet
     trajectory.push_back(
         {pose.timestamp_s, *map_.world_from_keyframe(pose.reference) * pose.keyframe_from_camera});
   }

@@ -1,7 +1,11 @@
 #pragma once
-// The RGB-D SLAM system: one call per frame, in order. Single-threaded and deterministic:
-// extraction -> tracking -> (keyframe) local mapping, every frame processed.
+// The RGB-D SLAM system: one call per frame, in order. By default single-threaded and
+// deterministic: extraction -> tracking -> (keyframe) local mapping, every frame processed.
+// With SlamConfig::threaded, local mapping runs on its own thread (MappingStage) that owns
+// the map; tracking works on the snapshot it publishes after each keyframe.
 
+#include <map>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <vector>
 
@@ -9,8 +13,10 @@
 #include "minemap/geometry/point_cloud.hpp"
 #include "minemap/io/tum_dataset.hpp"
 #include "minemap/slam/frame.hpp"
+#include "minemap/slam/keyframe_index.hpp"
 #include "minemap/slam/local_mapping.hpp"
 #include "minemap/slam/map_store.hpp"
+#include "minemap/slam/mapping_stage.hpp"
 #include "minemap/slam/orb_extractor.hpp"
 #include "minemap/slam/tracking.hpp"
 
@@ -23,6 +29,9 @@ struct SlamConfig {
   LocalMappingConfig local_mapping;
   int min_initial_depth_features = 500;  // ORB-SLAM's stereo/RGB-D initialization
   bool compensate_depth_delay = true;
+  KeyframeIndexConfig index;  // bag-of-words relocalization candidates
+  bool threaded = false;      // local mapping on its own thread (not deterministic)
+  MappingStageConfig mapping_stage;
 };
 
 struct FrameReport {
@@ -32,8 +41,9 @@ struct FrameReport {
   int features = 0;
   int features_with_depth = 0;
   int inliers = 0;
-  KeyFrameId new_keyframe = kNoId;  // made from this frame
-  StageTimes times;
+  KeyFrameId new_keyframe = kNoId;  // made from this frame (threaded: once it is mapped)
+  bool keyframe_declined = false;   // threaded: wanted, but local mapping was busy
+  StageTimes times;                 // threaded: local_mapping_ms is the stage's, off this frame
   double total_ms = 0.0;
 };
 
@@ -41,11 +51,23 @@ class SlamSystem {
  public:
   // camera: the colour camera (its distortion is removed from keypoints).
   SlamSystem(const PinholeCamera& camera, SlamConfig config = {});
+  ~SlamSystem();
+  SlamSystem(const SlamSystem&) = delete;
+  SlamSystem& operator=(const SlamSystem&) = delete;
 
   // rgb: CV_8UC3 BGR (or CV_8UC1 gray); depth_m: CV_32FC1 metres registered to it,
   // 0 = invalid. The depth image's own stamp is used to undo the camera's rotation
   // between the two exposures (predicted by the motion model).
   FrameReport process(const io::RgbdFrame& input);
+  // Threaded mode: maps the keyframes still queued, stops the mapping thread and takes its
+  // map back, so that the accessors below see the final map (until then they see the last
+  // snapshot). Nothing to do in the single-threaded mode. process() must not follow.
+  void finish();
+
+  [[nodiscard]] bool threaded() const { return config_.threaded; }
+  // Threaded mode: what the mapping stage did with each keyframe delivered so far.
+  [[nodiscard]] const std::vector<KeyframeRecord>& mapping_records() const { return records_; }
+  [[nodiscard]] const KeyframeIndex& keyframe_index() const { return index_; }
 
   // Every frame with a pose (tracked or relocalized), expressed through its reference
   // keyframe so that later keyframe corrections carry over.
@@ -58,10 +80,17 @@ class SlamSystem {
  private:
   struct FramePose {
     double timestamp_s;
-    KeyFrameId reference;
+    KeyFrameId reference;  // threaded: kNoId until the frame's keyframe is mapped
     Rigid3d keyframe_from_camera;
   };
   void initialize(Frame frame, FrameReport& report);
+  void track(Frame frame, FrameReport& report);
+  void track_threaded(Frame frame, FrameReport& report);
+  void push_keyframe(Frame frame, const Rigid3d& camera_from_world,
+                     const std::vector<MapPointId>& matches, bool initial);
+  void install(std::unique_ptr<MapSnapshot> snapshot, FrameReport& current);
+  void apply_records(std::vector<KeyframeRecord> records, FrameReport* current);
+  [[nodiscard]] std::vector<CounterDelta> counter_changes();
   [[nodiscard]] Eigen::Quaterniond depth_from_color(const io::RgbdFrame& input) const;
 
   PinholeCamera camera_;
@@ -71,8 +100,16 @@ class SlamSystem {
   MapStore map_;
   Tracker tracker_;
   LocalMapper mapper_;
+  KeyframeIndex index_;
   std::vector<FrameReport> reports_;
   std::vector<FramePose> poses_;
+  // Threaded mode only.
+  std::unique_ptr<MappingStage> stage_;
+  std::uint64_t jobs_pushed_ = 0;
+  std::vector<KeyframeRecord> records_;
+  std::map<std::size_t, std::size_t> unmapped_keyframe_poses_;  // frame index -> poses_ entry
+  std::vector<std::pair<int, int>> counters_at_install_;        // per map_ point: visible, found
+  std::vector<CounterDelta> pending_counters_;
 };
 
 }  // namespace minemap::slam

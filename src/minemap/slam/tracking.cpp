@@ -36,7 +36,7 @@ const char* to_string(TrackingState state) {
   return "unknown";
 }
 
-TrackingResult Tracker::track(const Frame& frame, MapStore& map) {
+TrackingResult Tracker::track(const Frame& frame, MapStore& map, const KeyframeIndex* index) {
   TrackingResult result;
   auto start = Clock::now();
   std::optional<PoseEstimate> estimate;
@@ -49,7 +49,7 @@ TrackingResult Tracker::track(const Frame& frame, MapStore& map) {
   bool relocalized = false;
   if (!estimate) {
     start = Clock::now();
-    estimate = relocalize(frame, map, camera_, config_.relocalization, config_.pose);
+    estimate = relocalize(frame, map, camera_, config_.relocalization, config_.pose, index);
     relocalized = estimate.has_value();
     if (relocalized) last_relocalization_frame_ = frame.index;
     result.times.relocalization_ms = ms_since(start);
@@ -92,7 +92,7 @@ void Tracker::keyframe_inserted(const MapStore& map, KeyFrameId keyframe) {
   if (last_ && last_->frame.index == kf.frame.index) {
     last_->matches = kf.points;
     last_->camera_from_world = kf.camera_from_world;
-  } else {
+  } else if (!last_ || last_->frame.index < kf.frame.index) {
     last_ = LastFrame{kf.frame, kf.camera_from_world, kf.points};
   }
 }

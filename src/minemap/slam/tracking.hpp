@@ -61,15 +61,18 @@ class Tracker {
  public:
   Tracker(TrackingConfig config, RgbdCamera camera) : config_(config), camera_(std::move(camera)) {}
 
-  // map is read, and its points' visible/found counters are updated.
-  [[nodiscard]] TrackingResult track(const Frame& frame, MapStore& map);
+  // map is read, and its points' visible/found counters are updated. index, when given,
+  // supplies relocalization candidates (else every keyframe is tried).
+  [[nodiscard]] TrackingResult track(const Frame& frame, MapStore& map,
+                                     const KeyframeIndex* index = nullptr);
   struct Motion {
     Rigid3d current_from_last;  // the constant-velocity model, per frame interval
     double last_timestamp_s = 0.0;
   };
   // The motion model while tracking; nullopt before two frames are tracked or when lost.
   [[nodiscard]] std::optional<Motion> motion() const;
-  // After local mapping has processed the keyframe made from the last tracked frame.
+  // After local mapping has processed the keyframe made from the last tracked frame (or,
+  // in the threaded mode, from an earlier one: then only the reference keyframe changes).
   void keyframe_inserted(const MapStore& map, KeyFrameId keyframe);
 
  private:

@@ -1,0 +1,117 @@
+#pragma once
+// The threaded mode's local-mapping stage: a thread that owns the map store and the keyframe
+// index. Tracking hands it keyframes through a blocking queue (no polling: the thread sleeps
+// on a condition variable) and, after every keyframe, the stage publishes a snapshot of the
+// map for tracking to take: tracking never touches the stage's store. The visible/found
+// counters tracking increments on its copy travel back with the next keyframe and are
+// applied here, as are the keyframe's tracked observations (by point id; points erased in
+// the meantime are skipped). The only lock guards the queue and the published snapshot.
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <exception>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "minemap/slam/keyframe_index.hpp"
+#include "minemap/slam/local_mapping.hpp"
+#include "minemap/slam/map_store.hpp"
+
+namespace minemap::slam {
+
+struct MappingStageConfig {
+  // Keyframes waiting or being mapped beyond which tracking's keyframe requests are declined
+  // (ORB-SLAM's "local mapping accepts keyframes").
+  std::size_t max_keyframes_in_flight = 1;
+};
+
+struct CounterDelta {
+  MapPointId point = kNoId;
+  int visible = 0;
+  int found = 0;
+};
+
+struct KeyframeJob {
+  Frame frame;
+  Rigid3d camera_from_world;
+  std::vector<MapPointId> matches;  // per feature
+  bool initial = false;             // map initialization: every depth feature a point
+  std::vector<CounterDelta> counters;
+};
+
+// What the stage made of one keyframe.
+struct KeyframeRecord {
+  std::size_t frame_index = 0;
+  KeyFrameId keyframe = kNoId;
+  double wait_ms = 0.0;          // queued until mapping started
+  double mapping_ms = 0.0;       // local mapping and index update
+  double snapshot_ms = 0.0;      // copying the map for tracking
+  std::size_t queue_length = 0;  // jobs waiting when it was queued (itself excluded)
+};
+
+struct MapSnapshot {
+  std::uint64_t keyframes_done = 0;  // jobs processed when it was taken
+  MapStore map;
+  KeyframeIndex index;
+  std::vector<KeyframeRecord> records;  // since the previous snapshot taken
+};
+
+class MappingStage {
+ public:
+  MappingStage(MapStore map, LocalMapper mapper, KeyframeIndex index,
+               MappingStageConfig config = {});
+  // Stops the thread (queued keyframes are dropped) and joins it.
+  ~MappingStage();
+  MappingStage(const MappingStage&) = delete;
+  MappingStage& operator=(const MappingStage&) = delete;
+
+  [[nodiscard]] bool accepts_keyframe() const;
+  // Queues a keyframe; returns the number of jobs pushed so far. Rethrows an error of the
+  // stage's thread.
+  std::uint64_t push(KeyframeJob job);
+  // The newest published snapshot if there is one not taken yet, else null.
+  [[nodiscard]] std::unique_ptr<MapSnapshot> take_snapshot();
+  // Blocks until `jobs` jobs are processed and returns the snapshot taken then.
+  [[nodiscard]] std::unique_ptr<MapSnapshot> wait_snapshot(std::uint64_t jobs);
+
+  struct Final {
+    MapStore map;
+    KeyframeIndex index;
+    std::vector<KeyframeRecord> records;  // not yet delivered by a snapshot
+  };
+  // Maps every queued keyframe, stops the thread and hands the store back.
+  [[nodiscard]] Final finish();
+
+ private:
+  struct QueuedJob {
+    KeyframeJob job;
+    std::chrono::steady_clock::time_point queued;
+    std::size_t queue_length = 0;
+  };
+  void run();
+  KeyframeRecord process(QueuedJob queued);
+  void rethrow_locked() const;
+
+  MappingStageConfig config_;
+  // Owned by the stage's thread while it runs.
+  MapStore map_;
+  LocalMapper mapper_;
+  KeyframeIndex index_;
+  std::vector<KeyframeRecord> records_;
+
+  mutable std::mutex mutex_;  // guards everything below
+  std::condition_variable work_;
+  std::condition_variable done_;
+  std::deque<QueuedJob> queue_;
+  std::uint64_t pushed_ = 0, processed_ = 0;
+  bool busy_ = false, stop_ = false;
+  std::unique_ptr<MapSnapshot> published_;
+  std::exception_ptr error_;
+  std::thread thread_;  // last: starts after everything above exists
+};
+
+}  // namespace minemap::slam

@@ -1,0 +1,108 @@
+// SlamSystem's threaded mode: tracking on the caller's thread against the latest map
+// snapshot, local mapping on the MappingStage's thread.
+
+#include "minemap/slam/system.hpp"
+
+namespace minemap::slam {
+
+void SlamSystem::track_threaded(Frame frame, FrameReport& report) {
+  if (std::unique_ptr<MapSnapshot> snapshot = stage_->take_snapshot()) {
+    install(std::move(snapshot), report);
+  }
+  if (map_.keyframes().empty()) {
+    report.state = TrackingState::kNotInitialized;
+    if (report.features_with_depth < config_.min_initial_depth_features) return;
+    // The first keyframe is mapped before anything can be tracked against it.
+    push_keyframe(std::move(frame), Rigid3d(), {}, true);
+    install(stage_->wait_snapshot(jobs_pushed_), report);
+    report.state = TrackingState::kTracked;
+    report.inliers = static_cast<int>(map_.points().size());
+    return;
+  }
+  const TrackingResult tracked = tracker_.track(frame, map_, &index_);
+  report.state = tracked.state;
+  report.inliers = tracked.inliers;
+  report.times.frame_to_frame_ms = tracked.times.frame_to_frame_ms;
+  report.times.relocalization_ms = tracked.times.relocalization_ms;
+  report.times.local_map_ms = tracked.times.local_map_ms;
+  if (tracked.state != TrackingState::kTracked && tracked.state != TrackingState::kRelocalized) {
+    return;
+  }
+  if (tracked.needs_keyframe) {
+    if (stage_->accepts_keyframe()) {
+      push_keyframe(std::move(frame), tracked.camera_from_world, tracked.matches, false);
+      return;
+    }
+    report.keyframe_declined = true;
+  }
+  const KeyFrameId reference = tracked.reference_keyframe;
+  poses_.push_back(
+      {report.timestamp_s, reference,
+       map_.world_from_keyframe(reference)->inverse() * tracked.camera_from_world.inverse()});
+}
+
+void SlamSystem::push_keyframe(Frame frame, const Rigid3d& camera_from_world,
+                               const std::vector<MapPointId>& matches, bool initial) {
+  // The frame's pose is the keyframe's; which keyframe is known once it is mapped.
+  unmapped_keyframe_poses_[frame.index] = poses_.size();
+  poses_.push_back({frame.timestamp_s, kNoId, Rigid3d()});
+  jobs_pushed_ =
+      stage_->push({std::move(frame), camera_from_world, matches, initial, counter_changes()});
+}
+
+std::vector<CounterDelta> SlamSystem::counter_changes() {
+  std::vector<CounterDelta> changes = std::move(pending_counters_);
+  pending_counters_.clear();
+  std::size_t i = 0;
+  for (const auto& [id, point] : map_.points()) {
+    auto& [visible, found] = counters_at_install_[i++];
+    if (point.visible != visible || point.found != found) {
+      changes.push_back({id, point.visible - visible, point.found - found});
+    }
+    visible = point.visible;
+    found = point.found;
+  }
+  return changes;
+}
+
+void SlamSystem::install(std::unique_ptr<MapSnapshot> snapshot, FrameReport& current) {
+  pending_counters_ = counter_changes();  // made on the copy being replaced
+  map_ = std::move(snapshot->map);
+  index_ = std::move(snapshot->index);
+  counters_at_install_.clear();
+  for (const auto& [id, point] : map_.points()) {
+    counters_at_install_.push_back({point.visible, point.found});
+  }
+  apply_records(std::move(snapshot->records), &current);
+}
+
+void SlamSystem::apply_records(std::vector<KeyframeRecord> records, FrameReport* current) {
+  for (const KeyframeRecord& r : records) {
+    FrameReport* report = r.frame_index < reports_.size() ? &reports_[r.frame_index] : current;
+    if (report != nullptr) {
+      report->new_keyframe = r.keyframe;
+      report->times.local_mapping_ms = r.mapping_ms;
+    }
+    if (const auto it = unmapped_keyframe_poses_.find(r.frame_index);
+        it != unmapped_keyframe_poses_.end()) {
+      poses_[it->second].reference = r.keyframe;
+      unmapped_keyframe_poses_.erase(it);
+    }
+    // The newest keyframe becomes tracking's reference, if mapping has not culled it already.
+    if (&r == &records.back() && map_.has_keyframe(r.keyframe)) {
+      tracker_.keyframe_inserted(map_, r.keyframe);
+    }
+  }
+  records_.insert(records_.end(), records.begin(), records.end());
+}
+
+void SlamSystem::finish() {
+  if (!stage_) return;
+  MappingStage::Final final = stage_->finish();
+  stage_.reset();
+  map_ = std::move(final.map);
+  index_ = std::move(final.index);
+  apply_records(std::move(final.records), nullptr);
+}
+
+}  // namespace minemap::slam
