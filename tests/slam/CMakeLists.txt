@@ -7,3 +7,8 @@ minemap_test(slam_e2e_tests
   SOURCES slam_e2e_test.cpp
   DEPS minemap::slam minemap::eval nlohmann_json::nlohmann_json
   TIMEOUT 600)
+minemap_test(slam_sim_tests
+  SOURCES slam_sim_test.cpp
+  DEPS minemap::slam minemap::sim minemap::eval
+  LABELS slow
+  TIMEOUT 600)

@@ -82,7 +82,12 @@ TEST(MappingStage, MapsQueuedKeyframesAndPublishesSnapshots) {
 
   const MappingStage::Final final = stage.finish();
   EXPECT_EQ(final.map.keyframes().size(), snapshot->map.keyframes().size());
-  EXPECT_TRUE(final.records.empty());  // all delivered by snapshots
+  ASSERT_EQ(final.records.size(), 2u);  // every keyframe, with its complete figures
+  EXPECT_EQ(final.records[1].keyframe, second);
+  EXPECT_TRUE(final.records[1].refined);  // nothing was waiting behind it
+  EXPECT_GT(final.records[1].mapping_ms, 0.0);
+  EXPECT_LE(final.records[1].insert_ms,
+            final.records[1].wait_ms + final.records[1].mapping_ms + final.records[1].snapshot_ms);
 }
 
 TEST(MappingStage, AnErrorOnTheMappingThreadReachesTheCallerWithoutAHang) {

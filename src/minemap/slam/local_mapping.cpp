@@ -10,6 +10,15 @@ namespace minemap::slam {
 LocalMappingStats LocalMapper::process(MapStore& map, Frame frame, const Rigid3d& camera_from_world,
                                        const std::vector<MapPointId>& matches,
                                        bool all_depth_points) {
+  LocalMappingStats stats =
+      insert(map, std::move(frame), camera_from_world, matches, all_depth_points);
+  refine(map, stats);
+  return stats;
+}
+
+LocalMappingStats LocalMapper::insert(MapStore& map, Frame frame, const Rigid3d& camera_from_world,
+                                      const std::vector<MapPointId>& matches,
+                                      bool all_depth_points) {
   LocalMappingStats stats;
   const KeyFrameId kf = map.add_keyframe(std::move(frame), camera_from_world);
   stats.keyframe = kf;
@@ -23,13 +32,17 @@ LocalMappingStats LocalMapper::process(MapStore& map, Frame frame, const Rigid3d
   map.update_connections(kf);
   stats.culled_points = cull_recent_points(map, kf);
   stats.new_points = create_points_from_depth(map, kf, all_depth_points);
-  if (map.keyframes().size() < 2) return stats;
+  return stats;
+}
+
+void LocalMapper::refine(MapStore& map, LocalMappingStats& stats) {
+  const KeyFrameId kf = stats.keyframe;
+  if (map.keyframes().size() < 2 || !map.has_keyframe(kf)) return;
   stats.fused = fuse_with_neighbours(map, kf);
   if (map.keyframes().size() > 2) {
     stats.bundle_adjustment = local_bundle_adjustment(map, kf, camera_, config_.bundle_adjustment);
   }
   stats.culled_keyframes = cull_redundant_keyframes(map, kf);
-  return stats;
 }
 
 int LocalMapper::create_points_from_depth(MapStore& map, KeyFrameId kf_id, bool all_depth_points) {

@@ -41,6 +41,12 @@ class LocalMapper {
   // all_depth_points every feature with depth becomes a point (map initialization).
   LocalMappingStats process(MapStore& map, Frame frame, const Rigid3d& camera_from_world,
                             const std::vector<MapPointId>& matches, bool all_depth_points);
+  // process() in two steps, for the threaded mode, which publishes the map between them:
+  // insert() adds the keyframe, its observations and new points (what tracking needs next);
+  // refine() fuses duplicates, runs local bundle adjustment and culls keyframes.
+  LocalMappingStats insert(MapStore& map, Frame frame, const Rigid3d& camera_from_world,
+                           const std::vector<MapPointId>& matches, bool all_depth_points);
+  void refine(MapStore& map, LocalMappingStats& stats);
 
  private:
   int create_points_from_depth(MapStore& map, KeyFrameId keyframe, bool all_depth_points);

@@ -37,7 +37,12 @@ void MappingStage::rethrow_locked() const {
 
 bool MappingStage::accepts_keyframe() const {
   const std::lock_guard lock(mutex_);
-  return pushed_ - processed_ < config_.max_keyframes_in_flight;
+  return queue_.size() < config_.max_queued_keyframes;
+}
+
+bool MappingStage::job_waiting() const {
+  const std::lock_guard lock(mutex_);
+  return !queue_.empty();
 }
 
 std::uint64_t MappingStage::push(KeyframeJob job) {
@@ -75,12 +80,8 @@ MappingStage::Final MappingStage::finish() {
   }
   work_.notify_all();
   thread_.join();
-  // The thread has ended: its state is ours now. Records of a snapshot never taken are
-  // still owed to the caller.
-  std::vector<KeyframeRecord> records;
-  if (published_) records = std::move(published_->records);
-  records.insert(records.end(), records_.begin(), records_.end());
-  return {std::move(map_), std::move(index_), std::move(records)};
+  // The thread has ended: its state is ours now.
+  return {std::move(map_), std::move(index_), std::move(history_)};
 }
 
 void MappingStage::run() {
@@ -95,23 +96,7 @@ void MappingStage::run() {
       busy_ = true;
     }
     try {
-      const KeyframeRecord record = process(std::move(job));
-      records_.push_back(record);
-      const auto copy_start = Clock::now();
-      auto snapshot = std::make_unique<MapSnapshot>(MapSnapshot{0, map_, index_, {}});
-      records_.back().snapshot_ms = ms_between(copy_start, Clock::now());
-      {
-        const std::lock_guard lock(mutex_);
-        snapshot->keyframes_done = ++processed_;
-        // A snapshot not taken yet is replaced; its records carry over.
-        if (published_) {
-          snapshot->records = std::move(published_->records);
-        }
-        snapshot->records.insert(snapshot->records.end(), records_.begin(), records_.end());
-        records_.clear();
-        published_ = std::move(snapshot);
-        busy_ = false;
-      }
+      process(std::move(job));
     } catch (...) {
       const std::lock_guard lock(mutex_);
       error_ = std::current_exception();
@@ -123,7 +108,27 @@ void MappingStage::run() {
   }
 }
 
-KeyframeRecord MappingStage::process(QueuedJob queued) {
+double MappingStage::publish(const KeyframeRecord* delivered, bool job_done) {
+  const auto start = Clock::now();
+  auto snapshot = std::make_unique<MapSnapshot>(MapSnapshot{0, map_, index_, {}});
+  const double ms = ms_between(start, Clock::now());
+  {
+    const std::lock_guard lock(mutex_);
+    if (job_done) {
+      ++processed_;
+      busy_ = false;
+    }
+    snapshot->keyframes_done = processed_;
+    // A snapshot not taken yet is replaced; its records carry over.
+    if (published_) snapshot->records = std::move(published_->records);
+    if (delivered != nullptr) snapshot->records.push_back(*delivered);
+    published_ = std::move(snapshot);
+  }
+  done_.notify_all();
+  return ms;
+}
+
+void MappingStage::process(QueuedJob queued) {
   const auto start = Clock::now();
   KeyframeJob& job = queued.job;
   KeyframeRecord record;
@@ -135,12 +140,21 @@ KeyframeRecord MappingStage::process(QueuedJob queued) {
     if (c.visible > 0) map_.count_visible(c.point, c.visible);
     if (c.found > 0) map_.count_found(c.point, c.found);
   }
-  const LocalMappingStats stats =
-      mapper_.process(map_, std::move(job.frame), job.camera_from_world, job.matches, job.initial);
+  LocalMappingStats stats =
+      mapper_.insert(map_, std::move(job.frame), job.camera_from_world, job.matches, job.initial);
   index_.update(map_);
   record.keyframe = stats.keyframe;
-  record.mapping_ms = ms_between(start, Clock::now());
-  return record;
+  // Tracking can have the keyframe and its new points now; the rest can wait.
+  record.insert_ms = ms_between(queued.queued, Clock::now());
+  record.snapshot_ms = publish(&record, false);
+  record.refined = !job_waiting();
+  if (record.refined) {
+    mapper_.refine(map_, stats);
+    index_.update(map_);
+  }
+  record.mapping_ms = ms_between(start, Clock::now()) - record.snapshot_ms;
+  record.snapshot_ms += publish(nullptr, true);
+  history_.push_back(record);
 }
 
 }  // namespace minemap::slam

@@ -1,8 +1,11 @@
 #pragma once
 // The threaded mode's local-mapping stage: a thread that owns the map store and the keyframe
 // index. Tracking hands it keyframes through a blocking queue (no polling: the thread sleeps
-// on a condition variable) and, after every keyframe, the stage publishes a snapshot of the
-// map for tracking to take: tracking never touches the stage's store. The visible/found
+// on a condition variable) and the stage publishes a snapshot of the map for tracking to
+// take twice per keyframe: once the keyframe and its new points are in (LocalMapper::insert,
+// milliseconds), and again after fusion, local bundle adjustment and keyframe culling
+// (LocalMapper::refine), which is skipped, as in ORB-SLAM, when the next keyframe is
+// already waiting. Tracking never touches the stage's store. The visible/found
 // counters tracking increments on its copy travel back with the next keyframe and are
 // applied here, as are the keyframe's tracked observations (by point id; points erased in
 // the meantime are skipped). The only lock guards the queue and the published snapshot.
@@ -24,9 +27,9 @@
 namespace minemap::slam {
 
 struct MappingStageConfig {
-  // Keyframes waiting or being mapped beyond which tracking's keyframe requests are declined
-  // (ORB-SLAM's "local mapping accepts keyframes").
-  std::size_t max_keyframes_in_flight = 1;
+  // Keyframes waiting (not yet started) beyond which tracking's keyframe requests are
+  // declined: ORB-SLAM's "local mapping accepts keyframes".
+  std::size_t max_queued_keyframes = 1;
 };
 
 struct CounterDelta {
@@ -48,8 +51,10 @@ struct KeyframeRecord {
   std::size_t frame_index = 0;
   KeyFrameId keyframe = kNoId;
   double wait_ms = 0.0;          // queued until mapping started
-  double mapping_ms = 0.0;       // local mapping and index update
-  double snapshot_ms = 0.0;      // copying the map for tracking
+  double insert_ms = 0.0;        // queued until its snapshot with the new points was ready
+  double mapping_ms = 0.0;       // local mapping and index updates (both steps)
+  double snapshot_ms = 0.0;      // copying the map for tracking (both snapshots)
+  bool refined = false;          // false: refine() skipped because the next keyframe waited
   std::size_t queue_length = 0;  // jobs waiting when it was queued (itself excluded)
 };
 
@@ -57,7 +62,9 @@ struct MapSnapshot {
   std::uint64_t keyframes_done = 0;  // jobs processed when it was taken
   MapStore map;
   KeyframeIndex index;
-  std::vector<KeyframeRecord> records;  // since the previous snapshot taken
+  // Keyframes it is the first snapshot taken to hold (their mapping_ms and refined are not
+  // final yet: finish() gives the complete records).
+  std::vector<KeyframeRecord> records;
 };
 
 class MappingStage {
@@ -75,13 +82,13 @@ class MappingStage {
   std::uint64_t push(KeyframeJob job);
   // The newest published snapshot if there is one not taken yet, else null.
   [[nodiscard]] std::unique_ptr<MapSnapshot> take_snapshot();
-  // Blocks until `jobs` jobs are processed and returns the snapshot taken then.
+  // Blocks until `jobs` jobs are fully processed and returns the snapshot taken then.
   [[nodiscard]] std::unique_ptr<MapSnapshot> wait_snapshot(std::uint64_t jobs);
 
   struct Final {
     MapStore map;
     KeyframeIndex index;
-    std::vector<KeyframeRecord> records;  // not yet delivered by a snapshot
+    std::vector<KeyframeRecord> records;  // every keyframe mapped, complete
   };
   // Maps every queued keyframe, stops the thread and hands the store back.
   [[nodiscard]] Final finish();
@@ -93,7 +100,11 @@ class MappingStage {
     std::size_t queue_length = 0;
   };
   void run();
-  KeyframeRecord process(QueuedJob queued);
+  void process(QueuedJob queued);
+  // Copies the map for tracking and publishes it with the record of a keyframe it is the
+  // first to hold; returns the milliseconds the copy took.
+  double publish(const KeyframeRecord* delivered, bool job_done);
+  [[nodiscard]] bool job_waiting() const;
   void rethrow_locked() const;
 
   MappingStageConfig config_;
@@ -101,7 +112,7 @@ class MappingStage {
   MapStore map_;
   LocalMapper mapper_;
   KeyframeIndex index_;
-  std::vector<KeyframeRecord> records_;
+  std::vector<KeyframeRecord> history_;  // complete records, for finish()
 
   mutable std::mutex mutex_;  // guards everything below
   std::condition_variable work_;

@@ -73,6 +73,10 @@ void SlamSystem::install(std::unique_ptr<MapSnapshot> snapshot, FrameReport& cur
   for (const auto& [id, point] : map_.points()) {
     counters_at_install_.push_back({point.visible, point.found});
   }
+  // The newest keyframe becomes tracking's reference, if mapping has not culled it already.
+  if (!snapshot->records.empty() && map_.has_keyframe(snapshot->records.back().keyframe)) {
+    tracker_.keyframe_inserted(map_, snapshot->records.back().keyframe);
+  }
   apply_records(std::move(snapshot->records), &current);
 }
 
@@ -88,10 +92,6 @@ void SlamSystem::apply_records(std::vector<KeyframeRecord> records, FrameReport*
       poses_[it->second].reference = r.keyframe;
       unmapped_keyframe_poses_.erase(it);
     }
-    // The newest keyframe becomes tracking's reference, if mapping has not culled it already.
-    if (&r == &records.back() && map_.has_keyframe(r.keyframe)) {
-      tracker_.keyframe_inserted(map_, r.keyframe);
-    }
   }
   records_.insert(records_.end(), records.begin(), records.end());
 }
@@ -102,6 +102,7 @@ void SlamSystem::finish() {
   stage_.reset();
   map_ = std::move(final.map);
   index_ = std::move(final.index);
+  records_.clear();  // the snapshots' records, replaced by the complete ones
   apply_records(std::move(final.records), nullptr);
 }
 
