@@ -83,7 +83,7 @@ void BM_SlamThreaded30Hz(benchmark::State& state) {
   std::vector<minemap::io::RgbdFrame> frames;
   for (std::size_t i = 0; i < 150; ++i) frames.push_back(dataset.load(i));
   std::vector<double> tracking, late, wait, insert, mapping, snapshot;
-  double declined = 0.0, max_queue = 0.0, lost = 0.0, unrefined = 0.0;
+  double declined = 0.0, max_queue = 0.0, lost = 0.0, unrefined = 0.0, waited = 0.0;
   for (auto _ : state) {
     minemap::slam::SlamConfig config;
     config.rgbd.stereo_weight = minemap::slam::kTumStereoWeight;
@@ -97,6 +97,7 @@ void BM_SlamThreaded30Hz(benchmark::State& state) {
       const minemap::slam::FrameReport r = system.process(frames[i]);
       tracking.push_back(r.total_ms);
       declined += r.keyframe_declined ? 1.0 : 0.0;
+      waited += r.waited_for_mapping ? 1.0 : 0.0;
       lost += r.state == minemap::slam::TrackingState::kLost ? 1.0 : 0.0;
     }
     system.finish();
@@ -122,6 +123,7 @@ void BM_SlamThreaded30Hz(benchmark::State& state) {
   state.counters["keyframes_not_refined"] = unrefined;
   state.counters["median_snapshot_ms"] = snapshot.empty() ? 0.0 : median(snapshot);
   state.counters["frames_lost"] = lost;
+  state.counters["frames_waited_for_mapping"] = waited;
 }
 BENCHMARK(BM_SlamThreaded30Hz)->Unit(benchmark::kSecond)->Iterations(1);
 

@@ -48,6 +48,7 @@ nlohmann::json report_json(const slam::FrameReport& r) {
           {"inliers", r.inliers},
           {"keyframe", r.new_keyframe},
           {"keyframe_declined", r.keyframe_declined},
+          {"waited_for_mapping", r.waited_for_mapping},
           {"ms",
            {{"extraction", r.times.extraction_ms},
             {"frame_to_frame", r.times.frame_to_frame_ms},
@@ -80,12 +81,16 @@ nlohmann::json mapping_json(const slam::SlamSystem& system, const Pacing& pacing
     snapshot.push_back(r.snapshot_ms);
     max_queue = std::max(max_queue, r.queue_length);
   }
-  int declined = 0;
-  for (const slam::FrameReport& r : system.reports()) declined += r.keyframe_declined ? 1 : 0;
+  int declined = 0, waited = 0;
+  for (const slam::FrameReport& r : system.reports()) {
+    declined += r.keyframe_declined ? 1 : 0;
+    waited += r.waited_for_mapping ? 1 : 0;
+  }
   const auto late = std::count_if(pacing.late_ms.begin(), pacing.late_ms.end(),
                                   [](double ms) { return ms > 1000.0 / 30.0; });
   return {{"keyframes_mapped", mapping.size()},
           {"keyframes_declined", declined},
+          {"frames_waited_for_mapping", waited},
           {"max_queue_length", max_queue},
           {"median_wait_ms", median(wait)},
           {"max_wait_ms", max_of(wait)},

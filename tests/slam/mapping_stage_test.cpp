@@ -63,7 +63,7 @@ TEST(MappingStage, MapsQueuedKeyframesAndPublishesSnapshots) {
   EXPECT_EQ(stage.push(std::move(job)), 2u);
   snapshot = stage.wait_snapshot(2);
   ASSERT_TRUE(snapshot);
-  EXPECT_EQ(snapshot->keyframes_done, 2u);
+  EXPECT_EQ(snapshot->keyframes_inserted, 2u);
   ASSERT_EQ(snapshot->records.size(), 1u);
   EXPECT_EQ(snapshot->records[0].frame_index, 5u);
   const KeyFrameId second = snapshot->records[0].keyframe;

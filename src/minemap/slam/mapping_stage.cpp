@@ -66,7 +66,7 @@ std::unique_ptr<MapSnapshot> MappingStage::take_snapshot() {
 
 std::unique_ptr<MapSnapshot> MappingStage::wait_snapshot(std::uint64_t jobs) {
   std::unique_lock lock(mutex_);
-  done_.wait(lock, [&] { return error_ || (processed_ >= jobs && published_); });
+  done_.wait(lock, [&] { return error_ || (inserted_ >= jobs && published_); });
   rethrow_locked();
   return std::move(published_);
 }
@@ -114,11 +114,9 @@ double MappingStage::publish(const KeyframeRecord* delivered, bool job_done) {
   const double ms = ms_between(start, Clock::now());
   {
     const std::lock_guard lock(mutex_);
-    if (job_done) {
-      ++processed_;
-      busy_ = false;
-    }
-    snapshot->keyframes_done = processed_;
+    if (delivered != nullptr) ++inserted_;
+    if (job_done) busy_ = false;
+    snapshot->keyframes_inserted = inserted_;
     // A snapshot not taken yet is replaced; its records carry over.
     if (published_) snapshot->records = std::move(published_->records);
     if (delivered != nullptr) snapshot->records.push_back(*delivered);

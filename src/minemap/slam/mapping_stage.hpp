@@ -59,7 +59,7 @@ struct KeyframeRecord {
 };
 
 struct MapSnapshot {
-  std::uint64_t keyframes_done = 0;  // jobs processed when it was taken
+  std::uint64_t keyframes_inserted = 0;  // jobs whose keyframe it holds
   MapStore map;
   KeyframeIndex index;
   // Keyframes it is the first snapshot taken to hold (their mapping_ms and refined are not
@@ -82,7 +82,7 @@ class MappingStage {
   std::uint64_t push(KeyframeJob job);
   // The newest published snapshot if there is one not taken yet, else null.
   [[nodiscard]] std::unique_ptr<MapSnapshot> take_snapshot();
-  // Blocks until `jobs` jobs are fully processed and returns the snapshot taken then.
+  // Blocks until the keyframes of `jobs` jobs are inserted and returns the newest snapshot.
   [[nodiscard]] std::unique_ptr<MapSnapshot> wait_snapshot(std::uint64_t jobs);
 
   struct Final {
@@ -118,7 +118,7 @@ class MappingStage {
   std::condition_variable work_;
   std::condition_variable done_;
   std::deque<QueuedJob> queue_;
-  std::uint64_t pushed_ = 0, processed_ = 0;
+  std::uint64_t pushed_ = 0, inserted_ = 0;
   bool busy_ = false, stop_ = false;
   std::unique_ptr<MapSnapshot> published_;
   std::exception_ptr error_;

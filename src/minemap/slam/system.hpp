@@ -43,6 +43,8 @@ struct FrameReport {
   int inliers = 0;
   KeyFrameId new_keyframe = kNoId;  // made from this frame (threaded: once it is mapped)
   bool keyframe_declined = false;   // threaded: wanted, but local mapping was busy
+  bool waited_for_mapping = false;  // threaded: lost, so tracked again once the keyframe
+                                    // in flight was inserted
   StageTimes times;                 // threaded: local_mapping_ms is the stage's, off this frame
   double total_ms = 0.0;
 };
@@ -106,6 +108,7 @@ class SlamSystem {
   // Threaded mode only.
   std::unique_ptr<MappingStage> stage_;
   std::uint64_t jobs_pushed_ = 0;
+  bool awaiting_keyframe_ = false;  // the last keyframe pushed is in no snapshot installed yet
   std::vector<KeyframeRecord> records_;
   std::map<std::size_t, std::size_t> unmapped_keyframe_poses_;  // frame index -> poses_ entry
   std::vector<std::pair<int, int>> counters_at_install_;        // per map_ point: visible, found

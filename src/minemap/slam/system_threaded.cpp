@@ -19,7 +19,17 @@ void SlamSystem::track_threaded(Frame frame, FrameReport& report) {
     report.inliers = static_cast<int>(map_.points().size());
     return;
   }
-  const TrackingResult tracked = tracker_.track(frame, map_, &index_);
+  // Tracking may fail only because the keyframe that would carry it on is still being
+  // mapped: then it waits for that keyframe's points and tries the frame again.
+  std::optional<Tracker> before;
+  if (awaiting_keyframe_) before = tracker_;
+  TrackingResult tracked = tracker_.track(frame, map_, &index_);
+  if (tracked.state == TrackingState::kLost && before) {
+    tracker_ = std::move(*before);
+    install(stage_->wait_snapshot(jobs_pushed_), report);
+    tracked = tracker_.track(frame, map_, &index_);
+    report.waited_for_mapping = true;
+  }
   report.state = tracked.state;
   report.inliers = tracked.inliers;
   report.times.frame_to_frame_ms = tracked.times.frame_to_frame_ms;
@@ -67,6 +77,7 @@ std::vector<CounterDelta> SlamSystem::counter_changes() {
 
 void SlamSystem::install(std::unique_ptr<MapSnapshot> snapshot, FrameReport& current) {
   pending_counters_ = counter_changes();  // made on the copy being replaced
+  if (snapshot->keyframes_inserted == jobs_pushed_) awaiting_keyframe_ = false;
   map_ = std::move(snapshot->map);
   index_ = std::move(snapshot->index);
   counters_at_install_.clear();
