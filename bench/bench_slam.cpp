@@ -83,7 +83,7 @@ void BM_SlamThreaded30Hz(benchmark::State& state) {
   std::vector<minemap::io::RgbdFrame> frames;
   for (std::size_t i = 0; i < 150; ++i) frames.push_back(dataset.load(i));
   std::vector<double> tracking, late, wait, insert, mapping, snapshot;
-  double declined = 0.0, max_queue = 0.0, lost = 0.0, unrefined = 0.0, waited = 0.0;
+  double declined = 0.0, max_queue = 0.0, lost = 0.0, unrefined = 0.0, waited = 0.0, stopped = 0.0;
   for (auto _ : state) {
     minemap::slam::SlamConfig config;
     config.rgbd.stereo_weight = minemap::slam::kTumStereoWeight;
@@ -105,6 +105,7 @@ void BM_SlamThreaded30Hz(benchmark::State& state) {
       wait.push_back(k.wait_ms);
       insert.push_back(k.insert_ms);
       unrefined += k.refined ? 0.0 : 1.0;
+      stopped += k.adjustment_stopped ? 1.0 : 0.0;
       mapping.push_back(k.mapping_ms);
       snapshot.push_back(k.snapshot_ms);
       max_queue = std::max(max_queue, static_cast<double>(k.queue_length));
@@ -121,6 +122,7 @@ void BM_SlamThreaded30Hz(benchmark::State& state) {
   state.counters["median_wait_ms"] = wait.empty() ? 0.0 : median(wait);
   state.counters["median_new_points_ready_ms"] = insert.empty() ? 0.0 : median(insert);
   state.counters["keyframes_not_refined"] = unrefined;
+  state.counters["adjustments_stopped_early"] = stopped;
   state.counters["median_snapshot_ms"] = snapshot.empty() ? 0.0 : median(snapshot);
   state.counters["frames_lost"] = lost;
   state.counters["frames_waited_for_mapping"] = waited;

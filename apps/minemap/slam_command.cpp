@@ -72,11 +72,12 @@ double max_of(const std::vector<double>& values) {
 // The mapping stage of the threaded mode: did it keep up?
 nlohmann::json mapping_json(const slam::SlamSystem& system, const Pacing& pacing) {
   std::vector<double> wait, insert, mapping, snapshot;
-  std::size_t max_queue = 0, unrefined = 0;
+  std::size_t max_queue = 0, unrefined = 0, stopped = 0;
   for (const slam::KeyframeRecord& r : system.mapping_records()) {
     wait.push_back(r.wait_ms);
     insert.push_back(r.insert_ms);
     unrefined += r.refined ? 0 : 1;
+    stopped += r.adjustment_stopped ? 1 : 0;
     mapping.push_back(r.mapping_ms);
     snapshot.push_back(r.snapshot_ms);
     max_queue = std::max(max_queue, r.queue_length);
@@ -97,6 +98,7 @@ nlohmann::json mapping_json(const slam::SlamSystem& system, const Pacing& pacing
           {"median_new_points_ready_ms", median(insert)},
           {"max_new_points_ready_ms", max_of(insert)},
           {"keyframes_not_refined", unrefined},
+          {"adjustments_stopped_early", stopped},
           {"median_mapping_ms", median(mapping)},
           {"max_mapping_ms", max_of(mapping)},
           {"median_snapshot_ms", median(snapshot)},

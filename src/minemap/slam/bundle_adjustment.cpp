@@ -15,6 +15,22 @@ namespace minemap::slam {
 
 namespace {
 
+// Ends a solve early, keeping the iterate, once stop_requested() says so.
+class StopCallback : public ceres::IterationCallback {
+ public:
+  explicit StopCallback(std::function<bool()> stop_requested)
+      : stop_requested_(std::move(stop_requested)) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+    if (stop_requested_ && stop_requested_()) stopped_ = true;
+    return stopped_ ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
+  }
+  [[nodiscard]] bool stopped() const { return stopped_; }
+
+ private:
+  std::function<bool()> stop_requested_;
+  bool stopped_ = false;
+};
+
 template <int kResiduals>
 struct ObservationCost {
   Eigen::Vector3d observed;  // u, v, u_right
@@ -186,6 +202,11 @@ LocalBundleAdjustmentResult local_bundle_adjustment(MapStore& map, KeyFrameId ne
   options.logging_type = ceres::SILENT;
   options.num_threads = config.threads;
   options.max_num_iterations = config.first_iterations;
+  StopCallback stop(config.stop_requested);
+  if (config.stop_requested) {
+    options.callbacks.push_back(&stop);
+    options.update_state_every_iteration = true;
+  }
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
   result.initial_cost = summary.initial_cost;
@@ -198,7 +219,9 @@ LocalBundleAdjustmentResult local_bundle_adjustment(MapStore& map, KeyFrameId ne
     }
   }
   options.max_num_iterations = config.second_iterations;
-  ceres::Solve(options, &problem, &summary);
+  result.stopped = stop.stopped();
+  if (!result.stopped) ceres::Solve(options, &problem, &summary);
+  result.stopped = stop.stopped();
   result.final_cost = summary.final_cost;
 
   for (KeyFrameId k : window.optimized) map.set_keyframe_pose(k, from_block(poses.at(k)));

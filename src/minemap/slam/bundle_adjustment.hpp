@@ -7,6 +7,7 @@
 #include <ceres/cost_function.h>
 
 #include <Eigen/Core>
+#include <functional>
 #include <memory>
 
 #include "minemap/slam/frame.hpp"
@@ -21,6 +22,9 @@ struct LocalBundleAdjustmentConfig {
   double chi2_mono = 5.991;
   double chi2_stereo = 7.815;
   int threads = 1;  // one thread keeps runs reproducible
+  // Threaded mode: asked between iterations; true ends the adjustment with the iterate so
+  // far (ORB-SLAM's abort when a new keyframe arrives). Empty: never.
+  std::function<bool()> stop_requested;
 };
 
 struct LocalBundleAdjustmentResult {
@@ -31,6 +35,7 @@ struct LocalBundleAdjustmentResult {
   int outliers_removed = 0;  // observations erased after the second pass
   double initial_cost = 0.0;
   double final_cost = 0.0;
+  bool stopped = false;  // by stop_requested
 };
 
 [[nodiscard]] LocalBundleAdjustmentResult local_bundle_adjustment(

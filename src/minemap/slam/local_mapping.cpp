@@ -35,12 +35,15 @@ LocalMappingStats LocalMapper::insert(MapStore& map, Frame frame, const Rigid3d&
   return stats;
 }
 
-void LocalMapper::refine(MapStore& map, LocalMappingStats& stats) {
+void LocalMapper::refine(MapStore& map, LocalMappingStats& stats,
+                         const std::function<bool()>& stop_requested) {
   const KeyFrameId kf = stats.keyframe;
   if (map.keyframes().size() < 2 || !map.has_keyframe(kf)) return;
   stats.fused = fuse_with_neighbours(map, kf);
   if (map.keyframes().size() > 2) {
-    stats.bundle_adjustment = local_bundle_adjustment(map, kf, camera_, config_.bundle_adjustment);
+    LocalBundleAdjustmentConfig bundle_adjustment = config_.bundle_adjustment;
+    bundle_adjustment.stop_requested = stop_requested;
+    stats.bundle_adjustment = local_bundle_adjustment(map, kf, camera_, bundle_adjustment);
   }
   stats.culled_keyframes = cull_redundant_keyframes(map, kf);
 }

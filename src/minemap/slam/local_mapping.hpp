@@ -3,6 +3,7 @@
 // from depth, fuses duplicates with covisible keyframes, culls doubtful recent points, runs
 // local bundle adjustment and removes keyframes whose points others already see.
 
+#include <functional>
 #include <vector>
 
 #include "minemap/slam/bundle_adjustment.hpp"
@@ -46,7 +47,9 @@ class LocalMapper {
   // refine() fuses duplicates, runs local bundle adjustment and culls keyframes.
   LocalMappingStats insert(MapStore& map, Frame frame, const Rigid3d& camera_from_world,
                            const std::vector<MapPointId>& matches, bool all_depth_points);
-  void refine(MapStore& map, LocalMappingStats& stats);
+  // stop_requested, when given, can end the bundle adjustment early (threaded mode).
+  void refine(MapStore& map, LocalMappingStats& stats,
+              const std::function<bool()>& stop_requested = {});
 
  private:
   int create_points_from_depth(MapStore& map, KeyFrameId keyframe, bool all_depth_points);

@@ -147,7 +147,9 @@ void MappingStage::process(QueuedJob queued) {
   record.snapshot_ms = publish(&record, false);
   record.refined = !job_waiting();
   if (record.refined) {
-    mapper_.refine(map_, stats);
+    // A keyframe arriving meanwhile ends the bundle adjustment early, as in ORB-SLAM.
+    mapper_.refine(map_, stats, [this] { return job_waiting(); });
+    record.adjustment_stopped = stats.bundle_adjustment.stopped;
     index_.update(map_);
   }
   record.mapping_ms = ms_between(start, Clock::now()) - record.snapshot_ms;

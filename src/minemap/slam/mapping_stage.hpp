@@ -5,10 +5,11 @@
 // take twice per keyframe: once the keyframe and its new points are in (LocalMapper::insert,
 // milliseconds), and again after fusion, local bundle adjustment and keyframe culling
 // (LocalMapper::refine), which is skipped, as in ORB-SLAM, when the next keyframe is
-// already waiting. Tracking never touches the stage's store. The visible/found
-// counters tracking increments on its copy travel back with the next keyframe and are
-// applied here, as are the keyframe's tracked observations (by point id; points erased in
-// the meantime are skipped). The only lock guards the queue and the published snapshot.
+// already waiting, and whose bundle adjustment ends early when one arrives. Tracking never touches
+// the stage's store. The visible/found counters tracking increments on its copy travel back with
+// the next keyframe and are applied here, as are the keyframe's tracked observations (by point id;
+// points erased in the meantime are skipped). The only lock guards the queue and the published
+// snapshot.
 
 #include <chrono>
 #include <condition_variable>
@@ -50,12 +51,13 @@ struct KeyframeJob {
 struct KeyframeRecord {
   std::size_t frame_index = 0;
   KeyFrameId keyframe = kNoId;
-  double wait_ms = 0.0;          // queued until mapping started
-  double insert_ms = 0.0;        // queued until its snapshot with the new points was ready
-  double mapping_ms = 0.0;       // local mapping and index updates (both steps)
-  double snapshot_ms = 0.0;      // copying the map for tracking (both snapshots)
-  bool refined = false;          // false: refine() skipped because the next keyframe waited
-  std::size_t queue_length = 0;  // jobs waiting when it was queued (itself excluded)
+  double wait_ms = 0.0;             // queued until mapping started
+  double insert_ms = 0.0;           // queued until its snapshot with the new points was ready
+  double mapping_ms = 0.0;          // local mapping and index updates (both steps)
+  double snapshot_ms = 0.0;         // copying the map for tracking (both snapshots)
+  bool refined = false;             // false: refine() skipped because the next keyframe waited
+  bool adjustment_stopped = false;  // bundle adjustment ended early for the next keyframe
+  std::size_t queue_length = 0;     // jobs waiting when it was queued (itself excluded)
 };
 
 struct MapSnapshot {
