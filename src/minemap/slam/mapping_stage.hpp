@@ -31,6 +31,11 @@ struct MappingStageConfig {
   // Keyframes waiting (not yet started) beyond which tracking's keyframe requests are
   // declined: ORB-SLAM's "local mapping accepts keyframes".
   std::size_t max_queued_keyframes = 1;
+  // Tracking waits before its next frame until the keyframe it sent is inserted (new points
+  // from depth, milliseconds; bundle adjustment still runs alongside), so the next frame
+  // tracks those points as in the single-threaded mode. Without it, tracking waits only
+  // where it would otherwise lose the frame.
+  bool wait_for_insertion = true;
 };
 
 struct CounterDelta {

@@ -43,8 +43,8 @@ struct FrameReport {
   int inliers = 0;
   KeyFrameId new_keyframe = kNoId;  // made from this frame (threaded: once it is mapped)
   bool keyframe_declined = false;   // threaded: wanted, but local mapping was busy
-  bool waited_for_mapping = false;  // threaded: lost, so tracked again once the keyframe
-                                    // in flight was inserted
+  bool waited_for_mapping = false;  // threaded: waited for the keyframe in flight to be
+                                    // inserted (MappingStageConfig::wait_for_insertion)
   StageTimes times;                 // threaded: local_mapping_ms is the stage's, off this frame
   double total_ms = 0.0;
 };

@@ -6,7 +6,10 @@
 namespace minemap::slam {
 
 void SlamSystem::track_threaded(Frame frame, FrameReport& report) {
-  if (std::unique_ptr<MapSnapshot> snapshot = stage_->take_snapshot()) {
+  if (awaiting_keyframe_ && config_.mapping_stage.wait_for_insertion) {
+    install(stage_->wait_snapshot(jobs_pushed_), report);
+    report.waited_for_mapping = true;
+  } else if (std::unique_ptr<MapSnapshot> snapshot = stage_->take_snapshot()) {
     install(std::move(snapshot), report);
   }
   if (map_.keyframes().empty()) {
@@ -56,6 +59,7 @@ void SlamSystem::push_keyframe(Frame frame, const Rigid3d& camera_from_world,
   // The frame's pose is the keyframe's; which keyframe is known once it is mapped.
   unmapped_keyframe_poses_[frame.index] = poses_.size();
   poses_.push_back({frame.timestamp_s, kNoId, Rigid3d()});
+  awaiting_keyframe_ = true;
   jobs_pushed_ =
       stage_->push({std::move(frame), camera_from_world, matches, initial, counter_changes()});
 }
