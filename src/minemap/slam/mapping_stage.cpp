@@ -71,6 +71,13 @@ std::unique_ptr<MapSnapshot> MappingStage::wait_snapshot(std::uint64_t jobs) {
   return std::move(published_);
 }
 
+std::unique_ptr<MapSnapshot> MappingStage::wait_idle() {
+  std::unique_lock lock(mutex_);
+  done_.wait(lock, [&] { return error_ || (queue_.empty() && !busy_); });
+  rethrow_locked();
+  return std::move(published_);
+}
+
 MappingStage::Final MappingStage::finish() {
   {
     std::unique_lock lock(mutex_);

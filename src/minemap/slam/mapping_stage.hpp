@@ -36,6 +36,11 @@ struct MappingStageConfig {
   // tracks those points as in the single-threaded mode. Without it, tracking waits only
   // where it would otherwise lose the frame.
   bool wait_for_insertion = true;
+  // Before sending a keyframe, tracking waits until the stage has finished the previous one
+  // (refinement included), so mapping is never more than one keyframe behind; under load
+  // tracking slows down instead of running ahead of the map and losing it. Off: the
+  // keyframe is declined while one waits (ORB-SLAM's behaviour).
+  bool wait_for_idle = true;
 };
 
 struct CounterDelta {
@@ -89,6 +94,9 @@ class MappingStage {
   std::uint64_t push(KeyframeJob job);
   // The newest published snapshot if there is one not taken yet, else null.
   [[nodiscard]] std::unique_ptr<MapSnapshot> take_snapshot();
+  // Blocks until the stage has nothing queued or in hand; returns the newest snapshot not
+  // taken yet (null if none).
+  [[nodiscard]] std::unique_ptr<MapSnapshot> wait_idle();
   // Blocks until the keyframes of `jobs` jobs are inserted and returns the newest snapshot.
   [[nodiscard]] std::unique_ptr<MapSnapshot> wait_snapshot(std::uint64_t jobs);
 

@@ -42,6 +42,11 @@ void SlamSystem::track_threaded(Frame frame, FrameReport& report) {
     return;
   }
   if (tracked.needs_keyframe) {
+    if (config_.mapping_stage.wait_for_idle) {
+      if (std::unique_ptr<MapSnapshot> snapshot = stage_->wait_idle()) {
+        install(std::move(snapshot), report);
+      }
+    }
     if (stage_->accepts_keyframe()) {
       push_keyframe(std::move(frame), tracked.camera_from_world, tracked.matches, false);
       return;
