@@ -15,7 +15,7 @@ namespace minemap::sim {
 
 namespace {
 
-constexpr int kBandRows = 16;
+constexpr int kTileSize = 16;
 constexpr double kCullRange_m = 30.0;
 constexpr std::size_t kMaxLamps = 2;
 
@@ -28,24 +28,49 @@ enum Stream : std::uint64_t {
   kTextureSeed,
 };
 
-struct BinEntry {
-  int obstacle;
-  int u0, u1, v0, v1;
+// An obstacle near the camera, relative to the camera origin, for culling it
+// against the view cones of image tiles.
+struct CullShape {
+  int obstacle = 0;
+  Obstacle::Shape shape = Obstacle::Shape::kSphere;
+  Eigen::Vector3d a, b;       // sphere / box centre, capsule ends (minus the origin)
+  Eigen::Vector3d ex, ey;     // box: its horizontal axes scaled by the half extents
+  double radius = 0.0;        // sphere and capsule; box: the vertical half extent
+  double min_distance = 0.0;  // lower bound of the distance from the origin
 };
 
 // What every pixel of one frame shares: the pose, the start cells, nearby lamps
-// and the obstacles binned by their image rectangles.
+// and the obstacles near enough to be seen.
 struct FrameContext {
   Eigen::Vector3d origin;
   Eigen::Matrix3d rotation;  // world_from_camera
   std::vector<int> start_cells;
   std::vector<Eigen::Vector3d> lamps;
-  std::vector<std::vector<BinEntry>> bands;
+  std::vector<CullShape> obstacles;
   Eigen::Vector3d headlamp, headlamp_axis;
 };
 
-FrameContext frame_context(const World& world, const PinholeCamera& camera,
-                           const Rigid3d& world_from_camera) {
+CullShape cull_shape(const World& world, int index, const Eigen::Vector3d& origin) {
+  const Obstacle& o = world.obstacles()[static_cast<std::size_t>(index)];
+  CullShape s;
+  s.obstacle = index;
+  s.shape = o.shape;
+  s.a = o.a - origin;
+  s.b = o.b - origin;
+  s.radius = o.radius_m;
+  const auto [lo, hi] = obstacle_bounds(o);
+  const Eigen::Vector3d gap = (lo - origin).cwiseMax(origin - hi).cwiseMax(0.0);
+  s.min_distance = gap.norm();
+  if (o.shape == Obstacle::Shape::kBox) {
+    const double ca = std::cos(o.yaw_rad), sa = std::sin(o.yaw_rad);
+    s.ex = Eigen::Vector3d(ca, sa, 0.0) * o.b.x();
+    s.ey = Eigen::Vector3d(-sa, ca, 0.0) * o.b.y();
+    s.radius = o.b.z();
+  }
+  return s;
+}
+
+FrameContext frame_context(const World& world, const Rigid3d& world_from_camera) {
   FrameContext ctx;
   ctx.origin = world_from_camera.translation();
   ctx.rotation = world_from_camera.rotation_matrix();
@@ -60,37 +85,34 @@ FrameContext frame_context(const World& world, const PinholeCamera& camera,
   if (ctx.lamps.size() > kMaxLamps) ctx.lamps.resize(kMaxLamps);
   ctx.headlamp = ctx.origin + Eigen::Vector3d(0.0, 0.0, 0.3);
   ctx.headlamp_axis = ctx.rotation.col(2);
-  ctx.bands.resize(static_cast<std::size_t>((camera.height + kBandRows - 1) / kBandRows));
-  const Eigen::Matrix3d camera_from_world = ctx.rotation.transpose();
   for (const int i : world.obstacles_near(ctx.origin, kCullRange_m)) {
-    const auto [lo, hi] = obstacle_bounds(world.obstacles()[static_cast<std::size_t>(i)]);
-    double u0 = 1e9, u1 = -1e9, v0 = 1e9, v1 = -1e9;
-    int behind = 0;
-    for (int k = 0; k < 8; ++k) {
-      const Eigen::Vector3d corner((k & 1) ? hi.x() : lo.x(), (k & 2) ? hi.y() : lo.y(),
-                                   (k & 4) ? hi.z() : lo.z());
-      const Eigen::Vector3d c = camera_from_world * (corner - ctx.origin);
-      if (c.z() < 0.05) {
-        ++behind;
-        continue;
-      }
-      const double u = camera.fx * c.x() / c.z() + camera.cx,
-                   v = camera.fy * c.y() / c.z() + camera.cy;
-      u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
-    }
-    if (behind == 8) continue;
-    if (behind > 0) u0 = -1e9, u1 = 1e9, v0 = -1e9, v1 = 1e9;
-    const int iu0 = std::max(0, static_cast<int>(std::floor(u0)) - 1);
-    const int iu1 = std::min(camera.width - 1, static_cast<int>(std::ceil(u1)) + 1);
-    const int iv0 = std::max(0, static_cast<int>(std::floor(v0)) - 1);
-    const int iv1 = std::min(camera.height - 1, static_cast<int>(std::ceil(v1)) + 1);
-    if (iu0 > iu1 || iv0 > iv1) continue;
-    for (int b = iv0 / kBandRows; b <= iv1 / kBandRows; ++b) {
-      ctx.bands[static_cast<std::size_t>(b)].push_back({i, iu0, iu1, iv0, iv1});
-    }
+    ctx.obstacles.push_back(cull_shape(world, i, ctx.origin));
   }
   return ctx;
 }
+
+// Whether some point of the shape lies on the inner side of the plane through
+// the origin with unit normal n.
+bool reaches(const CullShape& s, const Eigen::Vector3d& n) {
+  switch (s.shape) {
+    case Obstacle::Shape::kSphere:
+      return n.dot(s.a) + s.radius >= 0.0;
+    case Obstacle::Shape::kCapsule:
+      return std::max(n.dot(s.a), n.dot(s.b)) + s.radius >= 0.0;
+    case Obstacle::Shape::kBox:
+      return n.dot(s.a) + std::abs(n.dot(s.ex)) + std::abs(n.dot(s.ey)) +
+                 std::abs(n.z()) * s.radius >=
+             0.0;
+  }
+  return true;
+}
+
+// A rectangle of pixels [u0, u1) x [v0, v1).
+struct Tile {
+  int u0, u1, v0, v1;
+  [[nodiscard]] int width() const { return u1 - u0; }
+  [[nodiscard]] int size() const { return (u1 - u0) * (v1 - v0); }
+};
 
 struct PixelHit {
   Hit hit;
@@ -98,20 +120,45 @@ struct PixelHit {
   double ray_norm = 1.0;      // |(x/z, y/z, 1)|: depth = t / ray_norm
 };
 
-PixelHit cast_pixel(const World& world, const PinholeCamera& camera, const FrameContext& ctx, int u,
-                    int v) {
-  PixelHit px;
-  const Eigen::Vector3d ray((u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, 1.0);
-  px.ray_norm = ray.norm();
-  px.direction = ctx.rotation * (ray / px.ray_norm);
-  px.hit = world.cast_roadway(ctx.origin, px.direction, ctx.start_cells);
-  if (!px.hit.valid()) return px;
-  for (const BinEntry& e : ctx.bands[static_cast<std::size_t>(v / kBandRows)]) {
-    if (u >= e.u0 && u <= e.u1 && v >= e.v0 && v <= e.v1) {
-      world.cast_obstacle(e.obstacle, ctx.origin, px.direction, px.hit);
+// Ray casts every pixel of the tile (row-major into hits): the roadway first,
+// then only the obstacles inside the tile's view cone and nearer than its
+// farthest roadway hit, so each ray tests a handful of candidates.
+void trace_tile(const World& world, const PinholeCamera& camera, const FrameContext& ctx,
+                const Tile& tile, std::vector<PixelHit>& hits, std::vector<int>& candidates) {
+  hits.resize(static_cast<std::size_t>(tile.size()));
+  double t_max = 0.0;
+  std::size_t i = 0;
+  for (int v = tile.v0; v < tile.v1; ++v) {
+    for (int u = tile.u0; u < tile.u1; ++u, ++i) {
+      PixelHit& px = hits[i];
+      const Eigen::Vector3d ray((u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, 1.0);
+      px.ray_norm = ray.norm();
+      px.direction = ctx.rotation * (ray / px.ray_norm);
+      px.hit = world.cast_roadway(ctx.origin, px.direction, ctx.start_cells);
+      if (px.hit.valid()) t_max = std::max(t_max, px.hit.t);
     }
   }
-  return px;
+  // The cone's side planes through the pixel edges (half a pixel of margin), unit normals inside.
+  const double xl = (tile.u0 - 1.0 - camera.cx) / camera.fx, xr = (tile.u1 - camera.cx) / camera.fx;
+  const double yt = (tile.v0 - 1.0 - camera.cy) / camera.fy, yb = (tile.v1 - camera.cy) / camera.fy;
+  const std::array<Eigen::Vector3d, 4> planes = {
+      (ctx.rotation * Eigen::Vector3d(1.0, 0.0, -xl)).normalized(),
+      (ctx.rotation * Eigen::Vector3d(-1.0, 0.0, xr)).normalized(),
+      (ctx.rotation * Eigen::Vector3d(0.0, 1.0, -yt)).normalized(),
+      (ctx.rotation * Eigen::Vector3d(0.0, -1.0, yb)).normalized()};
+  candidates.clear();
+  for (std::size_t k = 0; k < ctx.obstacles.size(); ++k) {
+    const CullShape& s = ctx.obstacles[k];
+    if (s.min_distance > t_max + 1e-6) continue;
+    if (std::all_of(planes.begin(), planes.end(), [&](const auto& n) { return reaches(s, n); })) {
+      candidates.push_back(s.obstacle);
+    }
+  }
+  if (candidates.empty()) return;
+  for (PixelHit& px : hits) {
+    if (!px.hit.valid()) continue;
+    for (const int c : candidates) world.cast_obstacle(c, ctx.origin, px.direction, px.hit);
+  }
 }
 
 struct Surface {
@@ -332,9 +379,8 @@ struct Shader {
   }
 
   // Linear RGB of one pixel; with depth, also the sensor and ideal depth.
-  void pixel(int u, int v, bool with_depth, Eigen::Vector3f& color, float* ideal,
-             float* depth) const {
-    const PixelHit px = cast_pixel(world, camera, ctx, u, v);
+  void pixel(const PixelHit& px, int u, int v, bool with_depth, Eigen::Vector3f& color,
+             float* ideal, float* depth) const {
     const auto index = static_cast<std::uint64_t>(v) * static_cast<std::uint64_t>(camera.width) +
                        static_cast<std::uint64_t>(u);
     if (!px.hit.valid()) {
@@ -370,6 +416,33 @@ struct Shader {
 
 }  // namespace
 
+namespace {
+
+// The image's tiles, row-major.
+std::vector<Tile> tiles(const PinholeCamera& camera) {
+  std::vector<Tile> out;
+  for (int v = 0; v < camera.height; v += kTileSize) {
+    for (int u = 0; u < camera.width; u += kTileSize) {
+      out.push_back(
+          {u, std::min(u + kTileSize, camera.width), v, std::min(v + kTileSize, camera.height)});
+    }
+  }
+  return out;
+}
+
+// Parallel over tiles; body(tile, hits, candidates) gets per-task scratch buffers.
+template <typename Body>
+void for_each_tile(const PinholeCamera& camera, Body&& body) {
+  const std::vector<Tile> all = tiles(camera);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, all.size(), 4), [&](const auto& range) {
+    std::vector<PixelHit> hits;
+    std::vector<int> candidates;
+    for (std::size_t i = range.begin(); i < range.end(); ++i) body(all[i], hits, candidates);
+  });
+}
+
+}  // namespace
+
 RenderedFrame Renderer::render(const World& world, const Rigid3d& world_from_camera,
                                std::uint64_t frame_index,
                                const Rigid3d* previous_world_from_camera) const {
@@ -379,7 +452,7 @@ RenderedFrame Renderer::render(const World& world, const Rigid3d& world_from_cam
     const Rigid3d pose =
         k == 0 ? world_from_camera
                : interpolate(world_from_camera, *previous_world_from_camera, 0.5 * k / samples);
-    contexts.push_back(frame_context(world, camera_, pose));
+    contexts.push_back(frame_context(world, pose));
   }
   RenderedFrame frame;
   frame.rgb.create(camera_.height, camera_.width, CV_8UC3);
@@ -387,24 +460,32 @@ RenderedFrame Renderer::render(const World& world, const Rigid3d& world_from_cam
   frame.ideal_depth_m.create(camera_.height, camera_.width, CV_32FC1);
   const ToneTable tone(read_noise(config_.lighting));
   const std::uint64_t key = frame_key(config_.seed, frame_index);
-  tbb::parallel_for(tbb::blocked_range<int>(0, camera_.height, 4), [&](const auto& rows) {
-    for (int v = rows.begin(); v < rows.end(); ++v) {
-      auto* rgb = frame.rgb.ptr<cv::Vec3b>(v);
-      auto* depth = frame.depth_m.ptr<float>(v);
-      auto* ideal = frame.ideal_depth_m.ptr<float>(v);
-      for (int u = 0; u < camera_.width; ++u) {
-        Eigen::Vector3f sum = Eigen::Vector3f::Zero(), color;
-        for (int k = 0; k < samples; ++k) {
-          const Shader shader{world,    camera_, config_, contexts[static_cast<std::size_t>(k)],
-                              texture_, key};
-          shader.pixel(u, v, k == 0, color, ideal + u, depth + u);
-          sum += color;
+  for_each_tile(camera_, [&](const Tile& tile, auto& hits, auto& candidates) {
+    std::array<Eigen::Vector3f, kTileSize * kTileSize> sum;
+    for (int k = 0; k < samples; ++k) {
+      const FrameContext& ctx = contexts[static_cast<std::size_t>(k)];
+      trace_tile(world, camera_, ctx, tile, hits, candidates);
+      const Shader shader{world, camera_, config_, ctx, texture_, key};
+      std::size_t i = 0;
+      for (int v = tile.v0; v < tile.v1; ++v) {
+        auto* depth = frame.depth_m.ptr<float>(v);
+        auto* ideal = frame.ideal_depth_m.ptr<float>(v);
+        for (int u = tile.u0; u < tile.u1; ++u, ++i) {
+          Eigen::Vector3f color;
+          shader.pixel(hits[i], u, v, k == 0, color, ideal + u, depth + u);
+          sum[i] = k == 0 ? color : Eigen::Vector3f(sum[i] + color);
         }
-        sum /= static_cast<float>(samples);
+      }
+    }
+    std::size_t i = 0;
+    for (int v = tile.v0; v < tile.v1; ++v) {
+      auto* rgb = frame.rgb.ptr<cv::Vec3b>(v);
+      for (int u = tile.u0; u < tile.u1; ++u, ++i) {
+        const Eigen::Vector3f mean = sum[i] / static_cast<float>(samples);
         const std::uint64_t noise =
             pixel_draw(key, kColorNoiseStream, static_cast<std::uint64_t>(v) * 65536u + u);
         for (int c = 0; c < 3; ++c) {
-          const std::size_t t = tone.index(sum[c]);
+          const std::size_t t = tone.index(mean[c]);
           const float noisy = tone.value(t) + tone.sigma(t) * triangular_noise(noise >> (20 * c));
           rgb[u][2 - c] = static_cast<std::uint8_t>(std::clamp(noisy + 0.5f, 0.0f, 255.0f));
         }
@@ -414,38 +495,50 @@ RenderedFrame Renderer::render(const World& world, const Rigid3d& world_from_cam
   return frame;
 }
 
+namespace {
+
+// The IR projector's dot brightness at a world point (0 between the dots).
+float ir_dot(const Rigid3d& projector_from_world, std::uint64_t pattern_seed,
+             const Eigen::Vector3d& point) {
+  const Eigen::Vector3d q = projector_from_world * point;
+  if (q.z() <= 0.1) return 0.0f;
+  const double a = 700.0 * q.x() / q.z(), b = 700.0 * q.y() / q.z();
+  const double fa = std::floor(a), fb = std::floor(b);
+  const std::uint64_t h =
+      hash_key(pattern_seed, static_cast<std::uint64_t>(static_cast<std::int64_t>(fa)),
+               static_cast<std::uint64_t>(static_cast<std::int64_t>(fb)));
+  const double da = a - fa - (0.2 + 0.6 * unit_float(mix64(h))),
+               db = b - fb - (0.2 + 0.6 * unit_float(mix64(h + 1)));
+  if (unit_float(h) < 0.15 && da * da + db * db < 0.09) {
+    return static_cast<float>(3.0 / q.squaredNorm());
+  }
+  return 0.0f;
+}
+
+}  // namespace
+
 cv::Mat Renderer::render_mono(const World& world, const PinholeCamera& camera,
                               const Rigid3d& world_from_camera, const Rigid3d& world_from_projector,
                               bool ir_dots, std::uint64_t frame_index, std::uint64_t stream) const {
-  const FrameContext ctx = frame_context(world, camera, world_from_camera);
+  const FrameContext ctx = frame_context(world, world_from_camera);
   const Rigid3d projector_from_world = world_from_projector.inverse();
   const std::uint64_t pattern_seed = mix64(config_.seed ^ 0xd075ULL);
   cv::Mat image(camera.height, camera.width, CV_8UC1);
   const ToneTable tone(read_noise(config_.lighting));
   const std::uint64_t key = frame_key(config_.seed, frame_index);
-  tbb::parallel_for(tbb::blocked_range<int>(0, camera.height, 4), [&](const auto& rows) {
-    const Shader shader{world, camera, config_, ctx, texture_, key};
-    for (int v = rows.begin(); v < rows.end(); ++v) {
+  const Shader shader{world, camera, config_, ctx, texture_, key};
+  for_each_tile(camera, [&](const Tile& tile, auto& hits, auto& candidates) {
+    trace_tile(world, camera, ctx, tile, hits, candidates);
+    std::size_t i = 0;
+    for (int v = tile.v0; v < tile.v1; ++v) {
       auto* row = image.ptr<std::uint8_t>(v);
-      for (int u = 0; u < camera.width; ++u) {
+      for (int u = tile.u0; u < tile.u1; ++u, ++i) {
+        const PixelHit& px = hits[i];
         Eigen::Vector3f color;
-        shader.pixel(u, v, false, color, nullptr, nullptr);
+        shader.pixel(px, u, v, false, color, nullptr, nullptr);
         float grey = color.mean();
-        if (ir_dots) {
-          const PixelHit px = cast_pixel(world, camera, ctx, u, v);
-          const Eigen::Vector3d q = projector_from_world * (ctx.origin + px.hit.t * px.direction);
-          if (px.hit.valid() && q.z() > 0.1) {
-            const double a = 700.0 * q.x() / q.z(), b = 700.0 * q.y() / q.z();
-            const double fa = std::floor(a), fb = std::floor(b);
-            const std::uint64_t h =
-                hash_key(pattern_seed, static_cast<std::uint64_t>(static_cast<std::int64_t>(fa)),
-                         static_cast<std::uint64_t>(static_cast<std::int64_t>(fb)));
-            const double da = a - fa - (0.2 + 0.6 * unit_float(mix64(h))),
-                         db = b - fb - (0.2 + 0.6 * unit_float(mix64(h + 1)));
-            if (unit_float(h) < 0.15 && da * da + db * db < 0.09) {
-              grey += static_cast<float>(3.0 / q.squaredNorm());
-            }
-          }
+        if (ir_dots && px.hit.valid()) {
+          grey += ir_dot(projector_from_world, pattern_seed, ctx.origin + px.hit.t * px.direction);
         }
         const std::size_t t = tone.index(grey);
         const float value = tone.value(t), sigma = tone.sigma(t);
