@@ -3,6 +3,7 @@
 // chain: median, temporal, spatial edge-preserving hole filling, range threshold, speckle
 // removal. Depth is CV_32FC1 metres with 0 = invalid throughout.
 
+#include <cstdint>
 #include <opencv2/core.hpp>
 #include <string>
 #include <variant>
@@ -58,6 +59,7 @@ class TemporalFilter {
  public:
   explicit TemporalFilter(TemporalConfig config);
   [[nodiscard]] cv::Mat apply(const cv::Mat& depth_m);
+  void apply_in_place(cv::Mat& depth_m);  // the same, overwriting depth_m with the result
   void reset();
 
  private:
@@ -71,7 +73,17 @@ using FilterStage =
 
 [[nodiscard]] std::string stage_name(const FilterStage& stage);
 
-// The stages in order; temporal stages keep their history between apply() calls.
+// Buffers a chain reuses from frame to frame, so that a frame allocates nothing.
+struct FilterWorkspace {
+  cv::Mat work, scratch;  // CV_32FC1: the map being filtered, the median's output
+  cv::Mat mask, near_hole, padded;
+  std::vector<std::uint8_t> seen;
+  std::vector<int> stack, region;
+};
+
+// The stages in order; temporal stages keep their history between apply() calls. apply()
+// reuses its buffers: the result it returns is only replaced (by a new buffer) when the caller
+// still holds it at the next call. One chain per sequence, never shared between threads.
 class DepthFilterChain {
  public:
   explicit DepthFilterChain(std::vector<FilterStage> stages);
@@ -81,6 +93,7 @@ class DepthFilterChain {
  private:
   std::vector<FilterStage> stages_;
   std::vector<TemporalFilter> temporal_;  // one per temporal stage, in order
+  FilterWorkspace ws_;
 };
 
 // The seed's stages in the order that suits them: range, median 5 (salt noise), speckle
