@@ -220,6 +220,8 @@ class OccupancyMap {
   [[nodiscard]] float child_value(const Block& b, int child, int voxel) const {
     return b.dense[child] == kUniform ? b.uniform[child] : dense_[b.dense[child]][voxel];
   }
+  template <class Source>
+  IntegrationStats integrate_source(const Source& source);  // ray_integration.cpp
   void apply_marks(std::vector<BlockMarks>& marks, IntegrationStats& stats);
   void collapse_if_uniform(Block& b, int child);
   template <class Count>

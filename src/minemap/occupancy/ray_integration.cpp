@@ -1,15 +1,21 @@
 // Scan integration with OctoMap's insertPointCloud semantics: the union of all rays of a
 // scan is marked first (endpoints occupied, then traversed voxels free unless occupied),
 // then each marked voxel is updated exactly once. Marking writes only 0 -> mark into a
-// per-scan byte grid, so the parallel result does not depend on the schedule.
+// per-scan byte grid, so the parallel result does not depend on the schedule. Rays are
+// read from their source in each pass (no per-ray buffer: at 307k rays per frame its
+// page faults cost more than recomputing a ray's clip).
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
+#include <array>
 #include <atomic>
 #include <bit>
+#include <string>
 
+#include "minemap/core/error.hpp"
+#include "minemap/occupancy/dense_walk.hpp"
 #include "minemap/occupancy/occupancy_map.hpp"
 #include "minemap/occupancy/ray_traversal.hpp"
 
@@ -19,9 +25,11 @@ namespace {
 
 // Marks of the per-scan grid.
 constexpr std::uint8_t kMarkFree = 1;
-constexpr std::uint8_t kMarkOccupied = 2;
 // Scans whose bounding box holds more voxels than this are marked sparsely.
 constexpr std::size_t kMaxDenseScanVoxels = std::size_t{1} << 27;
+// Rays per task of the parallel passes, and walks prepared at once for the lanes.
+constexpr std::size_t kRayGrain = 2048;
+constexpr std::size_t kWalkBatch = 256;
 
 struct PreparedRay {
   Eigen::Vector3d origin;
@@ -30,6 +38,18 @@ struct PreparedRay {
   bool valid = false;
 };
 
+// Clips to max range and rejects what cannot be addressed.
+inline PreparedRay prepare(const Ray& ray, double inverse, double max_range) {
+  PreparedRay p;
+  p.origin = ray.origin_world;
+  const Eigen::Vector3d delta = ray.end_world - ray.origin_world;
+  const double length = delta.norm();
+  p.hit = max_range <= 0.0 || length <= max_range;
+  p.end = p.hit ? ray.end_world : Eigen::Vector3d(ray.origin_world + delta * (max_range / length));
+  p.valid =
+      std::isfinite(length) && in_map_range(p.origin, inverse) && in_map_range(p.end, inverse);
+  return p;
+}
 struct KeyBox {
   VoxelKey lo{std::numeric_limits<std::int32_t>::max(), std::numeric_limits<std::int32_t>::max(),
               std::numeric_limits<std::int32_t>::max()};
@@ -47,37 +67,36 @@ struct KeyBox {
   }
 };
 
-// Clips to max range and rejects what cannot be addressed; fills bounds.
-template <class RayAt>
-std::vector<PreparedRay> prepare_rays(std::size_t n, RayAt&& ray_at, const OccupancyConfig& config,
-                                      KeyBox& bounds, IntegrationStats& stats) {
-  std::vector<PreparedRay> rays(n);
+// A scan's rays: size() of them, at(i, ray) false for a ray that does not exist (a depth
+// pixel without a return), which no pass counts.
+template <class Source>
+concept RaySource = requires(const Source& s, std::size_t i, Ray& r) {
+  { s.size() } -> std::convertible_to<std::size_t>;
+  { s.at(i, r) } -> std::convertible_to<bool>;
+};
+
+// The scan's key bounds and its ray counts.
+template <RaySource Source>
+KeyBox scan_bounds(const Source& source, const OccupancyConfig& config, IntegrationStats& stats) {
   const double inverse = 1.0 / config.resolution_m;
   const double max_range = config.max_range_m;
-  using Counts = std::pair<std::size_t, std::size_t>;  // beyond range, rejected
   struct Reduced {
     KeyBox box;
-    Counts counts{0, 0};
+    std::size_t present = 0, beyond = 0, rejected = 0;
   };
   const Reduced total = tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, n, 4096), Reduced{},
+      tbb::blocked_range<std::size_t>(0, source.size(), kRayGrain), Reduced{},
       [&](const tbb::blocked_range<std::size_t>& r, Reduced acc) {
+        Ray ray;
         for (std::size_t i = r.begin(); i < r.end(); ++i) {
-          const Ray ray = ray_at(i);
-          PreparedRay& p = rays[i];
-          p.origin = ray.origin_world;
-          const Eigen::Vector3d delta = ray.end_world - ray.origin_world;
-          const double length = delta.norm();
-          p.hit = max_range <= 0.0 || length <= max_range;
-          p.end = p.hit ? ray.end_world
-                        : Eigen::Vector3d(ray.origin_world + delta * (max_range / length));
-          p.valid = std::isfinite(length) && in_map_range(p.origin, inverse) &&
-                    in_map_range(p.end, inverse);
+          if (!source.at(i, ray)) continue;
+          ++acc.present;
+          const PreparedRay p = prepare(ray, inverse, max_range);
           if (!p.valid) {
-            ++acc.counts.second;
+            ++acc.rejected;
             continue;
           }
-          if (!p.hit) ++acc.counts.first;
+          if (!p.hit) ++acc.beyond;
           acc.box.extend(key_of(p.origin, inverse));
           acc.box.extend(key_of(p.end, inverse));
         }
@@ -85,15 +104,15 @@ std::vector<PreparedRay> prepare_rays(std::size_t n, RayAt&& ray_at, const Occup
       },
       [](Reduced a, const Reduced& b) {
         a.box.extend(b.box);
-        a.counts.first += b.counts.first;
-        a.counts.second += b.counts.second;
+        a.present += b.present;
+        a.beyond += b.beyond;
+        a.rejected += b.rejected;
         return a;
       });
-  bounds = total.box;
-  stats.rays_beyond_range = total.counts.first;
-  stats.rays_rejected = total.counts.second;
-  stats.rays = n - total.counts.second;
-  return rays;
+  stats.rays_beyond_range = total.beyond;
+  stats.rays_rejected = total.rejected;
+  stats.rays = total.present - total.rejected;
+  return total.box;
 }
 
 // Marks of one scan over its block-aligned bounding box, one byte per voxel.
@@ -106,7 +125,9 @@ class DenseScanGrid {
       blocks_[i] = static_cast<std::size_t>((hi - lo_[i]) / kBlockEdge);
       size_[i] = blocks_[i] * kBlockEdge;
     }
-    marks_.assign(size_[0] * size_[1] * size_[2], 0);
+    cells_ = size_[0] * size_[1] * size_[2];
+    marks_.assign(cells_ + 1, 0);  // the last byte absorbs idle lanes of the walk
+    hits_.assign(cells_, 0);
   }
   static std::size_t voxels(const KeyBox& box) {
     std::size_t n = 1;
@@ -115,21 +136,15 @@ class DenseScanGrid {
   }
   // One ray's walk on the grid's linear index. The DDA from the origin's voxel takes
   // exactly the Manhattan distance between the two voxels in steps, so the walk needs
-  // no key comparisons.
-  struct Walk {
-    std::size_t index = 0;
-    int steps = 0;
-    double t[3] = {0, 0, 0}, t_delta[3] = {0, 0, 0};
-    std::ptrdiff_t delta[3] = {0, 0, 0};
-  };
-  [[nodiscard]] Walk start_walk(const Eigen::Vector3d& origin, const Eigen::Vector3d& end,
-                                double resolution) const {
+  // no key comparisons; its constants are traverse_segment's.
+  [[nodiscard]] WalkStart start_walk(const Eigen::Vector3d& origin, const Eigen::Vector3d& end,
+                                     double resolution) const {
     const double inverse = 1.0 / resolution;
     const VoxelKey key = key_of(origin, inverse), end_key = key_of(end, inverse);
     const Eigen::Vector3d direction = (end - origin).normalized();
-    const std::ptrdiff_t stride[3] = {1, static_cast<std::ptrdiff_t>(size_[0]),
-                                      static_cast<std::ptrdiff_t>(size_[0] * size_[1])};
-    Walk w;
+    const std::int64_t stride[3] = {1, static_cast<std::int64_t>(size_[0]),
+                                    static_cast<std::int64_t>(size_[0] * size_[1])};
+    WalkStart w;
     w.index = linear(key);
     for (int i = 0; i < 3; ++i) {
       w.steps += std::abs(end_key[i] - key[i]);
@@ -144,38 +159,16 @@ class DenseScanGrid {
     }
     return w;
   }
-  // Marks the voxels of one walk free, as traverse_segment visits them. The walk's state
-  // stays in registers and the next axis is chosen without branches (it is unpredictable).
-  void mark_free(const Walk& walk) {
-    const std::size_t size = marks_.size();
-    std::uint8_t* marks = marks_.data();
-    std::size_t index = walk.index;
-    double tx = walk.t[0], ty = walk.t[1], tz = walk.t[2];
-    for (int n = 0; n < walk.steps; ++n) {
-      if (index < size) {
-        std::atomic_ref<std::uint8_t> cell(marks[index]);
-        if (cell.load(std::memory_order_relaxed) == 0) {
-          cell.store(kMarkFree, std::memory_order_relaxed);
-        }
-      }
-      // traverse_segment's tie rule: x if strictly first, else y if before z, else z.
-      const bool x_before_y = tx < ty;
-      const bool step_x = x_before_y && tx < tz;
-      const bool step_y = !x_before_y && ty < tz;
-      const bool step_z = !step_x && !step_y;
-      index += static_cast<std::size_t>(step_x   ? walk.delta[0]
-                                        : step_y ? walk.delta[1]
-                                                 : walk.delta[2]);
-      tx += step_x ? walk.t_delta[0] : 0.0;
-      ty += step_y ? walk.t_delta[1] : 0.0;
-      tz += step_z ? walk.t_delta[2] : 0.0;
-    }
+  // Marks the voxels of the walks free where nothing is marked yet.
+  void mark_free(const WalkStart* walks, std::size_t count) {
+    walk_free(walks, count, marks_.data(), cells_, kMarkFree);
   }
+  // Endpoints live in their own plane, so that a walk and an endpoint marked at once in
+  // the same voxel cannot race: occupied wins when the planes are read.
   void mark_occupied(const VoxelKey& k) {
     const std::size_t index = linear(k);
-    if (index < marks_.size()) {
-      std::atomic_ref<std::uint8_t>(marks_[index]).store(kMarkOccupied, std::memory_order_relaxed);
-    }
+    if (index < cells_)
+      std::atomic_ref<std::uint8_t>(hits_[index]).store(1, std::memory_order_relaxed);
   }
   // The marked blocks, in grid order.
   std::vector<OccupancyMap::BlockMarks> collect() const;
@@ -192,7 +185,9 @@ class DenseScanGrid {
   }
   std::array<std::int32_t, 3> lo_{};
   std::array<std::size_t, 3> blocks_{}, size_{};
-  std::vector<std::uint8_t> marks_;
+  std::size_t cells_ = 0;
+  std::vector<std::uint8_t> marks_;  // free: the walks' marks
+  std::vector<std::uint8_t> hits_;   // occupied: the endpoints' marks
 };
 
 std::vector<OccupancyMap::BlockMarks> DenseScanGrid::collect() const {
@@ -208,15 +203,16 @@ std::vector<OccupancyMap::BlockMarks> DenseScanGrid::collect() const {
           bool any = false;
           for (int z = 0; z < kBlockEdge; ++z) {
             for (int y = 0; y < kBlockEdge; ++y) {
-              const std::uint8_t* row =
-                  &marks_[((bz * 8 + z) * size_[1] + by * 8 + y) * size_[0] + bx * 8];
+              const std::size_t row = ((bz * 8 + z) * size_[1] + by * 8 + y) * size_[0] + bx * 8;
+              const std::uint8_t* free = &marks_[row];
+              const std::uint8_t* hit = &hits_[row];
               for (int x = 0; x < kBlockEdge; ++x) {
-                if (row[x] == 0) continue;
+                if ((free[x] | hit[x]) == 0) continue;
                 any = true;
                 const int child = (x >> 2) | ((y >> 2) << 1) | ((z >> 2) << 2);
                 const std::uint64_t bit = std::uint64_t{1}
                                           << ((x & 3) | ((y & 3) << 2) | ((z & 3) << 4));
-                (row[x] == kMarkOccupied ? m.occupied : m.free)[child] |= bit;
+                (hit[x] != 0 ? m.occupied : m.free)[child] |= bit;
               }
             }
           }
@@ -266,81 +262,133 @@ class SparseScanMarks {
   std::uint32_t last_ = 0;
 };
 
-std::vector<OccupancyMap::BlockMarks> mark_scan(const std::vector<PreparedRay>& rays,
-                                                const KeyBox& box, double resolution) {
-  const double inverse = 1.0 / resolution;
-  if (DenseScanGrid::voxels(box) > kMaxDenseScanVoxels) {
-    SparseScanMarks marks;
-    for (const PreparedRay& r : rays) {
-      if (r.valid && r.hit) marks.mark(key_of(r.end, inverse), true);
-    }
-    for (const PreparedRay& r : rays) {
-      if (!r.valid) continue;
-      traverse_segment(r.origin, r.end, resolution, [&](const VoxelKey& k) {
-        marks.mark(k, false);
-        return true;
-      });
-    }
-    return marks.take();
+// Ray i of the source, clipped; false when it does not exist or cannot be addressed.
+template <RaySource Source>
+bool prepared(const Source& source, std::size_t i, const OccupancyConfig& config, PreparedRay& p) {
+  Ray ray;
+  if (!source.at(i, ray)) return false;
+  p = prepare(ray, 1.0 / config.resolution_m, config.max_range_m);
+  return p.valid;
+}
+
+// Marks of a scan too large for a dense grid, serially in a hash of blocks.
+template <RaySource Source>
+std::vector<OccupancyMap::BlockMarks> mark_sparse(const Source& source,
+                                                  const OccupancyConfig& config) {
+  const double inverse = 1.0 / config.resolution_m;
+  SparseScanMarks marks;
+  PreparedRay p;
+  for (std::size_t i = 0; i < source.size(); ++i) {
+    if (prepared(source, i, config, p) && p.hit) marks.mark(key_of(p.end, inverse), true);
   }
+  for (std::size_t i = 0; i < source.size(); ++i) {
+    if (!prepared(source, i, config, p)) continue;
+    traverse_segment(p.origin, p.end, config.resolution_m, [&](const VoxelKey& k) {
+      marks.mark(k, false);
+      return true;
+    });
+  }
+  return marks.take();
+}
+
+// One parallel pass over tiles of rays: each marks its endpoint and walks its free space.
+template <RaySource Source>
+std::vector<OccupancyMap::BlockMarks> mark_scan(const Source& source, const KeyBox& box,
+                                                const OccupancyConfig& config) {
+  if (DenseScanGrid::voxels(box) > kMaxDenseScanVoxels) return mark_sparse(source, config);
+  const double inverse = 1.0 / config.resolution_m;
   DenseScanGrid grid(box);
-  const tbb::blocked_range<std::size_t> all(0, rays.size(), 1024);
+  const tbb::blocked_range<std::size_t> all(0, source.size(), kRayGrain);
   tbb::parallel_for(all, [&](const tbb::blocked_range<std::size_t>& r) {
+    std::array<WalkStart, kWalkBatch> walks;
+    std::size_t n = 0;
+    PreparedRay p;
     for (std::size_t i = r.begin(); i < r.end(); ++i) {
-      if (rays[i].valid && rays[i].hit) grid.mark_occupied(key_of(rays[i].end, inverse));
+      if (!prepared(source, i, config, p)) continue;
+      if (p.hit) grid.mark_occupied(key_of(p.end, inverse));
+      walks[n++] = grid.start_walk(p.origin, p.end, config.resolution_m);
+      if (n == walks.size()) {
+        grid.mark_free(walks.data(), n);
+        n = 0;
+      }
     }
-  });
-  tbb::parallel_for(all, [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t i = r.begin(); i < r.end(); ++i) {
-      if (rays[i].valid) grid.mark_free(grid.start_walk(rays[i].origin, rays[i].end, resolution));
-    }
+    grid.mark_free(walks.data(), n);
   });
   return grid.collect();
 }
 
+struct RaySpan {
+  std::span<const Ray> rays;
+  [[nodiscard]] std::size_t size() const { return rays.size(); }
+  bool at(std::size_t i, Ray& ray) const {
+    ray = rays[i];
+    return true;
+  }
+};
+
+struct PointScan {
+  std::span<const Eigen::Vector3f> points_world;
+  Eigen::Vector3d origin_world;
+  [[nodiscard]] std::size_t size() const { return points_world.size(); }
+  bool at(std::size_t i, Ray& ray) const {
+    ray = {origin_world, points_world[i].cast<double>()};
+    return true;
+  }
+};
+
+// A depth image back-projected pixel by pixel as cloud::backproject and moved to the world
+// in float as integrate_scan's callers do, without a point cloud in between.
+struct DepthScan {
+  const cv::Mat& depth_m;
+  const cloud::RayGrid& grid;
+  Eigen::Matrix3f rotation;
+  Eigen::Vector3f translation;
+  Eigen::Vector3d origin_world;
+  [[nodiscard]] std::size_t size() const { return depth_m.total(); }
+  bool at(std::size_t i, Ray& ray) const {
+    const int u = static_cast<int>(i % static_cast<std::size_t>(depth_m.cols));
+    const int v = static_cast<int>(i / static_cast<std::size_t>(depth_m.cols));
+    const float z = depth_m.ptr<float>(v)[u];
+    if (!(z > 0.0f && z <= std::numeric_limits<float>::infinity())) return false;
+    const Eigen::Vector2f& r = grid.ray(u, v);
+    const Eigen::Vector3f p = rotation * Eigen::Vector3f(r.x() * z, r.y() * z, z) + translation;
+    ray = {origin_world, p.cast<double>()};
+    return true;
+  }
+};
+
 }  // namespace
 
-IntegrationStats OccupancyMap::integrate_rays(std::span<const Ray> rays) {
+template <class Source>
+IntegrationStats OccupancyMap::integrate_source(const Source& source) {
   IntegrationStats stats;
-  KeyBox box;
-  const std::vector<PreparedRay> prepared = prepare_rays(
-      rays.size(), [&](std::size_t i) { return rays[i]; }, config_, box, stats);
+  const KeyBox box = scan_bounds(source, config_, stats);
   if (stats.rays == 0) return stats;
-  std::vector<BlockMarks> marks = mark_scan(prepared, box, config_.resolution_m);
+  std::vector<BlockMarks> marks = mark_scan(source, box, config_);
   apply_marks(marks, stats);
   return stats;
+}
+
+IntegrationStats OccupancyMap::integrate_rays(std::span<const Ray> rays) {
+  return integrate_source(RaySpan{rays});
 }
 
 IntegrationStats OccupancyMap::integrate_scan(std::span<const Eigen::Vector3f> points_world,
                                               const Eigen::Vector3d& origin_world) {
-  IntegrationStats stats;
-  KeyBox box;
-  const std::vector<PreparedRay> prepared = prepare_rays(
-      points_world.size(),
-      [&](std::size_t i) {
-        return Ray{origin_world, points_world[i].cast<double>()};
-      },
-      config_, box, stats);
-  if (stats.rays == 0) return stats;
-  std::vector<BlockMarks> marks = mark_scan(prepared, box, config_.resolution_m);
-  apply_marks(marks, stats);
-  return stats;
+  return integrate_source(PointScan{points_world, origin_world});
 }
 
 IntegrationStats OccupancyMap::integrate_depth(const cv::Mat& depth_m, const cloud::RayGrid& rays,
                                                const Rigid3d& world_from_camera) {
-  cloud::BackprojectionConfig backprojection;
-  backprojection.min_depth_m = 0.0f;
-  PointCloud points_camera = cloud::backproject(depth_m, rays, backprojection);
-  const Eigen::Matrix3f rotation = world_from_camera.rotation_matrix().cast<float>();
-  const Eigen::Vector3f translation = world_from_camera.translation().cast<float>();
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points_camera.size(), 8192),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      for (std::size_t i = r.begin(); i < r.end(); ++i) {
-                        points_camera.points[i] = rotation * points_camera.points[i] + translation;
-                      }
-                    });
-  return integrate_scan(points_camera.points, world_from_camera.translation());
+  if (depth_m.type() != CV_32FC1) throw InputError("depth image must be 32-bit float metres");
+  if (depth_m.cols != rays.width() || depth_m.rows != rays.height()) {
+    throw InputError("depth image is " + std::to_string(depth_m.cols) + "x" +
+                     std::to_string(depth_m.rows) + " but the camera is " +
+                     std::to_string(rays.width()) + "x" + std::to_string(rays.height()));
+  }
+  return integrate_source(
+      DepthScan{depth_m, rays, world_from_camera.rotation_matrix().cast<float>(),
+                world_from_camera.translation().cast<float>(), world_from_camera.translation()});
 }
 
 }  // namespace minemap::occupancy

@@ -27,13 +27,14 @@ inline constexpr std::int64_t kMaxVoxelCoordinate = (std::int64_t{1} << 23) - 1;
           static_cast<std::int32_t>(std::floor(point.z() * inverse_resolution))};
 }
 
-// True when the point is finite and its voxel lies inside the addressable range.
+// True when the point is finite and its voxel lies inside the addressable range:
+// floor(v) in [-max, max] is v in [-max, max + 1).
 [[nodiscard]] inline bool in_map_range(const Eigen::Vector3d& point, double inverse_resolution) {
-  for (int i = 0; i < 3; ++i) {
-    const double v = std::floor(point[i] * inverse_resolution);
-    if (!(std::abs(v) <= static_cast<double>(kMaxVoxelCoordinate))) return false;
-  }
-  return true;
+  constexpr auto lo = -static_cast<double>(kMaxVoxelCoordinate);
+  constexpr auto hi = static_cast<double>(kMaxVoxelCoordinate + 1);
+  const double x = point.x() * inverse_resolution, y = point.y() * inverse_resolution,
+               z = point.z() * inverse_resolution;
+  return x >= lo && x < hi && y >= lo && y < hi && z >= lo && z < hi;
 }
 
 [[nodiscard]] inline Eigen::Vector3d center_of(const VoxelKey& key, double resolution) {
