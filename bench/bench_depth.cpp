@@ -5,9 +5,11 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
+#include "minemap/depth/depth_stream.hpp"
 #include "minemap/depth/filters.hpp"
 #include "minemap/depth/stereo_depth.hpp"
 
@@ -120,9 +122,42 @@ void BM_StereoToFilteredDepth(benchmark::State& state) {
     benchmark::DoNotOptimize(chain.apply(stereo.compute(p.left, p.right).depth_m).data);
   state.SetItemsProcessed(state.iterations());  // frames
 }
-// Process CPU time (all threads): the work per frame, which two idle cores share; 60 ms of it
-// is 30 frames/s on two cores.
+// One frame at a time: the latency of a frame. Process CPU time (all threads): the work per
+// frame.
 BENCHMARK(BM_StereoToFilteredDepth)->Apply(timed);
+
+// Throughput on a stream: DepthStream with frames_in_flight frames at once (the argument; 1 is
+// the one-frame-at-a-time pipeline). An iteration is a frame, so the time column is per frame
+// (1000 / fps); latency_ms is the mean time from reading a frame to its result.
+void BM_DepthStream(benchmark::State& state) {
+  constexpr int kFrames = 16;
+  depth::DepthStreamConfig config;
+  config.frames_in_flight = static_cast<int>(state.range(0));
+  depth::DepthStream stream(oak_like_pair(), config);
+  const Pair p = textured_pair();
+  using Clock = std::chrono::steady_clock;
+  std::vector<Clock::time_point> started(kFrames);
+  double latency_s = 0.0;
+  std::size_t frames = 0;
+  while (state.KeepRunningBatch(kFrames)) {
+    int read = 0;
+    stream.run(
+        [&]() -> std::optional<depth::StereoInput> {
+          if (read == kFrames) return std::nullopt;
+          started[static_cast<std::size_t>(read++)] = Clock::now();
+          return depth::StereoInput{p.left, p.right};
+        },
+        [&](depth::DepthStreamResult result) {
+          benchmark::DoNotOptimize(result.filtered_m.data);
+          latency_s += std::chrono::duration<double>(Clock::now() - started[result.index]).count();
+          ++frames;
+        });
+  }
+  state.counters["latency_ms"] =
+      1e3 * latency_s / static_cast<double>(std::max<std::size_t>(frames, 1));
+  state.SetItemsProcessed(state.iterations());  // frames
+}
+BENCHMARK(BM_DepthStream)->ArgName("in_flight")->Arg(1)->Arg(2)->Apply(timed);
 
 }  // namespace
 

@@ -6,6 +6,7 @@
 
 #include "minemap/core/error.hpp"
 #include "minemap/depth/depth_metrics.hpp"
+#include "minemap/depth/depth_stream.hpp"
 #include "minemap/depth/filters.hpp"
 #include "minemap/depth/stereo_depth.hpp"
 #include "minemap/io/image_io.hpp"
@@ -148,6 +149,84 @@ TEST(StereoDepth, RectifiedPairGivesFocalTimesBaselineOverDisparity) {
   EXPECT_LT(a.mae_m, 0.01);
   EXPECT_THROW((void)stereo.compute(cv::Mat(100, 100, CV_8UC1), cv::Mat(100, 100, CV_8UC1)),
                InputError);
+}
+
+io::StereoPair test_pair() {
+  PinholeCamera camera;
+  camera.width = 320;
+  camera.height = 240;
+  camera.fx = camera.fy = 300.0;
+  camera.cx = 159.5;
+  camera.cy = 119.5;
+  return {camera, camera, Rigid3d(Eigen::Quaterniond::Identity(), {-0.075, 0.0, 0.0})};
+}
+
+// A square approaching the camera over the frames.
+StereoScene stream_frame(int frame) {
+  return make_scene(12.0f, 20.0f + 2.0f * static_cast<float>(frame),
+                    cv::Rect(100 + 4 * frame, 70, 90, 80));
+}
+
+TEST(DepthStream, FramesInFlightGiveExactlyTheSequentialResultsInOrder) {
+  constexpr int kFrames = 7;
+  StereoDepthConfig stereo_config;
+  stereo_config.matcher.num_disparities = 48;
+  // Sequential reference: one frame at a time.
+  StereoDepth stereo(test_pair(), stereo_config);
+  DepthFilterChain chain(default_chain());
+  std::vector<cv::Mat> expected_disparity, expected_filtered;
+  for (int i = 0; i < kFrames; ++i) {
+    const StereoScene s = stream_frame(i);
+    const StereoDepth::Frame frame = stereo.compute(s.left, s.right);
+    expected_disparity.push_back(frame.disparity_px);
+    expected_filtered.push_back(chain.apply(frame.depth_m).clone());
+  }
+  for (const int in_flight : {1, 2, 3}) {
+    DepthStreamConfig config;
+    config.stereo = stereo_config;
+    config.frames_in_flight = in_flight;
+    DepthStream stream(test_pair(), config);
+    int read = 0;
+    std::vector<DepthStreamResult> results;
+    stream.run(
+        [&]() -> std::optional<StereoInput> {
+          if (read == kFrames) return std::nullopt;
+          const StereoScene s = stream_frame(read++);
+          return StereoInput{s.left, s.right};
+        },
+        [&](DepthStreamResult r) { results.push_back(std::move(r)); });
+    ASSERT_EQ(results.size(), static_cast<std::size_t>(kFrames));
+    for (int i = 0; i < kFrames; ++i) {
+      const DepthStreamResult& r = results[static_cast<std::size_t>(i)];
+      EXPECT_EQ(r.index, static_cast<std::size_t>(i));
+      EXPECT_EQ(cv::norm(r.stereo.disparity_px, expected_disparity[i], cv::NORM_INF), 0.0)
+          << "in flight " << in_flight << ", frame " << i;
+      EXPECT_EQ(cv::norm(r.filtered_m, expected_filtered[i], cv::NORM_INF), 0.0)
+          << "in flight " << in_flight << ", frame " << i;
+    }
+    // And the depth is right: f * B / d of the scene, on most pixels of the last frame (the
+    // 48 px band at the left edge, 15 %, has no match).
+    const StereoScene last = stream_frame(kFrames - 1);
+    cv::Mat truth_m;
+    cv::divide(300.0 * 0.075, last.truth_px, truth_m);
+    const DepthAccuracy a = compare_depth(results.back().filtered_m, truth_m, 0.05);
+    EXPECT_GT(a.fill_rate, 0.75);
+    EXPECT_LT(a.mae_m, 0.03);
+  }
+}
+
+TEST(DepthStream, SourceErrorsPropagateAndBadConfigurationsAreRejected) {
+  DepthStreamConfig config;
+  config.stereo.matcher.num_disparities = 48;
+  DepthStream stream(test_pair(), config);
+  EXPECT_THROW(stream.run(
+                   []() -> std::optional<StereoInput> {
+                     return StereoInput{cv::Mat(10, 10, CV_8UC1), cv::Mat(10, 10, CV_8UC1)};
+                   },
+                   [](DepthStreamResult) {}),
+               InputError);  // wrong image size for the calibration
+  config.frames_in_flight = 0;
+  EXPECT_THROW(DepthStream(test_pair(), config), InputError);
 }
 
 // The Middlebury 2006 Aloe pair: GT disparity in pixels at this full size (0 = unknown).

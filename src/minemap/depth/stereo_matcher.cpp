@@ -139,10 +139,8 @@ cv::Mat StereoMatcher::right_disparity(const cv::Mat& left_gray, const cv::Mat& 
   }
   cv::Mat flipped = raw_disparity(*sgbm_right_, right_flipped, left_flipped), disparity;
   cv::flip(flipped, disparity, 1);
-  if (scale == 1) return disparity;
-  cv::Mat full;
-  cv::resize(disparity, full, left_gray.size(), 0.0, 0.0, cv::INTER_NEAREST);
-  return full * static_cast<double>(scale);
+  if (scale > 1) disparity *= static_cast<double>(scale);  // in full-resolution pixels
+  return disparity;
 }
 
 cv::Mat StereoMatcher::disparity(const cv::Mat& left, const cv::Mat& right) {
@@ -171,15 +169,30 @@ cv::Mat StereoMatcher::disparity(const cv::Mat& left, const cv::Mat& right) {
 
 void left_right_check(cv::Mat& left_disparity, const cv::Mat& right_disparity, float max_diff_px,
                       int right_valid_until_x) {
+  const int cols = left_disparity.cols, right_cols = right_disparity.cols;
+  const int scale = right_cols == cols ? 1 : cols / std::max(right_cols, 1);
+  if (right_disparity.rows * scale > left_disparity.rows || right_cols * scale > cols ||
+      (scale != 1 && right_disparity.rows != left_disparity.rows / scale)) {
+    throw InputError("left-right check: right disparity " + std::to_string(right_cols) + "x" +
+                     std::to_string(right_disparity.rows) + " does not fit the left's " +
+                     std::to_string(cols) + "x" + std::to_string(left_disparity.rows));
+  }
   tbb::parallel_for(0, left_disparity.rows, [&](int y) {
     float* d = left_disparity.ptr<float>(y);
-    const float* r = right_disparity.ptr<float>(y);
-    for (int x = 0; x < left_disparity.cols; ++x) {
+    // A coarser right map: the pixel it covers (nearest neighbour, as an upsampling would).
+    const float* r = right_disparity.ptr<float>(
+        std::min(right_disparity.rows - 1, y * right_disparity.rows / left_disparity.rows));
+    for (int x = 0; x < cols; ++x) {
       if (d[x] <= 0.0f) continue;
       const float xr_rounded = static_cast<float>(x) - d[x] + 0.5f;
       const int xr = static_cast<int>(xr_rounded);  // truncation: rounds where non-negative
       if (xr > right_valid_until_x) continue;       // the right matcher had no range there
-      if (xr_rounded < 0.0f || r[xr] <= 0.0f || std::abs(r[xr] - d[x]) > max_diff_px) d[x] = 0.0f;
+      if (xr_rounded < 0.0f) {
+        d[x] = 0.0f;
+        continue;
+      }
+      const float right = r[std::min(right_cols - 1, xr * right_cols / cols)];
+      if (right <= 0.0f || std::abs(right - d[x]) > max_diff_px) d[x] = 0.0f;
     }
   });
 }
@@ -200,10 +213,12 @@ void refine_subpixel(cv::Mat& disparity, const cv::Mat& left_gray, const cv::Mat
       const int denominator = cost[0] - 2 * cost[1] + cost[2];
       if (cost[1] > cost[0] || cost[1] > cost[2] || denominator <= 0)
         continue;  // keep SGBM's value
-      const float offset =
-          0.5f * static_cast<float>(cost[0] - cost[2]) / static_cast<float>(denominator);
-      d[x] = static_cast<float>(d0) +
-             std::round(offset * static_cast<float>(levels)) / static_cast<float>(levels);
+      // offset = (c0 - c2) / (2 denominator), |offset| <= 1/2, rounded half away from zero to
+      // 1/levels px in integers.
+      const int numerator = levels * (cost[0] - cost[2]), twice = 2 * denominator;
+      const int steps = numerator >= 0 ? (2 * numerator + twice) / (2 * twice)
+                                       : -((-2 * numerator + twice) / (2 * twice));
+      d[x] = static_cast<float>(d0) + static_cast<float>(steps) / static_cast<float>(levels);
     }
   });
 }

@@ -51,8 +51,10 @@ class StereoMatcher {
 };
 
 // Invalidates left disparities whose match in the right view does not point back within
-// max_diff_px (occlusions, mismatches). Both CV_32FC1, 0 = invalid. Right pixels beyond
-// right_valid_until_x had no search range (the right image's border band): not checked.
+// max_diff_px (occlusions, mismatches). Both CV_32FC1 in full-resolution pixels, 0 = invalid;
+// the right map may be at 1/k of the left's size (k = 2: each right pixel covers 2x2 left
+// pixels). Right pixels beyond right_valid_until_x (full-resolution column) had no search
+// range (the right image's border band): not checked.
 void left_right_check(cv::Mat& left_disparity, const cv::Mat& right_disparity, float max_diff_px,
                       int right_valid_until_x);
 
