@@ -158,7 +158,7 @@ double rib_distance(const Cell& cell, const SectionShape& outer, const SectionSh
   const Eigen::Vector2d rel = point.head<2>() - cell.origin_xy;
   const double x = rel.dot(cell.axis_xy);
   const double y = rel.dot(perpendicular(cell.axis_xy));
-  const double k = std::clamp(std::round((x - cell.rib_first_m) / cell.rib_spacing_m), 0.0,
+  const double k = std::clamp(fast_round((x - cell.rib_first_m) / cell.rib_spacing_m), 0.0,
                               static_cast<double>(count - 1));
   const double band =
       std::abs(x - (cell.rib_first_m + k * cell.rib_spacing_m)) - 0.5 * ribs.thickness_m;
@@ -170,7 +170,7 @@ namespace {
 
 // Index of the rib whose band contains x, or -1.
 int rib_at(const Cell& cell, int count, double half_thickness, double x) {
-  const double k = std::round((x - cell.rib_first_m) / cell.rib_spacing_m);
+  const double k = fast_round((x - cell.rib_first_m) / cell.rib_spacing_m);
   if (k < 0.0 || k > count - 1) return -1;
   return std::abs(x - (cell.rib_first_m + k * cell.rib_spacing_m)) <= half_thickness
              ? static_cast<int>(k)
@@ -208,13 +208,13 @@ bool cast_ribs(const Cell& cell, const SectionShape& inner, const RibProfile& ri
   double face_x = 0.0, sign = 0.0;
   if (ray.dx > 1e-12) {
     const double k =
-        std::max(0.0, std::floor((x + half - cell.rib_first_m) / cell.rib_spacing_m) + 1);
+        std::max(0.0, fast_floor((x + half - cell.rib_first_m) / cell.rib_spacing_m) + 1);
     if (k > count - 1) return false;
     face_x = cell.rib_first_m + k * cell.rib_spacing_m - half;
     sign = -1.0;
   } else if (ray.dx < -1e-12) {
     const double k = std::min(static_cast<double>(count - 1),
-                              std::ceil((x - half - cell.rib_first_m) / cell.rib_spacing_m) - 1);
+                              fast_ceil((x - half - cell.rib_first_m) / cell.rib_spacing_m) - 1);
     if (k < 0.0) return false;
     face_x = cell.rib_first_m + k * cell.rib_spacing_m + half;
     sign = 1.0;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 
+#include "minemap/sim/fast_math.hpp"
 #include "minemap/sim/world.hpp"
 
 namespace minemap::sim::detail {
@@ -85,7 +86,7 @@ inline void clip(double a, double b, Face face, Interval& interval) {
 [[nodiscard]] inline int rib_count(const Cell& cell) {
   if (cell.rib_spacing_m <= 0.0 || cell.rib_last_m < cell.rib_first_m) return 0;
   return static_cast<int>(
-             std::floor((cell.rib_last_m - cell.rib_first_m) / cell.rib_spacing_m + 1e-9)) +
+             fast_floor((cell.rib_last_m - cell.rib_first_m) / cell.rib_spacing_m + 1e-9)) +
          1;
 }
 

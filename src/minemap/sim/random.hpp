@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "minemap/sim/fast_math.hpp"
+
 namespace minemap::sim {
 
 // SplitMix64's finalizer: a bijective 64-bit mix with good avalanche.
@@ -45,13 +47,10 @@ class NoiseTable {
       values_[i] = unit_float(mix64(seed ^ mix64(i)));
   }
   [[nodiscard]] float operator()(float x, float y, float z) const {
-    const float fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
-    const float tx = x - fx, ty = y - fy, tz = z - fz;
+    std::uint32_t ix = 0, iy = 0, iz = 0;
+    const float tx = lattice(x, ix), ty = lattice(y, iy), tz = lattice(z, iz);
     const float sx = tx * tx * (3.0f - 2.0f * tx), sy = ty * ty * (3.0f - 2.0f * ty),
                 sz = tz * tz * (3.0f - 2.0f * tz);
-    const auto ix = static_cast<std::uint32_t>(static_cast<std::int64_t>(fx)) & kMask;
-    const auto iy = static_cast<std::uint32_t>(static_cast<std::int64_t>(fy)) & kMask;
-    const auto iz = static_cast<std::uint32_t>(static_cast<std::int64_t>(fz)) & kMask;
     const std::uint32_t jx = (ix + 1) & kMask, jy = (iy + 1) & kMask, jz = (iz + 1) & kMask;
     auto at = [this](std::uint32_t a, std::uint32_t b, std::uint32_t c) {
       return values_[(c * kSize + b) * kSize + a];
@@ -66,6 +65,17 @@ class NoiseTable {
 
  private:
   static constexpr std::uint32_t kSize = 64, kMask = kSize - 1;
+  // x - floor(x), and floor(x) on the periodic lattice.
+  [[nodiscard]] static float lattice(float x, std::uint32_t& cell) {
+    if (std::abs(x) < 8388608.0f) {  // 2^23: beyond, every float is an integer
+      const std::int32_t i = floor_to_int(x);
+      cell = static_cast<std::uint32_t>(i) & kMask;
+      return x - static_cast<float>(i);
+    }
+    const float f = std::floor(x);
+    cell = static_cast<std::uint32_t>(static_cast<std::int64_t>(f)) & kMask;
+    return x - f;
+  }
   std::vector<float> values_;
 };
 

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "minemap/core/error.hpp"
+#include "minemap/sim/fast_math.hpp"
 #include "minemap/sim/random.hpp"
 
 namespace minemap::sim {
@@ -278,7 +279,7 @@ float sensor_depth(const DepthSensorConfig& sensor, double focal_px, double z_m,
   const double fb = focal_px * sensor.baseline_m;
   double disparity = fb / z_m + sensor.disparity_noise_px * gaussian;
   if (sensor.subpixel_levels > 0) {
-    disparity = std::round(disparity * sensor.subpixel_levels) / sensor.subpixel_levels;
+    disparity = fast_round(disparity * sensor.subpixel_levels) / sensor.subpixel_levels;
   }
   if (disparity <= 0.0) return 0.0f;
   const double z = fb / disparity;
