@@ -28,6 +28,9 @@ struct SlamOptions {
   std::size_t max_frames = 0;
   int features = 1000;
   double stereo_weight = -1.0;  // unset: 0.1 for the TUM default camera, else 1
+  double clahe_below_mean = 0.0;
+  bool no_triangulation = false;
+  bool no_dust_filter = false;
 };
 
 nlohmann::json report_json(const slam::FrameReport& r) {
@@ -36,6 +39,8 @@ nlohmann::json report_json(const slam::FrameReport& r) {
           {"state", slam::to_string(r.state)},
           {"features", r.features},
           {"features_with_depth", r.features_with_depth},
+          {"rejected_on_dust", r.rejected_on_dust},
+          {"contrast_normalized", r.contrast_normalized},
           {"inliers", r.inliers},
           {"keyframe", r.new_keyframe},
           {"ms",
@@ -92,6 +97,9 @@ void run_slam(const SlamOptions& o) {
   config.rgbd.stereo_weight = o.stereo_weight >= 0.0 ? o.stereo_weight
                               : o.camera.empty()     ? slam::kTumStereoWeight
                                                      : slam::RgbdCameraConfig{}.stereo_weight;
+  config.clahe_below_mean = o.clahe_below_mean;
+  config.local_mapping.triangulate = !o.no_triangulation;
+  config.rgbd.dust_filter.enabled = !o.no_dust_filter;
   slam::SlamSystem system(rig.color_camera(), config);
   const std::size_t frames =
       o.max_frames > 0 ? std::min(o.max_frames, dataset.size()) : dataset.size();
@@ -141,6 +149,15 @@ void add_slam_command(CLI::App& root, Action& action) {
                   "Weight of the virtual-stereo (depth) residual; default 0.1 with the TUM "
                   "camera (unsynchronized Kinect depth), 1 with --camera")
       ->check(CLI::Range(0.0, 10.0));
+  sub->add_option("--clahe-below", options->clahe_below_mean,
+                  "Contrast-normalize (CLAHE) frames whose mean grey level is below this "
+                  "(0: never, 256: always)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 256.0));
+  sub->add_flag("--no-triangulation", options->no_triangulation,
+                "Create map points from depth only, not by two-view triangulation");
+  sub->add_flag("--no-dust-filter", options->no_dust_filter,
+                "Keep keypoints on isolated near depth specks (airborne dust)");
   sub->callback([options, &action]() { action = [options]() { run_slam(*options); }; });
 }
 

@@ -17,6 +17,7 @@ RgbdCamera RgbdCamera::create(const PinholeCamera& camera, const RgbdCameraConfi
   c.min_depth_m = config.min_depth_m;
   c.max_depth_m = config.max_depth_m;
   c.level_scales = level_scales;
+  c.dust_filter = config.dust_filter;
   for (double s : level_scales) c.level_information.push_back(1.0 / (s * s));
   // Undistorted bounds: the extreme undistorted positions of the border pixels.
   c.min_pixel = Eigen::Vector2d::Constant(1e9);
@@ -80,6 +81,37 @@ std::vector<int> FeatureGrid::features_in_area(const std::vector<Feature>& featu
   return found;
 }
 
+bool on_dust_speck(const cv::Mat& depth_m, int u, int v, const DustFilterConfig& config) {
+  if (!config.enabled || depth_m.empty()) return false;
+  const int r = config.window_radius_px;
+  if (u - r < 0 || v - r < 0 || u + r >= depth_m.cols || v + r >= depth_m.rows) return false;
+  std::vector<float> valid;
+  valid.reserve(static_cast<std::size_t>((2 * r + 1) * (2 * r + 1)));
+  for (int y = v - r; y <= v + r; ++y) {
+    const float* row = depth_m.ptr<float>(y);
+    for (int x = u - r; x <= u + r; ++x) {
+      if (std::isfinite(row[x]) && row[x] > 0.0f) valid.push_back(row[x]);
+    }
+  }
+  if (static_cast<int>(valid.size()) < config.min_valid_pixels) return false;
+  const auto middle = valid.begin() + static_cast<std::ptrdiff_t>(valid.size() / 2);
+  std::nth_element(valid.begin(), middle, valid.end());
+  const double near = config.near_ratio * *middle;
+  int near_pixels = 0;
+  bool near_core = false;
+  for (int y = v - r; y <= v + r; ++y) {
+    const float* row = depth_m.ptr<float>(y);
+    for (int x = u - r; x <= u + r; ++x) {
+      if (!(std::isfinite(row[x]) && row[x] > 0.0f && row[x] < near)) continue;
+      ++near_pixels;
+      if (std::abs(x - u) <= config.core_radius_px && std::abs(y - v) <= config.core_radius_px) {
+        near_core = true;
+      }
+    }
+  }
+  return near_core && near_pixels <= config.max_near_pixels;
+}
+
 Frame make_frame(std::size_t index, double timestamp_s, OrbFeatures orb, const cv::Mat& depth_m,
                  const PinholeCamera& camera, const RgbdCamera& rgbd,
                  const Eigen::Quaterniond& depth_from_color, double stereo_weight) {
@@ -88,19 +120,25 @@ Frame make_frame(std::size_t index, double timestamp_s, OrbFeatures orb, const c
   frame.index = index;
   frame.timestamp_s = timestamp_s;
   frame.features.reserve(orb.keypoints.size());
-  for (const OrbKeypoint& k : orb.keypoints) {
+  frame.descriptors.reserve(orb.keypoints.size());
+  for (std::size_t k = 0; k < orb.keypoints.size(); ++k) {
+    const OrbKeypoint& key = orb.keypoints[k];
     Feature f;
-    const Eigen::Vector3d ray = camera.ray(k.pixel.cast<double>());
+    const Eigen::Vector3d ray = camera.ray(key.pixel.cast<double>());
     f.pixel = {rgbd.fx * ray.x() + rgbd.cx, rgbd.fy * ray.y() + rgbd.cy};
-    f.octave = k.octave;
-    f.angle_rad = k.angle_rad;
-    Eigen::Vector2d depth_pixel = k.pixel.cast<double>();
+    f.octave = key.octave;
+    f.angle_rad = key.angle_rad;
+    Eigen::Vector2d depth_pixel = key.pixel.cast<double>();
     if (rotate) {
       const std::optional<Eigen::Vector2d> p = camera.project(depth_from_color * ray);
       if (p) depth_pixel = *p;
     }
     const int u = static_cast<int>(std::lround(depth_pixel.x()));
     const int v = static_cast<int>(std::lround(depth_pixel.y()));
+    if (on_dust_speck(depth_m, u, v, rgbd.dust_filter)) {
+      ++frame.rejected_on_dust;
+      continue;
+    }
     if (!depth_m.empty() && u >= 0 && v >= 0 && u < depth_m.cols && v < depth_m.rows) {
       const double d = depth_m.at<float>(v, u);
       if (std::isfinite(d) && d >= rgbd.min_depth_m && d <= rgbd.max_depth_m) {
@@ -110,8 +148,8 @@ Frame make_frame(std::size_t index, double timestamp_s, OrbFeatures orb, const c
       }
     }
     frame.features.push_back(f);
+    frame.descriptors.push_back(orb.descriptors[k]);
   }
-  frame.descriptors = std::move(orb.descriptors);
   frame.grid = FeatureGrid(rgbd, frame.features);
   return frame;
 }

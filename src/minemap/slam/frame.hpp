@@ -13,6 +13,19 @@
 
 namespace minemap::slam {
 
+// Airborne dust returns a false near depth and a bright speck on a single pixel, which
+// FAST takes for a corner that never repeats. A keypoint is dropped when a pixel next to it
+// is much nearer than its neighbourhood's median depth while almost no other pixel of the
+// neighbourhood is (a real near surface, e.g. an occluding edge, covers many).
+struct DustFilterConfig {
+  bool enabled = true;
+  int window_radius_px = 3;   // neighbourhood: (2 r + 1)^2 depth pixels
+  int core_radius_px = 1;     // where the speck must lie relative to the keypoint
+  double near_ratio = 0.8;    // "much nearer": depth < near_ratio x median
+  int max_near_pixels = 3;    // isolated: at most this many near pixels in the neighbourhood
+  int min_valid_pixels = 10;  // else the neighbourhood says nothing
+};
+
 struct RgbdCameraConfig {
   double virtual_baseline_m = 0.08;  // ORB-SLAM's TUM setting (bf = 40 with fx ~ 517)
   double close_depth_factor = 40.0;  // close points: depth < factor * baseline (ORB-SLAM ThDepth)
@@ -23,6 +36,7 @@ struct RgbdCameraConfig {
   // depth up to 17 ms apart from colour, so under fast rotation the depth at a keypoint is
   // less reliable than its pixel position: 0.1 there (kTumStereoWeight, docs/slam.md).
   double stereo_weight = 1.0;
+  DustFilterConfig dust_filter;
 };
 
 inline constexpr double kTumStereoWeight = 0.1;  // chosen on fr1_rpy
@@ -36,6 +50,7 @@ struct RgbdCamera {
   Eigen::Vector2d min_pixel{0.0, 0.0}, max_pixel{0.0, 0.0};  // undistorted image bounds
   std::vector<double> level_scales;                          // scale_factor^level
   std::vector<double> level_information;                     // 1 / scale^(2 level)
+  DustFilterConfig dust_filter;
 
   static RgbdCamera create(const PinholeCamera& camera, const RgbdCameraConfig& config,
                            const std::vector<double>& level_scales);
@@ -85,14 +100,22 @@ struct Frame {
   std::vector<Feature> features;
   std::vector<Descriptor> descriptors;
   FeatureGrid grid;
+  int rejected_on_dust = 0;  // keypoints left out by the dust filter
 
   [[nodiscard]] std::size_t size() const { return features.size(); }
 };
 
+// Whether the depth image around raw pixel (u, v) shows an isolated near speck there
+// (DustFilterConfig); false where the filter is disabled or the neighbourhood has too few
+// valid depths.
+[[nodiscard]] bool on_dust_speck(const cv::Mat& depth_m, int u, int v,
+                                 const DustFilterConfig& config);
+
 // Builds the frame from extracted ORB features and the registered depth image (metres,
 // CV_32FC1, 0 = invalid), undistorting keypoints with the colour camera model.
 // The depth of a keypoint is read where its ray, rotated by depth_from_color (the camera's
-// turn between the two exposures), meets the depth image.
+// turn between the two exposures), meets the depth image. Keypoints on dust specks
+// (on_dust_speck) are left out.
 [[nodiscard]] Frame make_frame(
     std::size_t index, double timestamp_s, OrbFeatures orb, const cv::Mat& depth_m,
     const PinholeCamera& camera, const RgbdCamera& rgbd,

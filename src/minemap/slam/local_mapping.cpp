@@ -24,6 +24,12 @@ LocalMappingStats LocalMapper::process(MapStore& map, Frame frame, const Rigid3d
   stats.culled_points = cull_recent_points(map, kf);
   stats.new_points = create_points_from_depth(map, kf, all_depth_points);
   if (map.keyframes().size() < 2) return stats;
+  if (config_.triangulate) {
+    const std::vector<MapPointId> triangulated =
+        triangulate_new_points(map, kf, camera_, config_.triangulation);
+    recent_points_.insert(recent_points_.end(), triangulated.begin(), triangulated.end());
+    stats.triangulated = static_cast<int>(triangulated.size());
+  }
   stats.fused = fuse_with_neighbours(map, kf);
   if (map.keyframes().size() > 2) {
     stats.bundle_adjustment = local_bundle_adjustment(map, kf, camera_, config_.bundle_adjustment);

@@ -8,11 +8,14 @@
 #include "minemap/slam/bundle_adjustment.hpp"
 #include "minemap/slam/frame.hpp"
 #include "minemap/slam/map_store.hpp"
+#include "minemap/slam/triangulation.hpp"
 
 namespace minemap::slam {
 
 struct LocalMappingConfig {
   LocalBundleAdjustmentConfig bundle_adjustment;
+  TriangulationConfig triangulation;
+  bool triangulate = true;           // new points from two views besides those from depth
   std::size_t min_new_points = 100;  // from depth, closest first, even beyond close depth
   std::size_t fuse_neighbours = 10;  // best covisible keyframes (plus 5 of each of theirs)
   double fuse_radius_px = 3.0;       // times the octave scale
@@ -25,7 +28,8 @@ struct LocalMappingConfig {
 
 struct LocalMappingStats {
   KeyFrameId keyframe = kNoId;
-  int new_points = 0;
+  int new_points = 0;  // from depth
+  int triangulated = 0;
   int fused = 0;
   int culled_points = 0;
   int culled_keyframes = 0;

@@ -66,10 +66,18 @@ FrameReport SlamSystem::process(const io::RgbdFrame& input) {
   } else {
     gray = bgr;
   }
+  if (config_.clahe_below_mean > 0.0 && cv::mean(gray)[0] < config_.clahe_below_mean) {
+    cv::Mat normalized;
+    cv::createCLAHE(config_.clahe_clip_limit, cv::Size(config_.clahe_tiles, config_.clahe_tiles))
+        ->apply(gray, normalized);
+    gray = normalized;
+    report.contrast_normalized = true;
+  }
   Frame frame = make_frame(report.index, timestamp_s, extractor_.extract(gray), input.depth_m,
                            camera_, rgbd_, depth_from_color(input), config_.rgbd.stereo_weight);
   report.times.extraction_ms = ms_since(start);
   report.features = static_cast<int>(frame.size());
+  report.rejected_on_dust = frame.rejected_on_dust;
   for (const Feature& f : frame.features) report.features_with_depth += f.has_depth() ? 1 : 0;
 
   if (map_.keyframes().empty()) {

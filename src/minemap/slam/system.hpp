@@ -23,6 +23,11 @@ struct SlamConfig {
   LocalMappingConfig local_mapping;
   int min_initial_depth_features = 500;  // ORB-SLAM's stereo/RGB-D initialization
   bool compensate_depth_delay = true;
+  // Contrast normalization (CLAHE) of frames whose mean grey level is below this (0: never,
+  // 256: every frame). Off by default: it did not help on the sequences measured (docs/slam.md).
+  double clahe_below_mean = 0.0;
+  double clahe_clip_limit = 2.0;
+  int clahe_tiles = 8;
 };
 
 struct FrameReport {
@@ -31,6 +36,8 @@ struct FrameReport {
   TrackingState state = TrackingState::kNotInitialized;
   int features = 0;
   int features_with_depth = 0;
+  int rejected_on_dust = 0;
+  bool contrast_normalized = false;
   int inliers = 0;
   KeyFrameId new_keyframe = kNoId;  // made from this frame
   StageTimes times;

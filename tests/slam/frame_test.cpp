@@ -1,0 +1,116 @@
+#include "minemap/slam/frame.hpp"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "minemap/slam/system.hpp"
+#include "synthetic_scene.hpp"
+
+namespace minemap::slam {
+namespace {
+
+// A tilted wall 3-4 m away, a box 1.5 m away covering a block of it, and dust specks
+// (isolated false near returns) at known pixels.
+struct DustyDepth {
+  cv::Mat depth = cv::Mat(480, 640, CV_32FC1);
+  std::vector<cv::Point> specks{{100, 100}, {300, 50}, {500, 400}, {41, 300}};
+  cv::Rect box{200, 200, 120, 100};
+
+  DustyDepth() {
+    for (int v = 0; v < depth.rows; ++v) {
+      for (int u = 0; u < depth.cols; ++u) depth.at<float>(v, u) = 3.0f + u / 640.0f;
+    }
+    depth(box).setTo(1.5f);
+    for (const cv::Point& s : specks) depth.at<float>(s) = 0.6f;
+    depth.at<float>(10, 600) = 0.0f;  // a dropout
+  }
+};
+
+TEST(DustFilter, FlagsIsolatedNearSpecksAndTheirNeighbours) {
+  const DustyDepth scene;
+  const DustFilterConfig config;
+  for (const cv::Point& s : scene.specks) {
+    for (int dv = -1; dv <= 1; ++dv) {
+      for (int du = -1; du <= 1; ++du) {
+        EXPECT_TRUE(on_dust_speck(scene.depth, s.x + du, s.y + dv, config))
+            << s.x + du << "," << s.y + dv;
+      }
+    }
+    EXPECT_FALSE(on_dust_speck(scene.depth, s.x + 3, s.y, config)) << "two pixels away";
+  }
+}
+
+TEST(DustFilter, KeepsSurfacesOccludingEdgesAndDropouts) {
+  const DustyDepth scene;
+  const DustFilterConfig config;
+  const cv::Rect& b = scene.box;
+  // Inside the box, on its edges and corners, and on the wall beside it.
+  for (const cv::Point p :
+       {cv::Point(b.x + 50, b.y + 50), cv::Point(b.x, b.y + 50), cv::Point(b.x - 1, b.y + 50),
+        cv::Point(b.x, b.y), cv::Point(b.x + b.width - 1, b.y + b.height - 1),
+        cv::Point(b.x + b.width, b.y + b.height), cv::Point(600, 10), cv::Point(400, 400)}) {
+    EXPECT_FALSE(on_dust_speck(scene.depth, p.x, p.y, config)) << p.x << "," << p.y;
+  }
+  DustFilterConfig off = config;
+  off.enabled = false;
+  EXPECT_FALSE(on_dust_speck(scene.depth, 100, 100, off));
+}
+
+TEST(DustFilter, MakeFrameLeavesOutKeypointsOnSpecks) {
+  const DustyDepth scene;
+  const PinholeCamera pinhole = test::test_pinhole();
+  const RgbdCamera camera = test::test_camera();
+  OrbFeatures orb;
+  std::vector<cv::Point> pixels = scene.specks;
+  pixels.insert(pixels.end(), {{250, 250}, {400, 100}, {199, 250}});
+  for (std::size_t i = 0; i < pixels.size(); ++i) {
+    orb.keypoints.push_back({Eigen::Vector2f(pixels[i].x, pixels[i].y), 0, 0.0f, 1.0f});
+    orb.descriptors.push_back({i, 0, 0, 0});
+  }
+  const Frame frame = make_frame(0, 0.0, orb, scene.depth, pinhole, camera);
+  EXPECT_EQ(frame.rejected_on_dust, static_cast<int>(scene.specks.size()));
+  ASSERT_EQ(frame.size(), 3u);
+  ASSERT_EQ(frame.descriptors.size(), 3u);
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(frame.descriptors[k][0], scene.specks.size() + k)
+        << "descriptor kept with its keypoint";
+    EXPECT_TRUE(frame.features[k].has_depth());
+  }
+}
+
+// A dim, low-contrast texture: the mean grey level is about 12.
+io::RgbdFrame dark_frame() {
+  std::mt19937 random(5);
+  std::uniform_int_distribution<int> level(6, 18);
+  cv::Mat small(60, 80, CV_8UC1);
+  for (int v = 0; v < small.rows; ++v) {
+    for (int u = 0; u < small.cols; ++u)
+      small.at<std::uint8_t>(v, u) = static_cast<std::uint8_t>(level(random));
+  }
+  io::RgbdFrame frame;
+  cv::resize(small, frame.rgb, cv::Size(640, 480), 0, 0, cv::INTER_NEAREST);
+  frame.depth_m = cv::Mat(480, 640, CV_32FC1, cv::Scalar(2.0f));
+  return frame;
+}
+
+TEST(ContrastNormalization, AppliesOnlyBelowTheMeanLevelAndRaisesTheFeatureCount) {
+  const io::RgbdFrame frame = dark_frame();
+  SlamConfig off;
+  SlamConfig on;
+  on.clahe_below_mean = 40.0;
+  SlamConfig bright_only;
+  bright_only.clahe_below_mean = 5.0;
+  const FrameReport plain = SlamSystem(test::test_pinhole(), off).process(frame);
+  const FrameReport normalized = SlamSystem(test::test_pinhole(), on).process(frame);
+  const FrameReport skipped = SlamSystem(test::test_pinhole(), bright_only).process(frame);
+  EXPECT_FALSE(plain.contrast_normalized);
+  EXPECT_TRUE(normalized.contrast_normalized);
+  EXPECT_FALSE(skipped.contrast_normalized);
+  EXPECT_EQ(skipped.features, plain.features);
+  EXPECT_GT(normalized.features, plain.features + 100);
+}
+
+}  // namespace
+}  // namespace minemap::slam
