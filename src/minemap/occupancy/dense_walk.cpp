@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <atomic>
 #include <limits>
+#include <stdexcept>
 
 namespace minemap::occupancy {
 
@@ -160,7 +161,18 @@ __attribute__((target("avx512f"))) void advance_avx512(Lanes& lanes, std::int64_
 
 using Advance = void (*)(Lanes&, std::int64_t, std::uint8_t*, std::size_t, std::uint8_t);
 
-Advance kernel_for_this_cpu() {
+Advance advance_for(WalkKernel kernel) {
+  if (!supported(kernel)) throw std::invalid_argument("walk kernel not supported by this CPU");
+  switch (kernel) {
+    case WalkKernel::kAvx512:
+      return advance_avx512;
+    case WalkKernel::kAvx2:
+      return advance_avx2;
+    case WalkKernel::kPortable:
+      return advance_portable;
+    case WalkKernel::kBest:
+      break;
+  }
   if (__builtin_cpu_supports("avx512f")) return advance_avx512;
   if (__builtin_cpu_supports("avx2")) return advance_avx2;
   return advance_portable;
@@ -168,9 +180,20 @@ Advance kernel_for_this_cpu() {
 
 }  // namespace
 
+bool supported(WalkKernel kernel) {
+  switch (kernel) {
+    case WalkKernel::kAvx512:
+      return __builtin_cpu_supports("avx512f");
+    case WalkKernel::kAvx2:
+      return __builtin_cpu_supports("avx2");
+    default:
+      return true;
+  }
+}
+
 void walk_free(const WalkStart* walks, std::size_t count, std::uint8_t* marks, std::size_t size,
-               std::uint8_t free_mark) {
-  const Advance advance = kernel_for_this_cpu();
+               std::uint8_t free_mark, WalkKernel kernel) {
+  const Advance advance = advance_for(kernel);
   Lanes lanes;
   std::size_t next = 0;
   for (int l = 0; l < kLanes; ++l) load_lane(lanes, l, walks, count, next, size);

@@ -120,12 +120,12 @@ class DenseScanGrid {
  public:
   explicit DenseScanGrid(const KeyBox& box) {
     for (int i = 0; i < 3; ++i) {
-      lo_[i] = ((box.lo[i] - 1) >> 3) << 3;  // one voxel of margin for rounding at ray ends
+      box_.lo[i] = ((box.lo[i] - 1) >> 3) << 3;  // one voxel of margin for rounding at ray ends
       const std::int64_t hi = ((static_cast<std::int64_t>(box.hi[i]) + 1 + 8) >> 3) << 3;
-      blocks_[i] = static_cast<std::size_t>((hi - lo_[i]) / kBlockEdge);
-      size_[i] = blocks_[i] * kBlockEdge;
+      blocks_[i] = static_cast<std::size_t>((hi - box_.lo[i]) / kBlockEdge);
+      box_.size[i] = blocks_[i] * kBlockEdge;
     }
-    cells_ = size_[0] * size_[1] * size_[2];
+    cells_ = box_.size[0] * box_.size[1] * box_.size[2];
     marks_.assign(cells_ + 1, 0);  // the last byte absorbs idle lanes of the walk
     hits_.assign(cells_, 0);
   }
@@ -134,30 +134,9 @@ class DenseScanGrid {
     for (int i = 0; i < 3; ++i) n *= static_cast<std::size_t>(box.hi[i] - box.lo[i] + 18);
     return n;
   }
-  // One ray's walk on the grid's linear index. The DDA from the origin's voxel takes
-  // exactly the Manhattan distance between the two voxels in steps, so the walk needs
-  // no key comparisons; its constants are traverse_segment's.
   [[nodiscard]] WalkStart start_walk(const Eigen::Vector3d& origin, const Eigen::Vector3d& end,
                                      double resolution) const {
-    const double inverse = 1.0 / resolution;
-    const VoxelKey key = key_of(origin, inverse), end_key = key_of(end, inverse);
-    const Eigen::Vector3d direction = (end - origin).normalized();
-    const std::int64_t stride[3] = {1, static_cast<std::int64_t>(size_[0]),
-                                    static_cast<std::int64_t>(size_[0] * size_[1])};
-    WalkStart w;
-    w.index = linear(key);
-    for (int i = 0; i < 3; ++i) {
-      w.steps += std::abs(end_key[i] - key[i]);
-      const int step = direction[i] > 0.0 ? 1 : direction[i] < 0.0 ? -1 : 0;
-      w.delta[i] = step * stride[i];
-      if (step != 0) {
-        w.t[i] = ((key[i] + (step > 0 ? 1.0 : 0.0)) * resolution - origin[i]) / direction[i];
-        w.t_delta[i] = resolution / std::abs(direction[i]);
-      } else {
-        w.t[i] = w.t_delta[i] = std::numeric_limits<double>::max();
-      }
-    }
-    return w;
+    return occupancy::start_walk(origin, end, resolution, box_);
   }
   // Marks the voxels of the walks free where nothing is marked yet.
   void mark_free(const WalkStart* walks, std::size_t count) {
@@ -166,7 +145,7 @@ class DenseScanGrid {
   // Endpoints live in their own plane, so that a walk and an endpoint marked at once in
   // the same voxel cannot race: occupied wins when the planes are read.
   void mark_occupied(const VoxelKey& k) {
-    const std::size_t index = linear(k);
+    const std::size_t index = box_.linear(k);
     if (index < cells_)
       std::atomic_ref<std::uint8_t>(hits_[index]).store(1, std::memory_order_relaxed);
   }
@@ -174,17 +153,8 @@ class DenseScanGrid {
   std::vector<OccupancyMap::BlockMarks> collect() const;
 
  private:
-  // Wraps to a huge value outside the grid (only ever by rounding at a ray's end).
-  [[nodiscard]] std::size_t linear(const VoxelKey& k) const {
-    const auto x = static_cast<std::size_t>(k.x - lo_[0]),
-               y = static_cast<std::size_t>(k.y - lo_[1]),
-               z = static_cast<std::size_t>(k.z - lo_[2]);
-    if (x >= size_[0] || y >= size_[1] || z >= size_[2])
-      return std::numeric_limits<std::size_t>::max();
-    return (z * size_[1] + y) * size_[0] + x;
-  }
-  std::array<std::int32_t, 3> lo_{};
-  std::array<std::size_t, 3> blocks_{}, size_{};
+  GridBox box_;
+  std::array<std::size_t, 3> blocks_{};
   std::size_t cells_ = 0;
   std::vector<std::uint8_t> marks_;  // free: the walks' marks
   std::vector<std::uint8_t> hits_;   // occupied: the endpoints' marks
@@ -203,7 +173,8 @@ std::vector<OccupancyMap::BlockMarks> DenseScanGrid::collect() const {
           bool any = false;
           for (int z = 0; z < kBlockEdge; ++z) {
             for (int y = 0; y < kBlockEdge; ++y) {
-              const std::size_t row = ((bz * 8 + z) * size_[1] + by * 8 + y) * size_[0] + bx * 8;
+              const std::size_t row =
+                  ((bz * 8 + z) * box_.size[1] + by * 8 + y) * box_.size[0] + bx * 8;
               const std::uint8_t* free = &marks_[row];
               const std::uint8_t* hit = &hits_[row];
               for (int x = 0; x < kBlockEdge; ++x) {
@@ -219,9 +190,9 @@ std::vector<OccupancyMap::BlockMarks> DenseScanGrid::collect() const {
           if (any) {
             used[b] = 1;
             m.block = {
-                static_cast<std::int32_t>(lo_[0] / kBlockEdge + static_cast<std::int32_t>(bx)),
-                static_cast<std::int32_t>(lo_[1] / kBlockEdge + static_cast<std::int32_t>(by)),
-                static_cast<std::int32_t>(lo_[2] / kBlockEdge + static_cast<std::int32_t>(bz))};
+                static_cast<std::int32_t>(box_.lo[0] / kBlockEdge + static_cast<std::int32_t>(bx)),
+                static_cast<std::int32_t>(box_.lo[1] / kBlockEdge + static_cast<std::int32_t>(by)),
+                static_cast<std::int32_t>(box_.lo[2] / kBlockEdge + static_cast<std::int32_t>(bz))};
           }
         }
       });
