@@ -31,67 +31,6 @@ SectionShape shrunk(const SectionShape& shape, double depth_m) {
   return inner;
 }
 
-Interval section_interval(const SectionShape& shape, const LocalRay& ray, Interval interval,
-                          bool with_floor) {
-  clip(shape.half_width - ray.oy, -ray.dy, Face::kLeft, interval);
-  clip(shape.half_width + ray.oy, ray.dy, Face::kRight, interval);
-  if (with_floor) clip(ray.oz, ray.dz, Face::kFloor, interval);
-  if (!shape.arched) {
-    clip(shape.height - ray.oz, -ray.dz, Face::kRoof, interval);
-    return interval;
-  }
-  if (interval.empty()) return interval;
-  // Inside the walls the section is {z <= centre} united with the arch circle.
-  Interval below = interval;
-  clip(shape.arch_center_z - ray.oz, -ray.dz, Face::kArch, below);
-  Interval circle = interval;
-  const double oz = ray.oz - shape.arch_center_z;
-  const double a = ray.dy * ray.dy + ray.dz * ray.dz;
-  const double b = ray.oy * ray.dy + oz * ray.dz;
-  const double c = ray.oy * ray.oy + oz * oz - shape.arch_radius * shape.arch_radius;
-  if (a < 1e-18) {
-    if (c > 0.0) circle.lo = kInf;
-  } else {
-    const double disc = b * b - a * c;
-    if (disc < 0.0) {
-      circle.lo = kInf;
-    } else {
-      const double root = std::sqrt(disc);
-      circle.lo = std::max(circle.lo, (-b - root) / a);
-      const double t_out = (-b + root) / a;
-      if (t_out < circle.hi) {
-        circle.hi = t_out;
-        circle.hi_face = Face::kArch;
-      }
-    }
-  }
-  if (below.empty()) return circle;
-  if (circle.empty()) return below;
-  Interval both;
-  both.lo = std::min(below.lo, circle.lo);
-  if (circle.hi >= below.hi) {
-    both.hi = circle.hi;
-    both.hi_face = circle.hi_face;
-  } else {
-    both.hi = below.hi;
-    both.hi_face = below.hi_face;
-  }
-  return both;
-}
-
-Interval cell_interval(const Cell& cell, const SectionShape& shape, const Eigen::Vector3d& origin,
-                       const Eigen::Vector3d& direction, const LocalRay& local) {
-  Interval interval;
-  const Eigen::Vector2d o = origin.head<2>();
-  const Eigen::Vector2d d = direction.head<2>();
-  clip(cell.start_normal_xy.dot(o - cell.start_point_xy), cell.start_normal_xy.dot(d), Face::kStart,
-       interval);
-  clip(cell.end_normal_xy.dot(o - cell.end_point_xy), cell.end_normal_xy.dot(d), Face::kEnd,
-       interval);
-  if (interval.empty()) return interval;
-  return section_interval(shape, local, interval, true);
-}
-
 Eigen::Vector3d face_normal(const Cell& cell, const SectionShape& shape, Face face, double y,
                             double z) {
   const Eigen::Vector2d perp = perpendicular(cell.axis_xy);
@@ -128,20 +67,6 @@ double section_inside_distance(const SectionShape& shape, double y, double z, bo
   return std::min(d, std::max(std::abs(shape.arch_radius - rho), shape.springing_z - z));
 }
 
-bool cell_contains(const Cell& cell, const SectionShape& shape, const Eigen::Vector3d& point,
-                   double eps) {
-  const Eigen::Vector2d p = point.head<2>();
-  if (cell.start_normal_xy.dot(p - cell.start_point_xy) < -eps ||
-      cell.end_normal_xy.dot(p - cell.end_point_xy) < -eps) {
-    return false;
-  }
-  const double y = (p - cell.origin_xy).dot(perpendicular(cell.axis_xy)), z = point.z();
-  if (std::abs(y) > shape.half_width + eps || z < -eps || z > shape.height + eps) return false;
-  if (!shape.arched || z <= shape.arch_center_z) return true;
-  const double r = shape.arch_radius + eps, dz = z - shape.arch_center_z;
-  return y * y + dz * dz <= r * r;
-}
-
 double cell_inside_distance(const Cell& cell, const SectionShape& shape,
                             const Eigen::Vector3d& point) {
   const Eigen::Vector2d p = point.head<2>();
@@ -164,69 +89,6 @@ double rib_distance(const Cell& cell, const SectionShape& outer, const SectionSh
       std::abs(x - (cell.rib_first_m + k * cell.rib_spacing_m)) - 0.5 * ribs.thickness_m;
   return std::max({band, -section_inside_distance(outer, y, point.z(), true),
                    section_inside_distance(inner, y, point.z(), false)});
-}
-
-namespace {
-
-// Index of the rib whose band contains x, or -1.
-int rib_at(const Cell& cell, int count, double half_thickness, double x) {
-  const double k = fast_round((x - cell.rib_first_m) / cell.rib_spacing_m);
-  if (k < 0.0 || k > count - 1) return -1;
-  return std::abs(x - (cell.rib_first_m + k * cell.rib_spacing_m)) <= half_thickness
-             ? static_cast<int>(k)
-             : -1;
-}
-
-}  // namespace
-
-bool cast_ribs(const Cell& cell, const SectionShape& inner, const RibProfile& ribs,
-               const LocalRay& ray, double t_begin, double t_end, Hit& hit) {
-  const int count = rib_count(cell);
-  if (count == 0) return false;
-  // A ray that leaves the cell inside the rib-free core never crossed the rib layer.
-  const double yx = ray.oy + ray.dy * t_end, zx = ray.oz + ray.dz * t_end;
-  if (std::abs(yx) < inner.half_width && zx < inner.height &&
-      (!inner.arched || zx <= inner.arch_center_z ||
-       yx * yx + (zx - inner.arch_center_z) * (zx - inner.arch_center_z) <
-           inner.arch_radius * inner.arch_radius)) {
-    return false;
-  }
-  const Interval inside = section_interval(inner, ray, Interval{}, false);
-  const double t_inner = inside.empty() ? -kInf : inside.hi;
-  const double t_layer = std::max(t_begin, t_inner);
-  if (!(t_layer < t_end)) return false;
-  const double half = 0.5 * ribs.thickness_m;
-  const double x = ray.ox + ray.dx * t_layer;
-  if (rib_at(cell, count, half, x) >= 0) {
-    hit.t = t_layer;
-    hit.material = Material::kSteel;
-    hit.normal = face_normal(cell, inner, inside.hi_face, ray.oy + ray.dy * t_layer,
-                             ray.oz + ray.dz * t_layer);
-    return true;
-  }
-  // Between two ribs: the ray may meet the side face of the next one.
-  double face_x = 0.0, sign = 0.0;
-  if (ray.dx > 1e-12) {
-    const double k =
-        std::max(0.0, fast_floor((x + half - cell.rib_first_m) / cell.rib_spacing_m) + 1);
-    if (k > count - 1) return false;
-    face_x = cell.rib_first_m + k * cell.rib_spacing_m - half;
-    sign = -1.0;
-  } else if (ray.dx < -1e-12) {
-    const double k = std::min(static_cast<double>(count - 1),
-                              fast_ceil((x - half - cell.rib_first_m) / cell.rib_spacing_m) - 1);
-    if (k < 0.0) return false;
-    face_x = cell.rib_first_m + k * cell.rib_spacing_m + half;
-    sign = 1.0;
-  } else {
-    return false;
-  }
-  const double t_face = (face_x - ray.ox) / ray.dx;
-  if (!(t_face < t_end) || t_face < t_layer) return false;
-  hit.t = t_face;
-  hit.material = Material::kSteel;
-  hit.normal = Eigen::Vector3d(sign * cell.axis_xy.x(), sign * cell.axis_xy.y(), 0.0);
-  return true;
 }
 
 }  // namespace minemap::sim::detail

@@ -118,7 +118,7 @@ struct Tile {
 struct PixelHit {
   Hit hit;
   Eigen::Vector3d direction;  // unit, world
-  double ray_norm = 1.0;      // |(x/z, y/z, 1)|: depth = t / ray_norm
+  double z_per_t = 1.0;       // 1 / |(x/z, y/z, 1)|: depth = t * z_per_t
 };
 
 // Ray casts every pixel of the tile (row-major into hits): the roadway first,
@@ -128,13 +128,18 @@ void trace_tile(const World& world, const PinholeCamera& camera, const FrameCont
                 const Tile& tile, std::vector<PixelHit>& hits, std::vector<int>& candidates) {
   hits.resize(static_cast<std::size_t>(tile.size()));
   double t_max = 0.0;
+  std::array<double, kTileSize> xs{};
+  for (int u = tile.u0; u < tile.u1; ++u) {
+    xs[static_cast<std::size_t>(u - tile.u0)] = (u - camera.cx) / camera.fx;
+  }
   std::size_t i = 0;
   for (int v = tile.v0; v < tile.v1; ++v) {
+    const double y = (v - camera.cy) / camera.fy;
     for (int u = tile.u0; u < tile.u1; ++u, ++i) {
       PixelHit& px = hits[i];
-      const Eigen::Vector3d ray((u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, 1.0);
-      px.ray_norm = ray.norm();
-      px.direction = ctx.rotation * (ray / px.ray_norm);
+      const Eigen::Vector3d ray(xs[static_cast<std::size_t>(u - tile.u0)], y, 1.0);
+      px.z_per_t = 1.0 / ray.norm();
+      px.direction = ctx.rotation * (ray * px.z_per_t);
       px.hit = world.cast_roadway(ctx.origin, px.direction, ctx.start_cells);
       if (px.hit.valid()) t_max = std::max(t_max, px.hit.t);
     }
@@ -211,23 +216,28 @@ Surface surface(const Hit& hit, const Eigen::Vector3d& p, double contrast,
 
 float irradiance(Lighting lighting, const FrameContext& ctx, const Eigen::Vector3d& p,
                  const Eigen::Vector3d& n) {
-  auto lamp = [&](const Eigen::Vector3d& at, double power) {
+  // cos / (r^2 + 0.25) from a point lamp, l from p to the lamp: one division.
+  auto lamp = [&](const Eigen::Vector3d& l, double r2, double r, double power) {
+    return power * std::max(0.0, n.dot(l)) / (r * (r2 + 0.25));
+  };
+  auto roof_lamp = [&](const Eigen::Vector3d& at, double power) {
     const Eigen::Vector3d l = at - p;
     const double r2 = l.squaredNorm();
-    return power * std::max(0.0, n.dot(l) / std::sqrt(r2)) / (r2 + 0.25);
+    return lamp(l, r2, std::sqrt(r2), power);
   };
   // A headlamp cone: bright spot, dim spill, 1/r^2 fall-off.
   auto headlamp = [&](double power) {
-    const Eigen::Vector3d l = (p - ctx.headlamp).normalized();
-    const double cos_axis = l.dot(ctx.headlamp_axis);
-    const double spot = std::clamp((cos_axis - 0.87) / (0.98 - 0.87), 0.0, 1.0);
-    return lamp(ctx.headlamp, power * (0.08 + 0.92 * spot * spot * (3.0 - 2.0 * spot)));
+    const Eigen::Vector3d l = ctx.headlamp - p;
+    const double r2 = l.squaredNorm(), r = std::sqrt(r2);
+    const double cos_axis = -l.dot(ctx.headlamp_axis) / r;
+    const double spot = std::clamp((cos_axis - 0.87) * (1.0 / (0.98 - 0.87)), 0.0, 1.0);
+    return lamp(l, r2, r, power * (0.08 + 0.92 * spot * spot * (3.0 - 2.0 * spot)));
   };
   double e = 0.0;
   switch (lighting) {
     case Lighting::kLit:
       e = 0.12 + headlamp(1.5);
-      for (const Eigen::Vector3d& at : ctx.lamps) e += lamp(at, 4.0);
+      for (const Eigen::Vector3d& at : ctx.lamps) e += roof_lamp(at, 4.0);
       break;
     case Lighting::kUneven:
       e = 0.01 + headlamp(14.0);
@@ -277,12 +287,16 @@ float sensor_depth(const DepthSensorConfig& sensor, double focal_px, double z_m,
   if (uniform_drop < drop_probability) return 0.0f;
   if (!sensor.noise) return static_cast<float>(z_m);
   const double fb = focal_px * sensor.baseline_m;
-  double disparity = fb / z_m + sensor.disparity_noise_px * gaussian;
-  if (sensor.subpixel_levels > 0) {
-    disparity = fast_round(disparity * sensor.subpixel_levels) / sensor.subpixel_levels;
+  const double disparity = fb / z_m + sensor.disparity_noise_px * gaussian;
+  double z = 0.0;
+  if (sensor.subpixel_levels > 0) {  // the disparity quantized to steps / levels
+    const double steps = fast_round(disparity * sensor.subpixel_levels);
+    if (steps <= 0.0) return 0.0f;
+    z = fb * sensor.subpixel_levels / steps;
+  } else {
+    if (disparity <= 0.0) return 0.0f;
+    z = fb / disparity;
   }
-  if (disparity <= 0.0) return 0.0f;
-  const double z = fb / disparity;
   return z > sensor.max_range_m ? 0.0f : static_cast<float>(z);
 }
 
@@ -361,6 +375,8 @@ struct Shader {
   const FrameContext& ctx;
   const NoiseTable& texture;
   std::uint64_t frame_key;
+  double inv_grazing_cos = 1.0 / config.depth.grazing_cos;
+  double dust_drop_per_m = 0.3 * config.dust_density / config.depth.max_range_m;
 
   [[nodiscard]] std::uint64_t draw(Stream stream, std::uint64_t pixel) const {
     return pixel_draw(frame_key, stream, pixel);
@@ -370,13 +386,13 @@ struct Shader {
     const DepthSensorConfig& s = config.depth;
     const double cos_inc = std::abs(px.hit.normal.dot(px.direction));
     double p = 0.002;
-    if (cos_inc < s.grazing_cos) p += 1.0 - cos_inc / s.grazing_cos;
+    if (cos_inc < s.grazing_cos) p += 1.0 - cos_inc * inv_grazing_cos;
     if (px.hit.material == Material::kSteel || px.hit.material == Material::kEquipment) {
       p += s.specular_dropout;
     }
     if (px.hit.material == Material::kCable) p += s.dark_dropout;
     if (coal) p += 0.5 * s.dark_dropout;
-    return p + 0.3 * config.dust_density * z / s.max_range_m;
+    return p + dust_drop_per_m * z;
   }
 
   // Linear RGB of one pixel; with depth, also the sensor and ideal depth.
@@ -400,7 +416,7 @@ struct Shader {
                                          (airlight(config.lighting) * rho * (1.0f - transmission));
     }
     if (!with_depth) return;
-    const double z = px.hit.t / px.ray_norm;
+    const double z = px.hit.t * px.z_per_t;
     *ideal = static_cast<float>(z);
     *depth = sensor_depth(config.depth, camera.fx, z, gaussian_like(draw(kDepthNoiseStream, index)),
                           unit_float(draw(kDropStream, index)), drop_probability(px, s.coal, z));
