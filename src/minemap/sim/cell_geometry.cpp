@@ -49,7 +49,7 @@ Eigen::Vector3d face_normal(const Cell& cell, const SectionShape& shape, Face fa
       return -Eigen::Vector3d::UnitZ();
     case Face::kArch: {
       const Eigen::Vector3d n(-y * perp.x(), -y * perp.y(), -(z - shape.arch_center_z));
-      return n.normalized();
+      return n * (1.0 / n.norm());
     }
     case Face::kNone:
       break;

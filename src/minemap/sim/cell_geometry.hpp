@@ -121,9 +121,19 @@ inline void clip(double a, double b, double inv_b, Face face, Interval& interval
   const Eigen::Vector2d o = origin.head<2>();
   const Eigen::Vector2d d = direction.head<2>();
   const double start = cell.start_normal_xy.dot(d), end = cell.end_normal_xy.dot(d);
-  clip(cell.start_normal_xy.dot(o - cell.start_point_xy), start, 1.0 / start, Face::kStart,
-       interval);
-  clip(cell.end_normal_xy.dot(o - cell.end_point_xy), end, 1.0 / end, Face::kEnd, interval);
+  // Both reciprocals from one division unless a plane is parallel to the ray.
+  const double product = start * end;
+  double inv_start = 0.0, inv_end = 0.0;
+  if (std::abs(product) > 1e-200) {
+    const double inv = 1.0 / product;
+    inv_start = end * inv;
+    inv_end = start * inv;
+  } else {
+    inv_start = 1.0 / start;
+    inv_end = 1.0 / end;
+  }
+  clip(cell.start_normal_xy.dot(o - cell.start_point_xy), start, inv_start, Face::kStart, interval);
+  clip(cell.end_normal_xy.dot(o - cell.end_point_xy), end, inv_end, Face::kEnd, interval);
   if (interval.empty()) return interval;
   return section_interval(shape, local, interval, true);
 }
@@ -159,24 +169,31 @@ inline void clip(double a, double b, double inv_b, Face face, Interval& interval
          1;
 }
 
+[[nodiscard]] inline RibLayout rib_layout(const Cell& cell) {
+  const int count = rib_count(cell);
+  return {count, count > 0 ? 1.0 / cell.rib_spacing_m : 0.0};
+}
+
 // Signed distance to the ribs of the cell (positive outside them).
 [[nodiscard]] double rib_distance(const Cell& cell, const SectionShape& outer,
                                   const SectionShape& inner, const RibProfile& ribs,
                                   const Eigen::Vector3d& point);
 
 // Index of the rib whose band contains x, or -1.
-[[nodiscard]] inline int rib_at(const Cell& cell, int count, double half_thickness, double x) {
-  const double k = fast_round((x - cell.rib_first_m) / cell.rib_spacing_m);
-  if (k < 0.0 || k > count - 1) return -1;
+[[nodiscard]] inline int rib_at(const Cell& cell, const RibLayout& layout, double half_thickness,
+                                double x) {
+  const double k = fast_round((x - cell.rib_first_m) * layout.inv_spacing);
+  if (k < 0.0 || k > layout.count - 1) return -1;
   return std::abs(x - (cell.rib_first_m + k * cell.rib_spacing_m)) <= half_thickness
              ? static_cast<int>(k)
              : -1;
 }
 
 // The first rib surface the ray meets for t in [t_begin, t_end); updates hit.
-inline bool cast_ribs(const Cell& cell, const SectionShape& inner, const RibProfile& ribs,
-                      const LocalRay& ray, double t_begin, double t_end, Hit& hit) {
-  const int count = rib_count(cell);
+inline bool cast_ribs(const Cell& cell, const RibLayout& layout, const SectionShape& inner,
+                      const RibProfile& ribs, const LocalRay& ray, double t_begin, double t_end,
+                      Hit& hit) {
+  const int count = layout.count;
   if (count == 0) return false;
   // A ray that leaves the cell inside the rib-free core never crossed the rib layer.
   const double yx = ray.oy + ray.dy * t_end, zx = ray.oz + ray.dz * t_end;
@@ -192,7 +209,7 @@ inline bool cast_ribs(const Cell& cell, const SectionShape& inner, const RibProf
   if (!(t_layer < t_end)) return false;
   const double half = 0.5 * ribs.thickness_m;
   const double x = ray.ox + ray.dx * t_layer;
-  if (rib_at(cell, count, half, x) >= 0) {
+  if (rib_at(cell, layout, half, x) >= 0) {
     hit.t = t_layer;
     hit.material = Material::kSteel;
     hit.normal = face_normal(cell, inner, inside.hi_face, ray.oy + ray.dy * t_layer,
@@ -203,13 +220,13 @@ inline bool cast_ribs(const Cell& cell, const SectionShape& inner, const RibProf
   double face_x = 0.0, sign = 0.0;
   if (ray.dx > 1e-12) {
     const double k =
-        std::max(0.0, fast_floor((x + half - cell.rib_first_m) / cell.rib_spacing_m) + 1);
+        std::max(0.0, fast_floor((x + half - cell.rib_first_m) * layout.inv_spacing) + 1);
     if (k > count - 1) return false;
     face_x = cell.rib_first_m + k * cell.rib_spacing_m - half;
     sign = -1.0;
   } else if (ray.dx < -1e-12) {
     const double k = std::min(static_cast<double>(count - 1),
-                              fast_ceil((x - half - cell.rib_first_m) / cell.rib_spacing_m) - 1);
+                              fast_ceil((x - half - cell.rib_first_m) * layout.inv_spacing) - 1);
     if (k < 0.0) return false;
     face_x = cell.rib_first_m + k * cell.rib_spacing_m + half;
     sign = 1.0;

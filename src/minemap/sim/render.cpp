@@ -216,22 +216,24 @@ Surface surface(const Hit& hit, const Eigen::Vector3d& p, double contrast,
 
 float irradiance(Lighting lighting, const FrameContext& ctx, const Eigen::Vector3d& p,
                  const Eigen::Vector3d& n) {
-  // cos / (r^2 + 0.25) from a point lamp, l from p to the lamp: one division.
-  auto lamp = [&](const Eigen::Vector3d& l, double r2, double r, double power) {
-    return power * std::max(0.0, n.dot(l)) / (r * (r2 + 0.25));
+  // power cos / (r^2 + 0.25) from a point lamp: l from p to the lamp, r = |l|,
+  // inv = 1 / (r (r^2 + 0.25)): one division per lamp.
+  auto lamp = [&](const Eigen::Vector3d& l, double inv, double power) {
+    return power * std::max(0.0, n.dot(l)) * inv;
   };
   auto roof_lamp = [&](const Eigen::Vector3d& at, double power) {
     const Eigen::Vector3d l = at - p;
     const double r2 = l.squaredNorm();
-    return lamp(l, r2, std::sqrt(r2), power);
+    return lamp(l, 1.0 / (std::sqrt(r2) * (r2 + 0.25)), power);
   };
   // A headlamp cone: bright spot, dim spill, 1/r^2 fall-off.
   auto headlamp = [&](double power) {
     const Eigen::Vector3d l = ctx.headlamp - p;
-    const double r2 = l.squaredNorm(), r = std::sqrt(r2);
-    const double cos_axis = -l.dot(ctx.headlamp_axis) / r;
+    const double r2 = l.squaredNorm(), q = r2 + 0.25;
+    const double inv = 1.0 / (std::sqrt(r2) * q);
+    const double cos_axis = -l.dot(ctx.headlamp_axis) * (q * inv);
     const double spot = std::clamp((cos_axis - 0.87) * (1.0 / (0.98 - 0.87)), 0.0, 1.0);
-    return lamp(l, r2, r, power * (0.08 + 0.92 * spot * spot * (3.0 - 2.0 * spot)));
+    return lamp(l, inv, power * (0.08 + 0.92 * spot * spot * (3.0 - 2.0 * spot)));
   };
   double e = 0.0;
   switch (lighting) {

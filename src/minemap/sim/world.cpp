@@ -168,6 +168,7 @@ World::World(std::vector<Cell> cells, std::vector<Obstacle> obstacles, std::vect
   for (const Cell& cell : cells_) {
     shapes_.push_back(detail::section_shape(cell.section));
     inner_shapes_.push_back(detail::shrunk(shapes_.back(), ribs_.depth_m));
+    rib_layouts_.push_back(detail::rib_layout(cell));
   }
   build_index();
 }
@@ -298,7 +299,8 @@ Hit World::cast_roadway(const Eigen::Vector3d& origin, const Eigen::Vector3d& di
   double t_enter = 0.0;
   for (int step = 0; step < 4096; ++step) {
     const auto c = static_cast<std::size_t>(current);
-    if (detail::cast_ribs(cells_[c], inner_shapes_[c], ribs_, local, t_enter, interval.hi, hit)) {
+    if (detail::cast_ribs(cells_[c], rib_layouts_[c], inner_shapes_[c], ribs_, local, t_enter,
+                          interval.hi, hit)) {
       return hit;
     }
     // Continue in the neighbour that contains the exit point and reaches farthest.

@@ -24,6 +24,11 @@ struct SectionShape {
   double arch_radius = 0.0;
   double springing_z = 0.0;  // where the arch meets the walls
 };
+// A cell's rib count and 1 / spacing, computed once per cell for the ray casts.
+struct RibLayout {
+  int count = 0;
+  double inv_spacing = 0.0;
+};
 }  // namespace detail
 
 enum class Material : std::uint8_t {
@@ -156,6 +161,7 @@ class World {
   std::vector<std::vector<int>> neighbours_;
   std::vector<detail::SectionShape> shapes_;        // per cell
   std::vector<detail::SectionShape> inner_shapes_;  // per cell, shrunk by the rib depth
+  std::vector<detail::RibLayout> rib_layouts_;      // per cell
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> obstacle_boxes_;
   std::vector<Eigen::Vector2d> obstacle_yaw_;  // (cos, sin) of each obstacle's yaw
   std::unordered_map<std::int64_t, CellRange> grid_;
