@@ -231,7 +231,7 @@ TEST(DepthStream, SourceErrorsPropagateAndBadConfigurationsAreRejected) {
 
 // The Middlebury 2006 Aloe pair: GT disparity in pixels at this full size (0 = unknown).
 struct AloeFigures {
-  DisparityAccuracy opencv_default, ours_without_lr, ours, ours_second_pass, ours_filtered;
+  DisparityAccuracy opencv_default, ours_without_lr, ours, ours_second_pass, ours_filtered, own_sgm;
 };
 constexpr int kRange = 224;  // the truth reaches 211 px
 
@@ -258,6 +258,9 @@ AloeFigures aloe_figures(const std::filesystem::path& data) {
   f.ours = compare_disparity(disparity, truth);
   config.left_right_downscale = 1;
   f.ours_second_pass = compare_disparity(StereoMatcher(config).disparity(left, right), truth);
+  config.left_right_downscale = 2;
+  config.own_sgm = true;
+  f.own_sgm = compare_disparity(StereoMatcher(config).disparity(left, right), truth);
   // The depth filters on depth = 1 / disparity (any f * B), converted back for the comparison.
   SpatialConfig spatial;
   spatial.max_hole_px = 32;  // Aloe is 1282 px wide, twice the 640 px the default is sized for
@@ -281,12 +284,57 @@ TEST(StereoMatcher, MiddleburyAloeFewerBadPixelsThanOpenCvDefaults) {
   print("ours", f.ours);
   print("ours, full-res LR check", f.ours_second_pass);
   print("ours + median/speckle/spatial", f.ours_filtered);
+  print("ours, own SGM", f.own_sgm);
   EXPECT_LT(f.ours.bad1, f.opencv_default.bad1);
   EXPECT_LT(f.ours.bad2, f.opencv_default.bad2);
   EXPECT_LT(f.ours.bad2, f.ours_without_lr.bad2);  // the check removes mismatches
   EXPECT_LT(f.ours_second_pass.bad2, f.ours_without_lr.bad2);
   EXPECT_LT(f.ours_filtered.bad2, f.opencv_default.bad2);
   EXPECT_GE(f.ours_filtered.density, f.opencv_default.density);
+  // Our own SGM in place of OpenCV's for the left view: within a point of the default.
+  EXPECT_LT(f.own_sgm.bad1, f.ours.bad1 + 0.01);
+  EXPECT_LT(f.own_sgm.bad2, f.ours.bad2 + 0.01);
+  EXPECT_GT(f.own_sgm.density, f.ours.density - 0.01);
+}
+
+// Our SGM against OpenCV's 5-path SGBM, which it follows (same cost, paths, penalties and
+// left-right test): on a textured slanted plane both find the truth to the same accuracy.
+TEST(SemiGlobalMatcher, MatchesOpenCvsFivePathSgbmOnASlantedPlane) {
+  cv::RNG rng(5);
+  cv::Mat texture(200, 400 + 100, CV_8UC1);
+  rng.fill(texture, cv::RNG::UNIFORM, 0, 255);
+  cv::GaussianBlur(texture, texture, cv::Size(0, 0), 1.2);
+  cv::Mat left(200, 400, CV_8UC1), right(200, 400, CV_8UC1), truth(200, 400, CV_32FC1);
+  for (int y = 0; y < left.rows; ++y) {
+    const int d = 10 + 30 * y / left.rows;
+    for (int x = 0; x < left.cols; ++x) {
+      left.at<uchar>(y, x) = texture.at<uchar>(y, x + 32);
+      right.at<uchar>(y, x) = texture.at<uchar>(y, x + 32 + d);
+      truth.at<float>(y, x) = static_cast<float>(d);
+    }
+  }
+  SgmConfig config;
+  config.num_disparities = 48;
+  config.stripe_rows = 60;  // several stripes
+  SemiGlobalMatcher ours(config);
+  const cv::Rect searched(48, 0, 400 - 48, 200);
+  const DisparityAccuracy a =
+      compare_disparity(ours.compute(left, right)(searched).clone(), truth(searched).clone());
+  const cv::Ptr<cv::StereoSGBM> sgbm = cv::StereoSGBM::create(0, 48, 5, config.p1, config.p2, 1, 63,
+                                                              10, 0, 0, cv::StereoSGBM::MODE_SGBM);
+  cv::Mat fixed_point, theirs;
+  sgbm->compute(left, right, fixed_point);
+  fixed_point.convertTo(theirs, CV_32F, 1.0 / 16.0);
+  cv::threshold(theirs, theirs, 0.0, 0.0, cv::THRESH_TOZERO);
+  const DisparityAccuracy b = compare_disparity(theirs(searched).clone(), truth(searched).clone());
+  std::printf(
+      "slanted plane: ours density %.3f mae %.3f px, OpenCV SGBM density %.3f mae %.3f px\n",
+      a.density, a.mae_px, b.density, b.mae_px);
+  EXPECT_GT(a.density, 0.97);
+  EXPECT_LT(a.bad1, 0.005);
+  EXPECT_LT(a.mae_px, b.mae_px * 1.1 + 0.01);
+  EXPECT_THROW(SemiGlobalMatcher(SgmConfig{50}), InputError);
+  EXPECT_THROW((void)ours.compute(left, right.colRange(0, 300).clone()), InputError);
 }
 
 }  // namespace

@@ -108,11 +108,33 @@ std::array<int, 3> block_costs(const cv::Mat& left, const cv::Mat& right, int x0
   return cost;
 }
 
+SgmConfig own_config(const StereoMatcherConfig& c, int range) {
+  SgmConfig s;
+  s.num_disparities = range;
+  s.block_size = c.block_size;
+  s.p1 = c.p1 * c.block_size * c.block_size;
+  s.p2 = c.p2 * c.block_size * c.block_size;
+  s.uniqueness_ratio = c.uniqueness_ratio;
+  s.pre_filter_cap = c.pre_filter_cap;
+  s.left_right_check = false;  // the check below, on a right-referenced match, is stronger
+  return s;
+}
+
 }  // namespace
 
 StereoMatcher::StereoMatcher(StereoMatcherConfig config) : config_(config) {
   validate(config_);
-  sgbm_ = create_sgbm(config_, config_.min_disparity, range(), config_.block_size);
+  if (config_.own_sgm) {
+    if (config_.min_disparity != 0 || !sgm_supports(own_config(config_, range()))) {
+      throw InputError(
+          "stereo matcher: our SGM needs min_disparity 0 and a block of at most 7 "
+          "px (got " +
+          std::to_string(config_.min_disparity) + ", " + std::to_string(config_.block_size) + ")");
+    }
+    own_ = std::make_unique<SemiGlobalMatcher>(own_config(config_, range()));
+  } else {
+    sgbm_ = create_sgbm(config_, config_.min_disparity, range(), config_.block_size);
+  }
   if (config_.left_right_check) {
     const int scale = config_.left_right_downscale;
     // The block keeps its footprint in the scene: 5 px at full resolution is 3 at half.
@@ -143,6 +165,10 @@ cv::Mat StereoMatcher::right_disparity(const cv::Mat& left_gray, const cv::Mat& 
   return disparity;
 }
 
+cv::Mat StereoMatcher::left_disparity(const cv::Mat& left_gray, const cv::Mat& right_gray) {
+  return own_ ? own_->compute(left_gray, right_gray) : raw_disparity(*sgbm_, left_gray, right_gray);
+}
+
 cv::Mat StereoMatcher::disparity(const cv::Mat& left, const cv::Mat& right) {
   if (left.empty() || left.size() != right.size() || left.type() != right.type()) {
     throw InputError(
@@ -152,14 +178,14 @@ cv::Mat StereoMatcher::disparity(const cv::Mat& left, const cv::Mat& right) {
   cv::Mat disparity, right_view;
   if (config_.left_right_check) {
     // Two matchers, each with its own work buffers, on the two cores.
-    tbb::parallel_invoke([&] { disparity = raw_disparity(*sgbm_, left_gray, right_gray); },
+    tbb::parallel_invoke([&] { disparity = left_disparity(left_gray, right_gray); },
                          [&] { right_view = right_disparity(left_gray, right_gray); });
     const int scale = config_.left_right_downscale;
     left_right_check(disparity, right_view,
                      std::max(config_.left_right_max_diff_px, static_cast<float>(scale)),
                      left_gray.cols - (config_.min_disparity + range()) - (scale - 1));
   } else {
-    disparity = raw_disparity(*sgbm_, left_gray, right_gray);
+    disparity = left_disparity(left_gray, right_gray);
   }
   if (config_.subpixel_levels == 32) {
     refine_subpixel(disparity, left_gray, right_gray, config_.block_size, config_.subpixel_levels);

@@ -4,8 +4,11 @@
 // for close objects, a uniqueness (confidence) threshold and subpixel refinement to 1/32 px
 // (seed, sec. 3.3.3); depth = f * B / d.
 
+#include <memory>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
+
+#include "minemap/depth/sgm.hpp"
 
 namespace minemap::depth {
 
@@ -25,6 +28,10 @@ struct StereoMatcherConfig {
   int subpixel_levels = 32;             // seed: 32; 16 keeps SGBM's own fixed-point result
   int pre_filter_cap = 63;
   bool full_dp = false;  // 8 paths (slow) instead of SGBM's 3-way mode (the fastest, measured)
+  // The left view matched by our own 5-path SGM (sgm.hpp) instead of OpenCV's 3-way SGBM:
+  // ~25 % less CPU for that pass, a little less accurate on Aloe (docs/depth.md). Needs
+  // min_disparity 0.
+  bool own_sgm = false;
 };
 
 // Invalid pixels are 0 in every disparity map (a disparity must be positive to give depth).
@@ -43,11 +50,13 @@ class StereoMatcher {
 
  private:
   [[nodiscard]] cv::Mat right_disparity(const cv::Mat& left_gray, const cv::Mat& right_gray);
+  [[nodiscard]] cv::Mat left_disparity(const cv::Mat& left_gray, const cv::Mat& right_gray);
   [[nodiscard]] int range() const;
 
   StereoMatcherConfig config_;
-  cv::Ptr<cv::StereoSGBM> sgbm_;        // the left view
-  cv::Ptr<cv::StereoSGBM> sgbm_right_;  // the mirrored right view, run alongside
+  cv::Ptr<cv::StereoSGBM> sgbm_;            // the left view (OpenCV)
+  std::unique_ptr<SemiGlobalMatcher> own_;  // the left view (ours), when own_sgm
+  cv::Ptr<cv::StereoSGBM> sgbm_right_;      // the mirrored right view, run alongside
 };
 
 // Invalidates left disparities whose match in the right view does not point back within
