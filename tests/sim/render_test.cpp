@@ -4,6 +4,7 @@
 #include "minemap/sim/render.hpp"
 
 #include <gtest/gtest.h>
+#include <tbb/task_arena.h>
 
 #include <cmath>
 
@@ -151,6 +152,61 @@ TEST(SimRender, DustAddsNearReturnsAndDarkLightingDarkens) {
   dark.lighting = Lighting::kDark;
   const RenderedFrame dim = Renderer(oak_rgb_camera(), dark).render(s.roadway.world, pose, 60);
   EXPECT_LT(cv::mean(dim.rgb)[0], 0.5 * cv::mean(clear.rgb)[0]);
+}
+
+// The renderer tests each tile's rays only against the obstacles in the tile's
+// view cone and nearer than its farthest roadway hit; a brute-force cast
+// against every obstacle of the world must find the same surfaces.
+TEST(SimRender, TileCullingKeepsEveryObstacleHit) {
+  const Scene s = scene(60.0, 17);
+  const Renderer renderer(oak_rgb_camera(), RenderConfig{});
+  const PinholeCamera& camera = renderer.camera();
+  const World& world = s.roadway.world;
+  int obstacle_pixels = 0;
+  for (std::size_t i = 0; i < s.trajectory.size(); i += 250) {
+    const Rigid3d& pose = s.trajectory[i].world_from_camera;
+    const RenderedFrame frame = renderer.render(world, pose, i);
+    const std::vector<int> start = world.cells_containing(pose.translation());
+    for (int v = 0; v < camera.height; v += 2) {
+      for (int u = 0; u < camera.width; u += 2) {
+        const Eigen::Vector3d ray((u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, 1.0);
+        const Eigen::Vector3d d = pose.rotation_matrix() * ray.normalized();
+        const Hit all = world.cast(pose.translation(), d);
+        ASSERT_TRUE(all.valid());
+        // Obstacles beyond 30 m are never drawn (far past the 9 m sensor range).
+        if (all.t > 20.0) continue;
+        const double z = all.t / ray.norm();
+        ASSERT_NEAR(frame.ideal_depth_m.at<float>(v, u), z, 1e-6 * z + 1e-6)
+            << "frame " << i << " pixel " << u << "," << v;
+        if (all.t < world.cast_roadway(pose.translation(), d, start).t) ++obstacle_pixels;
+      }
+    }
+  }
+  // Pipes, cables, rails and the slot obstacles fill a good part of every view.
+  EXPECT_GT(obstacle_pixels, 10000);
+}
+
+TEST(SimRender, ImagesDoNotDependOnTheThreadCount) {
+  const Scene s = scene(30.0, 18);
+  RenderConfig config;
+  config.dust_density = 0.4;
+  config.motion_blur_samples = 3;
+  const Renderer renderer(oak_rgb_camera(), config);
+  const Rigid3d& pose = s.trajectory[90].world_from_camera;
+  const Rigid3d& previous = s.trajectory[89].world_from_camera;
+  const PinholeCamera left = oak_stereo_pair().left;
+  RenderedFrame one;
+  cv::Mat mono_one;
+  tbb::task_arena(1).execute([&] {
+    one = renderer.render(s.roadway.world, pose, 90, &previous);
+    mono_one = renderer.render_mono(s.roadway.world, left, pose, pose, true, 90, 101);
+  });
+  const RenderedFrame many = renderer.render(s.roadway.world, pose, 90, &previous);
+  const cv::Mat mono_many = renderer.render_mono(s.roadway.world, left, pose, pose, true, 90, 101);
+  EXPECT_EQ(cv::norm(one.rgb, many.rgb, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(one.depth_m, many.depth_m, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(one.ideal_depth_m, many.ideal_depth_m, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(mono_one, mono_many, cv::NORM_INF), 0.0);
 }
 
 TEST(SimRender, BadRenderSettingsAreRejected) {

@@ -1,0 +1,69 @@
+// The libm-free rounding of the render kernels agrees with std::floor, std::ceil
+// and std::round everywhere, halfway cases and the edges of the exact range included.
+
+#include "minemap/sim/fast_math.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "minemap/sim/random.hpp"
+
+namespace minemap::sim {
+namespace {
+
+std::vector<double> probes() {
+  const double big = 4503599627370496.0;  // 2^52
+  std::vector<double> x = {0.0,
+                           -0.0,
+                           0.5,
+                           -0.5,
+                           1.5,
+                           -1.5,
+                           2.5,
+                           -2.5,
+                           0.49999999999999994,
+                           -0.49999999999999994,
+                           1e-300,
+                           -1e-300,
+                           big - 0.5,
+                           -(big - 0.5),
+                           big,
+                           -big,
+                           2.0 * big + 2.0,
+                           1e300,
+                           -1e300,
+                           std::numeric_limits<double>::infinity(),
+                           -std::numeric_limits<double>::infinity()};
+  for (std::uint64_t i = 0; i < 200000; ++i) {
+    const double u = unit_float(mix64(i)) - 0.5;
+    const double scale = std::ldexp(1.0, static_cast<int>(mix64(i + 7) % 60) - 8);
+    x.push_back(u * scale);
+    x.push_back(std::nextafter(std::round(u * scale) + 0.5, 0.0));  // just below a half
+  }
+  return x;
+}
+
+TEST(SimFastMath, RoundingMatchesTheStandardFunctions) {
+  for (const double x : probes()) {
+    EXPECT_EQ(fast_floor(x), std::floor(x)) << x;
+    EXPECT_EQ(fast_ceil(x), std::ceil(x)) << x;
+    EXPECT_EQ(fast_round(x), std::round(x)) << x;
+  }
+  EXPECT_TRUE(std::isnan(fast_round(std::numeric_limits<double>::quiet_NaN())));
+}
+
+TEST(SimFastMath, FloatFloorToIntMatchesTheStandardFloor) {
+  for (std::uint64_t i = 0; i < 200000; ++i) {
+    const float x = (unit_float(mix64(i)) - 0.5f) * 2.0e6f;
+    EXPECT_EQ(floor_to_int(x), static_cast<std::int32_t>(std::floor(x))) << x;
+  }
+  for (const float x : {0.0f, -0.0f, -0.5f, -1.0f, -1.00001f, 0.99999994f, 2147483520.0f}) {
+    EXPECT_EQ(floor_to_int(x), static_cast<std::int32_t>(std::floor(x))) << x;
+  }
+}
+
+}  // namespace
+}  // namespace minemap::sim
