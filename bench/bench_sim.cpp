@@ -1,6 +1,8 @@
 // Rendering speed of the simulator: one 640x480 RGB-D frame (ray casting,
-// shading, sensor model) on roadways of growing length; the target is >= 30
-// frames/s on the 2-core machine, independent of the roadway's length.
+// shading, sensor model, a fresh output frame) on roadways of growing length;
+// the target is >= 30 frames/s on the 2-core machine, independent of the
+// roadway's length. "Time" is wall time per frame; "CPU" the CPU time of all
+// threads per frame (the steadier figure on a loaded machine).
 
 #include <benchmark/benchmark.h>
 
@@ -34,6 +36,7 @@ BENCHMARK(BM_RenderRgbd)
     ->ArgsProduct({{100, 2000}, {0, 1}})
     ->ArgNames({"length_m", "lighting"})
     ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
     ->UseRealTime();
 
 void BM_GenerateRoadway(benchmark::State& state) {
