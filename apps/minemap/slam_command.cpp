@@ -39,6 +39,7 @@ nlohmann::json report_json(const slam::FrameReport& r) {
           {"state", slam::to_string(r.state)},
           {"features", r.features},
           {"features_with_depth", r.features_with_depth},
+          {"dust_specks", r.dust_specks},
           {"rejected_on_dust", r.rejected_on_dust},
           {"contrast_normalized", r.contrast_normalized},
           {"inliers", r.inliers},

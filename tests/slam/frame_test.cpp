@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "minemap/slam/dust_filter.hpp"
 #include "minemap/slam/system.hpp"
 #include "synthetic_scene.hpp"
 
@@ -78,6 +79,28 @@ TEST(DustFilter, MakeFrameLeavesOutKeypointsOnSpecks) {
         << "descriptor kept with its keypoint";
     EXPECT_TRUE(frame.features[k].has_depth());
   }
+}
+
+TEST(DustFilter, PaintsSpecksOutOfBothImagesBeforeExtraction) {
+  DustyDepth scene;
+  scene.depth.row(420).colRange(50, 250).setTo(1.0f);  // a cable, one pixel thick
+  cv::Mat gray(scene.depth.size(), CV_8UC1, cv::Scalar(60));
+  for (const cv::Point& s : scene.specks) gray.at<std::uint8_t>(s) = 200;
+  const cv::Mat speck_mask = find_dust_specks(scene.depth, {});
+  EXPECT_EQ(cv::countNonZero(speck_mask), static_cast<int>(scene.specks.size()));
+  cv::Mat depth = scene.depth.clone();
+  EXPECT_EQ(remove_dust_specks(gray, depth, {}), static_cast<int>(scene.specks.size()));
+  for (const cv::Point& s : scene.specks) {
+    EXPECT_EQ(gray.at<std::uint8_t>(s), 60);
+    EXPECT_EQ(depth.at<float>(s), 0.0f);
+  }
+  // Everything else, the box and the cable included, is untouched.
+  cv::Mat changed;
+  cv::compare(depth, scene.depth, changed, cv::CMP_NE);
+  EXPECT_EQ(cv::countNonZero(changed), static_cast<int>(scene.specks.size()));
+  DustFilterConfig off;
+  off.enabled = false;
+  EXPECT_EQ(remove_dust_specks(gray, depth, off), 0);
 }
 
 // A dim, low-contrast texture: the mean grey level is about 12.

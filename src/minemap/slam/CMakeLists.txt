@@ -1,6 +1,6 @@
 minemap_module(slam
   SOURCES orb_extractor.cpp frame.cpp map_store.cpp matcher.cpp pose_optimizer.cpp
           bundle_adjustment.cpp local_mapping.cpp relocalization.cpp tracking.cpp system.cpp
-          triangulation.cpp
+          triangulation.cpp dust_filter.cpp
   DEPS minemap::geometry minemap::io opencv_core opencv_imgproc opencv_features2d opencv_calib3d
        TBB::tbb Ceres::ceres spdlog::spdlog)

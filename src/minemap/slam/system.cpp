@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "minemap/core/error.hpp"
+#include "minemap/slam/dust_filter.hpp"
 
 namespace minemap::slam {
 
@@ -64,7 +65,12 @@ FrameReport SlamSystem::process(const io::RgbdFrame& input) {
   if (bgr.channels() == 3) {
     cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
   } else {
-    gray = bgr;
+    gray = bgr.clone();
+  }
+  cv::Mat depth = input.depth_m;
+  if (config_.rgbd.dust_filter.enabled && !depth.empty()) {
+    depth = depth.clone();
+    report.dust_specks = remove_dust_specks(gray, depth, config_.rgbd.dust_filter);
   }
   if (config_.clahe_below_mean > 0.0 && cv::mean(gray)[0] < config_.clahe_below_mean) {
     cv::Mat normalized;
@@ -73,8 +79,8 @@ FrameReport SlamSystem::process(const io::RgbdFrame& input) {
     gray = normalized;
     report.contrast_normalized = true;
   }
-  Frame frame = make_frame(report.index, timestamp_s, extractor_.extract(gray), input.depth_m,
-                           camera_, rgbd_, depth_from_color(input), config_.rgbd.stereo_weight);
+  Frame frame = make_frame(report.index, timestamp_s, extractor_.extract(gray), depth, camera_,
+                           rgbd_, depth_from_color(input), config_.rgbd.stereo_weight);
   report.times.extraction_ms = ms_since(start);
   report.features = static_cast<int>(frame.size());
   report.rejected_on_dust = frame.rejected_on_dust;

@@ -36,7 +36,8 @@ struct FrameReport {
   TrackingState state = TrackingState::kNotInitialized;
   int features = 0;
   int features_with_depth = 0;
-  int rejected_on_dust = 0;
+  int dust_specks = 0;       // pixels painted out before extraction (dust_filter.hpp)
+  int rejected_on_dust = 0;  // keypoints left out next to a remaining speck
   bool contrast_normalized = false;
   int inliers = 0;
   KeyFrameId new_keyframe = kNoId;  // made from this frame

@@ -25,7 +25,7 @@ struct TriangulationConfig {
   double chi2_mono = 5.991;
   double chi2_stereo = 7.815;
   double scale_consistency = 1.5;  // times the pyramid's scale factor
-  double min_baseline_m = 0.02;    // keyframe pairs closer than this are skipped
+  double min_baseline_m = 0.08;    // closer keyframe pairs are skipped (ORB-SLAM: the baseline)
 };
 
 // A putative correspondence between feature `first` of one keyframe and `second` of another.

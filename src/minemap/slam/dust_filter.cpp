@@ -1,0 +1,80 @@
+#include "minemap/slam/dust_filter.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace minemap::slam {
+
+namespace {
+
+bool valid_depth(float d) { return std::isfinite(d) && d > 0.0f; }
+
+bool is_speck(const cv::Mat& depth_m, int u, int v, float near_ratio) {
+  const float d = depth_m.at<float>(v, u);
+  if (!valid_depth(d)) return false;
+  int valid = 0, not_far = 0;
+  for (int dv = -1; dv <= 1; ++dv) {
+    const float* row = depth_m.ptr<float>(v + dv);
+    for (int du = -1; du <= 1; ++du) {
+      if (du == 0 && dv == 0) continue;
+      const float n = row[u + du];
+      if (!valid_depth(n)) continue;
+      ++valid;
+      if (d >= near_ratio * n) ++not_far;
+    }
+  }
+  return valid >= 5 && not_far == 0;
+}
+
+}  // namespace
+
+cv::Mat find_dust_specks(const cv::Mat& depth_m, const DustFilterConfig& config) {
+  cv::Mat mask(depth_m.size(), CV_8UC1, cv::Scalar(0));
+  if (depth_m.rows < 3 || depth_m.cols < 3) return mask;
+  const auto ratio = static_cast<float>(config.near_ratio);
+  tbb::parallel_for(tbb::blocked_range<int>(1, depth_m.rows - 1, 32), [&](const auto& rows) {
+    for (int v = rows.begin(); v < rows.end(); ++v) {
+      auto* out = mask.ptr<std::uint8_t>(v);
+      for (int u = 1; u + 1 < depth_m.cols; ++u) {
+        if (is_speck(depth_m, u, v, ratio)) out[u] = 255;
+      }
+    }
+  });
+  return mask;
+}
+
+int remove_dust_specks(cv::Mat& gray, cv::Mat& depth_m, const DustFilterConfig& config) {
+  if (!config.enabled || depth_m.empty() || depth_m.size() != gray.size()) return 0;
+  const cv::Mat mask = find_dust_specks(depth_m, config);
+  const cv::Mat original = gray.clone();
+  int specks = 0;
+  for (int v = 1; v + 1 < mask.rows; ++v) {
+    const auto* m = mask.ptr<std::uint8_t>(v);
+    for (int u = 1; u + 1 < mask.cols; ++u) {
+      if (m[u] == 0) continue;
+      std::array<std::uint8_t, 8> levels{};
+      std::size_t n = 0;
+      for (int dv = -1; dv <= 1; ++dv) {
+        for (int du = -1; du <= 1; ++du) {
+          if ((du != 0 || dv != 0) && mask.at<std::uint8_t>(v + dv, u + du) == 0) {
+            levels[n++] = original.at<std::uint8_t>(v + dv, u + du);
+          }
+        }
+      }
+      if (n > 0) {
+        const auto middle = levels.begin() + static_cast<std::ptrdiff_t>(n / 2);
+        std::nth_element(levels.begin(), middle, levels.begin() + static_cast<std::ptrdiff_t>(n));
+        gray.at<std::uint8_t>(v, u) = *middle;
+      }
+      depth_m.at<float>(v, u) = 0.0f;
+      ++specks;
+    }
+  }
+  return specks;
+}
+
+}  // namespace minemap::slam
