@@ -70,25 +70,30 @@ void BM_Rectify(benchmark::State& state) {
 BENCHMARK(BM_Rectify)->Apply(timed);
 
 // Arguments: left-right check (0: none, else the right view's downscale: 2 default, 1 full
-// resolution), subpixel levels, extended disparity.
+// resolution), subpixel levels, extended disparity, own SGM (1) or OpenCV's SGBM (0).
 void BM_Disparity(benchmark::State& state) {
   depth::StereoMatcherConfig config;
   config.left_right_check = state.range(0) != 0;
   config.left_right_downscale = std::max(1, static_cast<int>(state.range(0)));
   config.subpixel_levels = static_cast<int>(state.range(1));
   config.extended_disparity = state.range(2) != 0;
+  config.own_sgm = state.range(3) != 0;
   depth::StereoMatcher matcher(config);
   const Pair p = textured_pair();
   for (auto _ : state) benchmark::DoNotOptimize(matcher.disparity(p.left, p.right).data);
 }
 BENCHMARK(BM_Disparity)
-    ->ArgNames({"lr_downscale", "subpixel", "extended"})
-    ->Args({0, 16, 0})
-    ->Args({0, 32, 0})
-    ->Args({2, 16, 0})
-    ->Args({2, 32, 0})
-    ->Args({1, 32, 0})
-    ->Args({2, 32, 1})
+    ->ArgNames({"lr_downscale", "subpixel", "extended", "own_sgm"})
+    ->Args({0, 16, 0, 0})
+    ->Args({0, 32, 0, 0})
+    ->Args({2, 16, 0, 0})
+    ->Args({2, 32, 0, 0})
+    ->Args({1, 32, 0, 0})
+    ->Args({2, 32, 1, 0})
+    ->Args({0, 16, 0, 1})
+    ->Args({0, 32, 0, 1})
+    ->Args({2, 32, 0, 1})
+    ->Args({2, 32, 1, 1})
     ->Apply(timed);
 
 cv::Mat pipeline_depth() {

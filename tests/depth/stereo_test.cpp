@@ -231,7 +231,8 @@ TEST(DepthStream, SourceErrorsPropagateAndBadConfigurationsAreRejected) {
 
 // The Middlebury 2006 Aloe pair: GT disparity in pixels at this full size (0 = unknown).
 struct AloeFigures {
-  DisparityAccuracy opencv_default, ours_without_lr, ours, ours_second_pass, ours_filtered, own_sgm;
+  DisparityAccuracy opencv_default, ours_without_lr, ours, ours_second_pass, ours_filtered,
+      opencv_engine;
 };
 constexpr int kRange = 224;  // the truth reaches 211 px
 
@@ -258,9 +259,11 @@ AloeFigures aloe_figures(const std::filesystem::path& data) {
   f.ours = compare_disparity(disparity, truth);
   config.left_right_downscale = 1;
   f.ours_second_pass = compare_disparity(StereoMatcher(config).disparity(left, right), truth);
+  // The former default: OpenCV's 3-way SGBM for the left view, uniqueness 10, block-SAD 1/32.
   config.left_right_downscale = 2;
-  config.own_sgm = true;
-  f.own_sgm = compare_disparity(StereoMatcher(config).disparity(left, right), truth);
+  config.own_sgm = false;
+  config.uniqueness_ratio = 10;
+  f.opencv_engine = compare_disparity(StereoMatcher(config).disparity(left, right), truth);
   // The depth filters on depth = 1 / disparity (any f * B), converted back for the comparison.
   SpatialConfig spatial;
   spatial.max_hole_px = 32;  // Aloe is 1282 px wide, twice the 640 px the default is sized for
@@ -284,17 +287,18 @@ TEST(StereoMatcher, MiddleburyAloeFewerBadPixelsThanOpenCvDefaults) {
   print("ours", f.ours);
   print("ours, full-res LR check", f.ours_second_pass);
   print("ours + median/speckle/spatial", f.ours_filtered);
-  print("ours, own SGM", f.own_sgm);
+  print("ours, OpenCV SGBM engine", f.opencv_engine);
   EXPECT_LT(f.ours.bad1, f.opencv_default.bad1);
   EXPECT_LT(f.ours.bad2, f.opencv_default.bad2);
   EXPECT_LT(f.ours.bad2, f.ours_without_lr.bad2);  // the check removes mismatches
   EXPECT_LT(f.ours_second_pass.bad2, f.ours_without_lr.bad2);
   EXPECT_LT(f.ours_filtered.bad2, f.opencv_default.bad2);
   EXPECT_GE(f.ours_filtered.density, f.opencv_default.density);
-  // Our own SGM in place of OpenCV's for the left view: within a point of the default.
-  EXPECT_LT(f.own_sgm.bad1, f.ours.bad1 + 0.01);
-  EXPECT_LT(f.own_sgm.bad2, f.ours.bad2 + 0.01);
-  EXPECT_GT(f.own_sgm.density, f.ours.density - 0.01);
+  // Our SGM (the default) against the former OpenCV engine: no more bad pixels, within a
+  // point of its density.
+  EXPECT_LE(f.ours.bad1, f.opencv_engine.bad1);
+  EXPECT_LE(f.ours.bad2, f.opencv_engine.bad2);
+  EXPECT_GT(f.ours.density, f.opencv_engine.density - 0.01);
 }
 
 // Our SGM against OpenCV's 5-path SGBM, which it follows (same cost, paths, penalties and
@@ -315,7 +319,8 @@ TEST(SemiGlobalMatcher, MatchesOpenCvsFivePathSgbmOnASlantedPlane) {
   }
   SgmConfig config;
   config.num_disparities = 48;
-  config.stripe_rows = 60;  // several stripes
+  config.stripe_rows = 60;       // several stripes
+  config.diagonal_paths = true;  // OpenCV's five paths
   SemiGlobalMatcher ours(config);
   const cv::Rect searched(48, 0, 400 - 48, 200);
   const DisparityAccuracy a =

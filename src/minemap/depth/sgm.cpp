@@ -222,8 +222,8 @@ MINEMAP_INLINE void block_row(const Frame& f, const unsigned char* const images[
 
 // Winner-takes-all on the summed costs s of one pixel: the disparity in 1/16 px, or -1 where
 // another disparity more than 1 px away comes within the uniqueness ratio; minimum in *best_cost.
-MINEMAP_INLINE int winner(const short* s, int disparities, int uniqueness, int* best_cost,
-                          int* best_disparity) {
+MINEMAP_INLINE int winner(const short* s, int disparities, int uniqueness, int levels,
+                          int* best_cost, int* best_disparity) {
   const int groups = disparities / kLanes;
   V16 best = splat(0x7fff), index{};
   for (int g = 0; g < groups; ++g) {
@@ -248,9 +248,9 @@ MINEMAP_INLINE int winner(const short* s, int disparities, int uniqueness, int* 
   }
   *best_cost = min_cost;
   *best_disparity = d;
-  if (d <= 0 || d >= disparities - 1) return d * 16;
+  if (d <= 0 || d >= disparities - 1) return d * levels;
   const int denominator = std::max(s[d - 1] + s[d + 1] - 2 * s[d], 1);
-  return d * 16 + ((s[d - 1] - s[d + 1]) * 16 + denominator) / (denominator * 2);
+  return d * levels + ((s[d - 1] - s[d + 1]) * levels + denominator) / (denominator * 2);
 }
 
 struct Rows {
@@ -325,12 +325,17 @@ MINEMAP_INLINE void forward_sweep(const Frame& f, const SgmConfig& c, bool first
     min_lr = i == 0 ? path_start(cost, lr, groups)
                     : path_step(cost, lr_prev, min_lr, lr, groups, p1, p2);
     short* up = at(ws.path_up[cur], i);
-    short* upleft = at(ws.path_upleft[cur], i);
-    short* upright = at(ws.path_upright[cur], i);
     const auto ui = static_cast<std::size_t>(i);
     ws.min_up[cur][ui] = first_row ? path_start(cost, up, groups)
                                    : path_step(cost, at(ws.path_up[prev], i), ws.min_up[prev][ui],
                                                up, groups, p1, p2);
+    short* sum = ws.sum.data() + offset;
+    if (!c.diagonal_paths) {
+      for (int o = 0; o < groups * kLanes; o += kLanes) store(sum + o, load(lr + o) + load(up + o));
+      continue;
+    }
+    short* upleft = at(ws.path_upleft[cur], i);
+    short* upright = at(ws.path_upright[cur], i);
     ws.min_upleft[cur][ui] = first_row || i == 0
                                  ? path_start(cost, upleft, groups)
                                  : path_step(cost, at(ws.path_upleft[prev], i - 1),
@@ -340,7 +345,6 @@ MINEMAP_INLINE void forward_sweep(const Frame& f, const SgmConfig& c, bool first
             ? path_start(cost, upright, groups)
             : path_step(cost, at(ws.path_upright[prev], i + 1), ws.min_upright[prev][ui + 1],
                         upright, groups, p1, p2);
-    short* sum = ws.sum.data() + offset;
     for (int g = 0; g < groups; ++g) {
       const int o = g * kLanes;
       store(sum + o, load(lr + o) + load(up + o) + load(upleft + o) + load(upright + o));
@@ -376,7 +380,7 @@ MINEMAP_INLINE void backward_sweep(const Frame& f, const SgmConfig& c, bool outp
       for (int k = 0; k < d; ++k) right[k * (1 - d)] = sum[k];
     }
     int best_cost = 0, best = 0;
-    const int d16 = winner(sum, d, c.uniqueness_ratio, &best_cost, &best);
+    const int d16 = winner(sum, d, c.uniqueness_ratio, c.subpixel_levels, &best_cost, &best);
     if (d16 >= 0) ws.disparity16[static_cast<std::size_t>(x)] = static_cast<short>(d16);
   }
 }
@@ -391,14 +395,14 @@ MINEMAP_INLINE void check_row(const Frame& f, const SgmConfig& c,
   for (int xr = 0; xr < checked; ++xr) {
     int cost = 0, best = 0;
     const int d16 = winner(ws.right_sum.data() + static_cast<std::ptrdiff_t>(xr) * d, d,
-                           c.uniqueness_ratio, &cost, &best);
+                           c.uniqueness_ratio, c.subpixel_levels, &cost, &best);
     ws.right_disparity[static_cast<std::size_t>(xr)] = static_cast<short>(d16);
   }
-  const int tolerance = 16 * c.left_right_max_diff;
+  const int tolerance = c.subpixel_levels * c.left_right_max_diff;
   for (int x = f.x0; x < f.width; ++x) {
     short& left = ws.disparity16[static_cast<std::size_t>(x)];
     if (left <= 0) continue;
-    const int xr = x - (left + 8) / 16;
+    const int xr = x - (left + c.subpixel_levels / 2) / c.subpixel_levels;
     if (xr >= checked) continue;
     const int right = ws.right_disparity[static_cast<std::size_t>(xr)];
     if (xr < 0 || right < 0 || std::abs(right - left) > tolerance) left = -1;
@@ -421,7 +425,7 @@ __attribute__((target_clones("avx2", "default"))) void sweep_stripe(
     float* out = disparity.ptr<float>(y);
     for (int x = 0; x < f.width; ++x) {
       const int d = x < f.x0 ? -1 : ws.disparity16[static_cast<std::size_t>(x)];
-      out[x] = d > 0 ? static_cast<float>(d) / 16.0f : 0.0f;
+      out[x] = d > 0 ? static_cast<float>(d) / static_cast<float>(c.subpixel_levels) : 0.0f;
     }
   }
 }
@@ -433,6 +437,9 @@ SemiGlobalMatcher::SemiGlobalMatcher(SgmConfig config) : config_(config) {
   if (c.num_disparities <= 0 || c.num_disparities % kLanes != 0)
     throw InputError("sgm: num_disparities " + std::to_string(c.num_disparities) +
                      " must be a positive multiple of 16");
+  if (c.subpixel_levels != 16 && c.subpixel_levels != 32)
+    throw InputError("sgm: subpixel_levels " + std::to_string(c.subpixel_levels) +
+                     " must be 16 or 32");
   if (c.block_size < 1 || c.block_size % 2 == 0)
     throw InputError("sgm: block_size " + std::to_string(c.block_size) + " must be odd");
   // Five path costs, each at most the block cost plus p2, must fit in 16 bits.
@@ -447,7 +454,8 @@ bool sgm_supports(const SgmConfig& c) {
   const int cap = std::max(c.pre_filter_cap, 15) | 1;
   const int block_cost = c.block_size * c.block_size * (2 * cap + 255 / 4);
   return c.num_disparities > 0 && c.num_disparities % kLanes == 0 && c.block_size % 2 == 1 &&
-         c.p1 >= 0 && c.p2 >= c.p1 && 5 * (block_cost + c.p2) < kSentinel;
+         (c.subpixel_levels == 16 || c.subpixel_levels == 32) && c.p1 >= 0 && c.p2 >= c.p1 &&
+         5 * (block_cost + c.p2) < kSentinel;
 }
 
 cv::Mat SemiGlobalMatcher::compute(const cv::Mat& left, const cv::Mat& right) {

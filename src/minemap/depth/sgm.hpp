@@ -1,10 +1,10 @@
 #pragma once
 // Our semi-global matcher (Hirschmueller 2008): the matching cost OpenCV's SGBM uses
 // (Birchfield-Tomasi on the Sobel-x image capped at +-pre_filter_cap, plus a quarter of it on
-// the intensities, summed over a block), aggregated along five paths (left, right, up and
-// the two upper diagonals) in one top-down sweep, winner-takes-all with a uniqueness ratio and
-// a parabola to 1/16 px. The right view's disparities fall out of the same cost volume, so the
-// left-right check needs no second match. 16-lane vectors (AVX2 where the CPU has it).
+// the intensities, summed over a block), aggregated along three paths (left, right, up) or five
+// (and the two upper diagonals) in one top-down sweep, winner-takes-all with a uniqueness ratio
+// and a parabola to 1/16 or 1/32 px. The right view's disparities fall out of the same cost volume,
+// so the left-right check needs no second match. 16-lane vectors (AVX2 where the CPU has it).
 
 #include <opencv2/core.hpp>
 #include <vector>
@@ -18,6 +18,10 @@ struct SgmConfig {
   int p2 = 32 * 25;
   int uniqueness_ratio = 10;  // [%]
   int pre_filter_cap = 63;
+  // Left, right and up (false: OpenCV's 3-way set, better on Aloe and 40 % cheaper) or also
+  // the two upper diagonals (true: OpenCV's 5-path SGBM).
+  bool diagonal_paths = false;
+  int subpixel_levels = 16;  // 16 or 32: the parabola through the summed costs, to 1/levels px
   bool left_right_check = true;
   int left_right_max_diff = 1;  // [px] between the left disparity and the right view's
   int stripe_rows = 200;        // rows per independently swept stripe (fixed: deterministic)
@@ -27,7 +31,7 @@ struct SgmConfig {
 class SemiGlobalMatcher {
  public:
   explicit SemiGlobalMatcher(SgmConfig config);
-  // Rectified CV_8UC1 images of equal size; CV_32FC1 disparity in 1/16 px, 0 = invalid (the
+  // Rectified CV_8UC1 images of equal size; CV_32FC1 disparity [px], 0 = invalid (the
   // num_disparities-wide band at the left edge has no full search range: invalid).
   [[nodiscard]] cv::Mat compute(const cv::Mat& left, const cv::Mat& right);
   [[nodiscard]] const SgmConfig& config() const { return config_; }

@@ -19,7 +19,7 @@ struct StereoMatcherConfig {
   int block_size = 5;               // odd
   int p1 = 8;                       // SGM smoothness penalties per channel and block pixel
   int p2 = 32;                      // (OpenCV's stereo_match sample: 8 and 32)
-  int uniqueness_ratio = 10;        // [%] the best cost must beat the second best by this
+  int uniqueness_ratio = 15;        // [%] the best cost must beat the second best by this
   bool left_right_check = true;
   // The right view is matched on the mirrored pair at 1/left_right_downscale resolution: 2
   // costs 1/8 of the left pass (the tolerance grows to 2 px); 1 is the full-resolution check.
@@ -28,10 +28,10 @@ struct StereoMatcherConfig {
   int subpixel_levels = 32;             // seed: 32; 16 keeps SGBM's own fixed-point result
   int pre_filter_cap = 63;
   bool full_dp = false;  // 8 paths (slow) instead of SGBM's 3-way mode (the fastest, measured)
-  // The left view matched by our own 5-path SGM (sgm.hpp) instead of OpenCV's 3-way SGBM:
-  // ~25 % less CPU for that pass, a little less accurate on Aloe (docs/depth.md). Needs
-  // min_disparity 0.
-  bool own_sgm = false;
+  // The left view matched by our own SGM (sgm.hpp: OpenCV's cost, left, right and up paths,
+  // 1/32 px from the parabola on its aggregated costs) instead of OpenCV's 3-way SGBM plus the
+  // block-SAD refinement: less CPU, Aloe figures in docs/depth.md. Needs min_disparity 0.
+  bool own_sgm = true;
 };
 
 // Invalid pixels are 0 in every disparity map (a disparity must be positive to give depth).
