@@ -22,9 +22,9 @@
 
 #include "minemap/cloud/voxel_filter.hpp"
 #include "minemap/io/pcd.hpp"
+#include "minemap/occupancy/benchmark.hpp"
 #include "minemap/occupancy/map_file.hpp"
 #include "minemap/occupancy/octomap_interop.hpp"
-#include "roadway_scene.hpp"
 
 namespace {
 
@@ -42,29 +42,19 @@ struct Frame {
   octomap::Pointcloud octomap_points;
 };
 
-octomap::point3d to_octomap(const Eigen::Vector3d& p) {
-  return {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())};
-}
-
-octomap::Pointcloud to_octomap(const PointCloud& cloud) {
-  octomap::Pointcloud out;
-  out.reserve(cloud.size());
-  for (const Eigen::Vector3f& p : cloud.points) out.push_back(p.x(), p.y(), p.z());
-  return out;
-}
+using minemap::occupancy::to_octomap;
 
 const minemap::cloud::RayGrid& roadway_rays() {
-  static const minemap::cloud::RayGrid rays(minemap::bench::roadway_camera());
+  static const minemap::cloud::RayGrid rays(minemap::occupancy::roadway_camera());
   return rays;
 }
 
 Frame make_frame(double x_m) {
+  minemap::occupancy::RoadwayFrame r = minemap::occupancy::roadway_frame(roadway_rays(), x_m);
   Frame f;
-  f.pose = minemap::bench::roadway_pose(x_m);
-  f.depth =
-      minemap::bench::render_roadway_depth(minemap::bench::ArchedTunnel{}, roadway_rays(), f.pose);
-  f.points_world =
-      minemap::transformed(minemap::cloud::backproject(f.depth, roadway_rays()), f.pose);
+  f.pose = r.world_from_camera;
+  f.depth = r.depth_m;
+  f.points_world = std::move(r.points_world);
   f.octomap_points = to_octomap(f.points_world);
   return f;
 }
@@ -148,43 +138,17 @@ BENCHMARK(BM_OctomapInsertPointCloud)
 
 // --- (3) memory and file sizes after a stretch of roadway ----------------------------------
 
-struct Sizes {
-  std::size_t ours_bytes = 0, octomap_bytes = 0, ours_file = 0, ours_ml_file = 0, bt_file = 0,
-              ot_file = 0;
-};
-
-Sizes sizes_after(double length_m, double spacing_m) {
-  OccupancyMap ours;
-  auto theirs = octomap_tree();
-  for (double x = 0.0; x <= length_m; x += spacing_m) {
-    const Frame f = make_frame(x);
-    ours.integrate_depth(f.depth, roadway_rays(), f.pose);
-    theirs->insertPointCloud(f.octomap_points, to_octomap(f.pose.translation()), kMaxRange);
-  }
-  Sizes s;
-  s.ours_bytes = ours.memory_bytes();
-  s.octomap_bytes = theirs->memoryUsage();
-  s.ours_file = minemap::occupancy::encode_map(ours).size();
-  std::ostringstream ot;
-  theirs->write(ot);
-  s.ot_file = ot.str().size();
-  std::ostringstream bt;
-  theirs->writeBinary(bt);
-  s.bt_file = bt.str().size();
-  ours.compress_max_likelihood();
-  s.ours_ml_file = minemap::occupancy::encode_map(ours).size();
-  return s;
-}
-
 void BM_MemoryAndFiles(benchmark::State& state) {
-  Sizes s;
-  for (auto _ : state) s = sizes_after(static_cast<double>(state.range(0)), 0.5);
+  minemap::occupancy::MapSizes s;
+  for (auto _ : state) {
+    s = minemap::occupancy::roadway_map_sizes({}, static_cast<double>(state.range(0)));
+  }
   state.counters["ours_bytes"] = static_cast<double>(s.ours_bytes);
   state.counters["octomap_bytes"] = static_cast<double>(s.octomap_bytes);
-  state.counters["ours_file"] = static_cast<double>(s.ours_file);
-  state.counters["ours_ml_file"] = static_cast<double>(s.ours_ml_file);
-  state.counters["ot_file"] = static_cast<double>(s.ot_file);
-  state.counters["bt_file"] = static_cast<double>(s.bt_file);
+  state.counters["ours_file"] = static_cast<double>(s.ours_file_bytes);
+  state.counters["ours_ml_file"] = static_cast<double>(s.ours_ml_file_bytes);
+  state.counters["ot_file"] = static_cast<double>(s.ot_file_bytes);
+  state.counters["bt_file"] = static_cast<double>(s.bt_file_bytes);
 }
 // 0 m: one frame; 20 m: 41 frames half a metre apart.
 BENCHMARK(BM_MemoryAndFiles)
@@ -314,100 +278,20 @@ BENCHMARK(BM_JinchuanOctomap)->Unit(benchmark::kMillisecond)->UseRealTime()->Ite
 
 // --- the --json summary -------------------------------------------------------------------
 
-// Median wall time of reps runs of f.
-template <class F>
-double median_seconds(int reps, F&& f) {
-  std::vector<double> t;
-  for (int i = 0; i < reps; ++i) {
-    const auto start = Clock::now();
-    f();
-    t.push_back(seconds_since(start));
-  }
-  std::sort(t.begin(), t.end());
-  return t[t.size() / 2];
-}
-
-// Of the voxels either map knows, the fraction both classify alike (occupied / free).
-double agreement(const OccupancyMap& ours, const octomap::OcTree& theirs) {
-  std::size_t same = 0, total = 0;
-  for (auto it = theirs.begin_leafs(), end = theirs.end_leafs(); it != end; ++it) {
-    const octomap::OcTreeKey k = it.getIndexKey();
-    const int edge = 1 << (theirs.getTreeDepth() - it.getDepth());
-    const bool occupied = theirs.isNodeOccupied(*it);
-    for (int i = 0; i < edge * edge * edge; ++i) {
-      const minemap::occupancy::VoxelState s = ours.state(
-          minemap::occupancy::VoxelKey{k[0] - 32768 + i % edge, k[1] - 32768 + (i / edge) % edge,
-                                       k[2] - 32768 + i / (edge * edge)});
-      same += s != minemap::occupancy::VoxelState::kUnknown &&
-              (s == minemap::occupancy::VoxelState::kOccupied) == occupied;
-      ++total;
-    }
-  }
-  ours.for_each_known_voxel([&](const minemap::occupancy::VoxelKey& k, float) {
-    const octomap::OcTreeKey key(static_cast<octomap::key_type>(k.x + 32768),
-                                 static_cast<octomap::key_type>(k.y + 32768),
-                                 static_cast<octomap::key_type>(k.z + 32768));
-    if (!theirs.search(key)) ++total;
-  });
-  return total == 0 ? 1.0 : static_cast<double>(same) / static_cast<double>(total);
-}
-
-nlohmann::json frame_summary() {
-  const Frame& f = frame();
-  const octomap::point3d origin = to_octomap(f.pose.translation());
-  const PointCloud down = minemap::cloud::voxel_downsample(f.points_world, 0.05);
-  const octomap::Pointcloud down_octomap = to_octomap(down);
-  const int reps = 5;
-  const double ours = median_seconds(
-      reps, [&] { OccupancyMap().integrate_depth(f.depth, roadway_rays(), f.pose); });
-  const double ours_down =
-      median_seconds(reps, [&] { OccupancyMap().integrate_scan(down, f.pose.translation()); });
-  const double octo = median_seconds(
-      reps, [&] { octomap_tree()->insertPointCloud(f.octomap_points, origin, kMaxRange); });
-  const double octo_disc = median_seconds(reps, [&] {
-    octomap_tree()->insertPointCloud(f.octomap_points, origin, kMaxRange, false, true);
-  });
-  const double octo_down = median_seconds(
-      reps, [&] { octomap_tree()->insertPointCloud(down_octomap, origin, kMaxRange); });
-  return {{"rays", f.points_world.size()},
-          {"downsampled_rays", down.size()},
-          {"ours_s", ours},
-          {"octomap_s", octo},
-          {"speedup", octo / ours},
-          {"octomap_discretize_s", octo_disc},
-          {"speedup_vs_discretize", octo_disc / ours},
-          {"ours_downsampled_s", ours_down},
-          {"octomap_downsampled_s", octo_down},
-          {"speedup_downsampled", octo_down / ours_down}};
-}
-
+// Benchmarks 1-3 as `minemap bench occupancy --json`, then 5 and, with_growth, 4.
 nlohmann::json summary(bool with_growth) {
-  nlohmann::json j = frame_summary();
-  OccupancyMap ours;
-  auto theirs = octomap_tree();
-  for (double x = 0.0; x <= 10.0; x += 0.5) {
-    const Frame f = make_frame(x);
-    ours.integrate_scan(f.points_world, f.pose.translation());
-    theirs->insertPointCloud(f.octomap_points, to_octomap(f.pose.translation()), kMaxRange);
-  }
-  j["agreement"] = agreement(ours, *theirs);
-  const Sizes s = sizes_after(20.0, 0.5);
-  j["ours_bytes"] = s.ours_bytes;
-  j["octomap_bytes"] = s.octomap_bytes;
-  j["ours_file_bytes"] = s.ours_file;
-  j["ours_ml_file_bytes"] = s.ours_ml_file;
-  j["ot_file_bytes"] = s.ot_file;
-  j["bt_file_bytes"] = s.bt_file;
+  nlohmann::json j = minemap::occupancy::to_json(minemap::occupancy::compare_with_octomap({}));
   const std::vector<Scan> scans = jinchuan_scans();
   if (!scans.empty()) {
     OccupancyMap mine(jinchuan_config());
     octomap::OcTree tree(0.05);
-    j["jinchuan"] = {{"scans", scans.size()},
-                     {"ours_s", insert_jinchuan(scans, &mine, nullptr)},
-                     {"octomap_s", insert_jinchuan(scans, nullptr, &tree)},
-                     {"ours_bytes", mine.memory_bytes()},
-                     {"octomap_bytes", tree.memoryUsage()},
-                     {"agreement", agreement(mine, tree)}};
+    j["jinchuan"] = {
+        {"scans", scans.size()},
+        {"ours_s", insert_jinchuan(scans, &mine, nullptr)},
+        {"octomap_s", insert_jinchuan(scans, nullptr, &tree)},
+        {"ours_bytes", mine.memory_bytes()},
+        {"octomap_bytes", tree.memoryUsage()},
+        {"agreement", minemap::occupancy::classification_agreement(mine, tree).fraction}};
   }
   if (with_growth) {
     const Growth g = grow_roadway(1000.0, 1.0);

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   minemap::app::add_sim_command(app, action);
   minemap::app::add_calib_command(app, action);
   minemap::app::add_depth_command(app, action);
+  minemap::app::add_bench_command(app, action);
 
   try {
     app.parse(argc, argv);

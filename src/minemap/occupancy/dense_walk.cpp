@@ -53,6 +53,7 @@ void load_lane(Lanes& lanes, int l, const WalkStart* walks, std::size_t count, s
 
 // Marks the voxels of the lanes' current step (at[l] is already clamped to size).
 inline void mark(const std::int64_t* at, std::uint8_t* marks, std::uint8_t free_mark) {
+#pragma GCC unroll 8
   for (int l = 0; l < kLanes; ++l) {
     std::atomic_ref<std::uint8_t> cell(marks[at[l]]);
     if (cell.load(std::memory_order_relaxed) == 0) cell.store(free_mark, std::memory_order_relaxed);

@@ -21,10 +21,17 @@ struct VoxelKey {
 // Voxel coordinates stay within +-2^23 (+-419 km at 0.05 m): blocks pack into 63 bits.
 inline constexpr std::int64_t kMaxVoxelCoordinate = (std::int64_t{1} << 23) - 1;
 
+// floor(v) for v whose floor fits 32 bits, without a libm call (the baseline x86-64 has no
+// rounding instruction, and a scan takes millions of these).
+[[nodiscard]] inline std::int32_t floor_to_int(double v) {
+  const auto truncated = static_cast<std::int32_t>(v);
+  return truncated - (static_cast<double>(truncated) > v ? 1 : 0);
+}
+
 [[nodiscard]] inline VoxelKey key_of(const Eigen::Vector3d& point, double inverse_resolution) {
-  return {static_cast<std::int32_t>(std::floor(point.x() * inverse_resolution)),
-          static_cast<std::int32_t>(std::floor(point.y() * inverse_resolution)),
-          static_cast<std::int32_t>(std::floor(point.z() * inverse_resolution))};
+  return {floor_to_int(point.x() * inverse_resolution),
+          floor_to_int(point.y() * inverse_resolution),
+          floor_to_int(point.z() * inverse_resolution)};
 }
 
 // True when the point is finite and its voxel lies inside the addressable range:
