@@ -83,7 +83,10 @@ TEST(DustFilter, MakeFrameLeavesOutKeypointsOnSpecks) {
 
 TEST(DustFilter, PaintsSpecksOutOfBothImagesBeforeExtraction) {
   DustyDepth scene;
-  scene.depth.row(420).colRange(50, 250).setTo(1.0f);  // a cable, one pixel thick
+  scene.depth.rowRange(420, 422).colRange(50, 250).setTo(1.0f);  // a cable, two pixels thick
+  scene.depth.at<float>(150, 150) = scene.depth.at<float>(151, 151) = 0.7f;  // touching specks
+  scene.specks.push_back({150, 150});
+  scene.specks.push_back({151, 151});
   cv::Mat gray(scene.depth.size(), CV_8UC1, cv::Scalar(60));
   for (const cv::Point& s : scene.specks) gray.at<std::uint8_t>(s) = 200;
   const cv::Mat speck_mask = find_dust_specks(scene.depth, {});

@@ -27,7 +27,7 @@ bool is_speck(const cv::Mat& depth_m, int u, int v, float near_ratio) {
       if (d >= near_ratio * n) ++not_far;
     }
   }
-  return valid >= 5 && not_far == 0;
+  return valid >= 5 && not_far <= 1;
 }
 
 }  // namespace

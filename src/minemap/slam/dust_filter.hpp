@@ -9,10 +9,10 @@
 
 namespace minemap::slam {
 
-// Pixels whose depth is valid and much nearer (depth < near_ratio x neighbour) than every
-// valid 8-neighbour, with at least five valid neighbours (so the end of a one-pixel cable
-// is not one). CV_8UC1 mask, 255 on specks. Two touching specks are left to the keypoint
-// check of make_frame.
+// Pixels whose depth is valid and much nearer (depth < near_ratio x neighbour) than all but
+// at most one of their valid 8-neighbours (two specks touch often enough to matter: FAST
+// likes the pair), with at least five valid neighbours. CV_8UC1 mask, 255 on specks. The tip
+// of a one-pixel-thin near object counts as one; anything thicker does not.
 [[nodiscard]] cv::Mat find_dust_specks(const cv::Mat& depth_m, const DustFilterConfig& config);
 
 // Replaces speck pixels by the median grey level of their non-speck neighbours and marks
