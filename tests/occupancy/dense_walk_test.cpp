@@ -69,7 +69,7 @@ TEST(DenseWalk, EveryKernelMarksExactlyTheVoxelsOfTraverseSegment) {
     for (WalkKernel kernel :
          {WalkKernel::kPortable, WalkKernel::kAvx2, WalkKernel::kAvx512, WalkKernel::kBest}) {
       if (!supported(kernel)) continue;
-      std::vector<std::uint8_t> marks(grid.cells() + 1, 0);
+      std::vector<std::uint8_t> marks(grid.cells() + kWalkPadding, 0);
       marks[grid.linear({0, 0, 0})] = 2;  // marks already set stay as they are
       walk_free(walks.data(), walks.size(), marks.data(), grid.cells(), 1, kernel);
       std::set<std::size_t> got;

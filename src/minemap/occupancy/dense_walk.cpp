@@ -142,7 +142,8 @@ __attribute__((target("avx512f"))) void advance_avx512(Lanes& lanes, std::int64_
   for (std::int64_t s = 0; s < n; ++s) {
     // Unsigned: a negative index is huge, so outside too.
     const __mmask8 inside = _mm512_cmplt_epu64_mask(index, limit);
-    _mm512_store_si512(at, _mm512_mask_blend_epi64(inside, limit, index));
+    const __m512i clamped = _mm512_mask_blend_epi64(inside, limit, index);
+    _mm512_store_si512(at, clamped);
     mark(at, marks, free_mark);
     const __mmask8 x_before_y = _mm512_cmp_pd_mask(t[0], t[1], _CMP_LT_OQ);
     const __mmask8 sx = x_before_y & _mm512_cmp_pd_mask(t[0], t[2], _CMP_LT_OQ);

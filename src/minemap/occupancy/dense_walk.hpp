@@ -71,9 +71,12 @@ struct WalkStart {
 enum class WalkKernel { kBest, kPortable, kAvx2, kAvx512 };
 [[nodiscard]] bool supported(WalkKernel kernel);
 
+// Bytes a mark grid holds beyond its cells.
+inline constexpr std::size_t kWalkPadding = 1;
+
 // Sets marks[i] from 0 to free_mark for every voxel i < size the walks visit; other
-// values stay. marks must hold size + 1 bytes: marks[size] absorbs idle lanes and voxels
-// outside the grid. Several threads may walk into the same grid at once (relaxed atomic
+// values stay. marks must hold size + kWalkPadding bytes: marks[size] absorbs idle lanes and
+// voxels outside the grid. Several threads may walk into the same grid at once (relaxed atomic
 // bytes, marks only go 0 -> free_mark), so the result does not depend on the schedule.
 // Throws std::invalid_argument for a kernel this CPU does not run.
 void walk_free(const WalkStart* walks, std::size_t count, std::uint8_t* marks, std::size_t size,

@@ -126,7 +126,7 @@ class DenseScanGrid {
       box_.size[i] = blocks_[i] * kBlockEdge;
     }
     cells_ = box_.size[0] * box_.size[1] * box_.size[2];
-    marks_.assign(cells_ + 1, 0);  // the last byte absorbs idle lanes of the walk
+    marks_.assign(cells_ + kWalkPadding, 0);  // absorbs idle lanes of the walk
     hits_.assign(cells_, 0);
   }
   static std::size_t voxels(const KeyBox& box) {
