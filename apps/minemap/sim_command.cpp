@@ -101,6 +101,7 @@ struct ScanOptions {
   std::uint64_t seed = 7;
   double speed_mps = 1.5;
   double voxel_m = 0.05;
+  double dust = 0.0;
   bool no_noise = false;
 };
 
@@ -113,6 +114,8 @@ void run_scan(const ScanOptions& o) {
   config.motion.max_frames = o.frames;
   config.render.seed = o.seed;
   config.render.depth.noise = !o.no_noise;
+  config.render.dust_density = o.dust;
+  config.render.validate();
   config.scan.validate();
   config.motion.validate();
   if (!std::filesystem::is_regular_file(o.cloud)) {
@@ -137,6 +140,8 @@ void add_scan_command(CLI::App& sim, Action& action) {
   cmd->add_option("--speed", o->speed_mps, "Camera speed along the drift, m/s")
       ->capture_default_str();
   cmd->add_option("--voxel", o->voxel_m, "Voxel grid of the render cloud, m")
+      ->capture_default_str();
+  cmd->add_option("--dust", o->dust, "Dust density 0..1 (haze, near returns, dropouts)")
       ->capture_default_str();
   cmd->add_flag("--no-noise", o->no_noise, "Ideal depth (no sensor noise or dropouts)");
   cmd->callback([o, &action] { action = [o] { run_scan(*o); }; });

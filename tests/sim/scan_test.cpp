@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <memory>
+#include <opencv2/core.hpp>
 
 #include "minemap/core/error.hpp"
 #include "minemap/io/pcd.hpp"
@@ -83,6 +84,51 @@ TEST(ScanMode, RenderedDepthLiesOnTheScan) {
   EXPECT_LT(p95, 0.15);
   EXPECT_LT(quantile(to_points, 0.5), 0.15);
   EXPECT_GT(fraction, 0.8);  // holes: the drift beyond the 9 m range, gaps in the scan
+}
+
+// Dust as on the roadway: false near returns (a particle near the lens), more
+// dropouts farther away, and haze that lifts the dark parts and lowers contrast.
+TEST(ScanMode, DustAddsNearReturnsDropoutsAndHaze) {
+  MINEMAP_REQUIRE_DATA(data, kScan);
+  const ScanConfig config;
+  const ScanScene scene = load_scan(data, config);
+  RigMotionConfig motion;
+  motion.max_frames = 20;
+  const Trajectory trajectory = path_trajectory(drift_centre_line(scene, config), motion);
+  const PinholeCamera camera = oak_rgb_camera();
+  const NoiseTable texture(1);
+  const Rigid3d& pose = trajectory[10].world_from_camera;
+  RenderConfig clear_config, dusty_config;
+  dusty_config.dust_density = 1.0;
+  const RenderedFrame clear = render_scan_frame(scene, camera, clear_config, texture, pose, 10);
+  const RenderedFrame dusty = render_scan_frame(scene, camera, dusty_config, texture, pose, 10);
+  int near_clear = 0, near_dusty = 0;
+  for (int y = 0; y < camera.height; ++y) {
+    for (int x = 0; x < camera.width; ++x) {
+      const float ideal = clear.ideal_depth_m.at<float>(y, x);
+      auto is_near = [&](const RenderedFrame& f) {
+        const float z = f.depth_m.at<float>(y, x);
+        return z > 0.0f && z < 2.0f && (ideal == 0.0f || z < 0.6f * ideal);
+      };
+      near_clear += is_near(clear);
+      near_dusty += is_near(dusty);
+    }
+  }
+  // 4 % of the pixels at density 1 carry a particle; most of them are nearer than the wall.
+  EXPECT_EQ(near_clear, 0);
+  EXPECT_GT(near_dusty, 0.02 * camera.width * camera.height);
+  EXPECT_LT(near_dusty, 0.05 * camera.width * camera.height);
+  EXPECT_LT(cv::countNonZero(dusty.depth_m), cv::countNonZero(clear.depth_m));
+  // The ideal depth is the scene's, whatever the air.
+  EXPECT_EQ(cv::norm(clear.ideal_depth_m, dusty.ideal_depth_m, cv::NORM_INF), 0.0);
+  cv::Mat grey_clear, grey_dusty;
+  cv::extractChannel(clear.rgb, grey_clear, 2);
+  cv::extractChannel(dusty.rgb, grey_dusty, 2);
+  cv::Scalar mean_clear, sd_clear, mean_dusty, sd_dusty;
+  cv::meanStdDev(grey_clear, mean_clear, sd_clear);
+  cv::meanStdDev(grey_dusty, mean_dusty, sd_dusty);
+  EXPECT_GT(mean_dusty[0], mean_clear[0]);  // the airlight fills the dark far end
+  EXPECT_LT(sd_dusty[0], 0.9 * sd_clear[0]);
 }
 
 TEST(ScanMode, MissingFileAndTooSmallCloudAreInputErrors) {

@@ -97,6 +97,8 @@ TEST(SimCli, ScanModeBadInputGivesOneLineErrors) {
   expect_one_line_error("-q sim scan --cloud " + (dir / "floor.pcd").string() + out, "floor.pcd: ");
   expect_one_line_error("-q sim scan --speed 0 --cloud " + (dir / "tiny.pcd").string() + out,
                         "speed 0");
+  expect_one_line_error("-q sim scan --dust 1.5 --cloud " + (dir / "tiny.pcd").string() + out,
+                        "dust density 1.5 outside [0, 1]");
   EXPECT_EQ(run_cli("sim scan --out " + (dir / "y").string()).exit_code, 2);
 }
 

@@ -378,7 +378,7 @@ struct Shader {
   const NoiseTable& texture;
   std::uint64_t frame_key;
   double inv_grazing_cos = 1.0 / config.depth.grazing_cos;
-  double dust_drop_per_m = 0.3 * config.dust_density / config.depth.max_range_m;
+  double dust_drop_per_m = dust_dropout_per_m(config.dust_density, config.depth.max_range_m);
 
   [[nodiscard]] std::uint64_t draw(Stream stream, std::uint64_t pixel) const {
     return pixel_draw(frame_key, stream, pixel);
@@ -413,7 +413,7 @@ struct Shader {
     color = s.albedo * (irradiance(config.lighting, ctx, p, px.hit.normal) * gain);
     const auto rho = static_cast<float>(config.dust_density);
     if (rho > 0.0f) {
-      const float transmission = std::exp(-0.12f * rho * static_cast<float>(px.hit.t));
+      const float transmission = dust_transmission(rho, static_cast<float>(px.hit.t));
       color = color * transmission + Eigen::Vector3f(1.0f, 0.95f, 0.85f) *
                                          (airlight(config.lighting) * rho * (1.0f - transmission));
     }
@@ -423,8 +423,8 @@ struct Shader {
     *depth = sensor_depth(config.depth, camera.fx, z, gaussian_like(draw(kDepthNoiseStream, index)),
                           unit_float(draw(kDropStream, index)), drop_probability(px, s.coal, z));
     // Dust particles near the lens: a false near return and a bright speck.
-    if (rho > 0.0f && unit_float(draw(kDustStream, index)) < 0.04f * rho) {
-      const float near = 0.3f + 1.7f * unit_float(draw(kDustDepthStream, index));
+    if (rho > 0.0f && dust_speck(rho, unit_float(draw(kDustStream, index)))) {
+      const float near = dust_speck_depth_m(unit_float(draw(kDustDepthStream, index)));
       if (near < z) {
         *depth = near;
         color = 0.5f * color + Eigen::Vector3f::Constant(0.5f * airlight(config.lighting) + 0.1f);

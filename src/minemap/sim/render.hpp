@@ -6,6 +6,7 @@
 // Every random draw is a hash of (seed, frame, pixel), so renders are
 // deterministic for any thread count.
 
+#include <cmath>
 #include <cstdint>
 #include <opencv2/core.hpp>
 
@@ -78,6 +79,20 @@ class Renderer {
 // 0 for a dropout, else the z^2-growing, quantized stereo depth.
 [[nodiscard]] float sensor_depth(const DepthSensorConfig& sensor, double focal_px, double z_m,
                                  float gaussian, float uniform_drop, double drop_probability);
+
+// The dust model (density rho in 0..1) of both renderers, the roadway's and the scan's:
+// the light that survives range_m of dusty air (the rest is airlight),
+[[nodiscard]] inline float dust_transmission(float rho, float range_m) {
+  return std::exp(-0.12f * rho * range_m);
+}
+// the added depth dropout probability per metre of depth,
+[[nodiscard]] inline double dust_dropout_per_m(double rho, double max_range_m) {
+  return 0.3 * rho / max_range_m;
+}
+// whether a particle near the lens covers the pixel (u uniform in [0, 1)),
+[[nodiscard]] inline bool dust_speck(float rho, float u) { return u < 0.04f * rho; }
+// and the particle's false depth (u uniform in [0, 1)).
+[[nodiscard]] inline float dust_speck_depth_m(float u) { return 0.3f + 1.7f * u; }
 
 // Standard deviation of sensor_depth around z (no quantization of the PNG).
 [[nodiscard]] double depth_sigma_m(const DepthSensorConfig& sensor, double focal_px, double z_m);
