@@ -31,6 +31,7 @@ struct SlamOptions {
   double clahe_below_mean = 0.0;
   bool no_triangulation = false;
   bool no_dust_filter = false;
+  std::size_t min_keyframe_gap = 0;
 };
 
 nlohmann::json report_json(const slam::FrameReport& r) {
@@ -101,6 +102,7 @@ void run_slam(const SlamOptions& o) {
   config.clahe_below_mean = o.clahe_below_mean;
   config.local_mapping.triangulate = !o.no_triangulation;
   config.rgbd.dust_filter.enabled = !o.no_dust_filter;
+  config.tracking.min_frames_between_keyframes = o.min_keyframe_gap;
   slam::SlamSystem system(rig.color_camera(), config);
   const std::size_t frames =
       o.max_frames > 0 ? std::min(o.max_frames, dataset.size()) : dataset.size();
@@ -157,6 +159,10 @@ void add_slam_command(CLI::App& root, Action& action) {
       ->check(CLI::Range(0.0, 256.0));
   sub->add_flag("--no-triangulation", options->no_triangulation,
                 "Create map points from depth only, not by two-view triangulation");
+  sub->add_option("--min-keyframe-gap", options->min_keyframe_gap,
+                  "Frames after a keyframe during which only a badly tracked frame makes "
+                  "another (emulates busy local mapping; 0: every frame may)")
+      ->capture_default_str();
   sub->add_flag("--no-dust-filter", options->no_dust_filter,
                 "Keep keypoints on isolated near depth specks (airborne dust)");
   sub->callback([options, &action]() { action = [options]() { run_slam(*options); }; });

@@ -245,6 +245,8 @@ bool Tracker::needs_keyframe(const Frame& frame, const MapStore& map,
   const bool timeout = frame.index >= last_keyframe_frame_ + config_.max_frames_between_keyframes;
   // Single-threaded mapping is always idle, so ORB-SLAM's c1b holds every frame.
   const bool weak = result.inliers < ratio * reference_points || need_close;
+  const bool busy = frame.index < last_keyframe_frame_ + config_.min_frames_between_keyframes;
+  if (busy && result.inliers >= config_.busy_reference_ratio * reference_points) return false;
   return (timeout || weak) && result.inliers > 15;
 }
 

@@ -31,6 +31,11 @@ struct TrackingConfig {
   // Keyframe decision (ORB-SLAM, RGB-D): few tracked points relative to the reference
   // keyframe, or too few close points tracked while many are visible.
   std::size_t max_frames_between_keyframes = 30;
+  // Frames after a keyframe during which local mapping counts as busy (ORB-SLAM's c1b fails
+  // in its threaded mode while mapping runs); then only a frame tracking fewer than
+  // busy_reference_ratio x the reference keyframe's points makes one. 0: always idle.
+  std::size_t min_frames_between_keyframes = 0;
+  double busy_reference_ratio = 0.25;
   double reference_ratio = 0.75;
   int close_tracked_below = 100;
   int close_untracked_above = 70;
