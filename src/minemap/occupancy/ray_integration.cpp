@@ -29,7 +29,7 @@ constexpr std::uint8_t kMarkFree = 1;
 constexpr std::size_t kMaxDenseScanVoxels = std::size_t{1} << 27;
 // Rays per task of the parallel passes, and walks prepared at once for the lanes.
 constexpr std::size_t kRayGrain = 2048;
-constexpr std::size_t kWalkBatch = 256;
+constexpr std::size_t kWalkBatch = 512;
 
 struct PreparedRay {
   Eigen::Vector3d origin;
@@ -317,8 +317,10 @@ struct DepthScan {
   Eigen::Vector3d origin_world;
   [[nodiscard]] std::size_t size() const { return depth_m.total(); }
   bool at(std::size_t i, Ray& ray) const {
-    const int u = static_cast<int>(i % static_cast<std::size_t>(depth_m.cols));
-    const int v = static_cast<int>(i / static_cast<std::size_t>(depth_m.cols));
+    // 32-bit division: the pixel of a ray is found twice per scan.
+    const auto pixel = static_cast<std::uint32_t>(i),
+               cols = static_cast<std::uint32_t>(depth_m.cols);
+    const auto u = static_cast<int>(pixel % cols), v = static_cast<int>(pixel / cols);
     const float z = depth_m.ptr<float>(v)[u];
     if (!(z > 0.0f && z <= std::numeric_limits<float>::infinity())) return false;
     const Eigen::Vector2f& r = grid.ray(u, v);
