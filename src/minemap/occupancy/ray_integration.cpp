@@ -1,9 +1,9 @@
 // Scan integration with OctoMap's insertPointCloud semantics: the union of all rays of a
-// scan is marked first (endpoints occupied, then traversed voxels free unless occupied),
-// then each marked voxel is updated exactly once. Marking writes only 0 -> mark into a
-// per-scan byte grid, so the parallel result does not depend on the schedule. Rays are
-// read from their source in each pass (no per-ray buffer: at 307k rays per frame its
-// page faults cost more than recomputing a ray's clip).
+// scan is marked first (endpoints in an occupied plane, traversed voxels in a free plane;
+// a voxel in both is occupied), then each marked voxel is updated exactly once. Marks only
+// go 0 -> 1 in per-scan byte planes, so the parallel result does not depend on the
+// schedule. Rays are read from their source in each pass (no per-ray buffer: at 307k rays
+// per frame its page faults cost more than recomputing a ray's clip).
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
