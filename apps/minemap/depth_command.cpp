@@ -230,6 +230,8 @@ void add_matcher_options(CLI::App& c, depth::StereoMatcherConfig& m) {
   c.add_option("--subpixel", m.subpixel_levels, "Subpixel levels (16: SGBM's, 32: refined)")
       ->capture_default_str();
   c.add_flag("!--no-lr-check", m.left_right_check, "Skip the left-right consistency check");
+  c.add_flag("!--opencv-sgbm", m.own_sgm,
+             "Match the left view with OpenCV's 3-way SGBM instead of our SGM");
   c.add_option("--lr-downscale", m.left_right_downscale,
                "Right view matched at 1/N resolution for the check (1: full, 2x the work)")
       ->capture_default_str();
