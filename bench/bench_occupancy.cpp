@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -161,10 +162,28 @@ BENCHMARK(BM_MemoryAndFiles)
 // --- (4) growth: 50 m to 1 km ---------------------------------------------------------------
 
 struct Growth {
-  std::vector<double> frame_s;
-  std::map<int, double> memory_mb_at_m;  // every 50 m
-  double first_to_last_ratio = 0.0, mb_per_100m = 0.0;
+  std::vector<double> frame_s, frame_cpu_s;  // wall, and the process's CPU time
+  std::map<int, double> memory_mb_at_m;      // every 50 m
+  double first_to_last_ratio = 0.0, first_to_last_cpu_ratio = 0.0, mb_per_100m = 0.0;
 };
+
+double process_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// Mean of the last tenth over the first tenth, from 50 m on (so that the first tenth is
+// already a roadway and not an empty map).
+double last_over_first_tenth(const std::vector<double>& t, double spacing_m) {
+  const auto mean = [](auto a, auto b) {
+    return std::accumulate(a, b, 0.0) / static_cast<double>(b - a);
+  };
+  const auto from = t.begin() + static_cast<std::ptrdiff_t>(50.0 / spacing_m);
+  const auto window =
+      static_cast<std::ptrdiff_t>(std::max<std::ptrdiff_t>(1, (t.end() - from) / 10));
+  return mean(t.end() - window, t.end()) / mean(from, from + window);
+}
 
 Growth grow_roadway(double length_m, double spacing_m) {
   Growth g;
@@ -173,23 +192,17 @@ Growth grow_roadway(double length_m, double spacing_m) {
   for (double x = 0.0; x <= length_m + 1e-9; x += spacing_m) {
     const Frame f = make_frame(x);  // rendering is not timed
     const auto start = Clock::now();
+    const double cpu_start = process_cpu_seconds();
     map.integrate_depth(f.depth, roadway_rays(), f.pose);
+    g.frame_cpu_s.push_back(process_cpu_seconds() - cpu_start);
     g.frame_s.push_back(seconds_since(start));
     if (x + 1e-9 >= next_mark) {
       g.memory_mb_at_m[next_mark] = map.memory_bytes() / 1e6;
       next_mark += 50;
     }
   }
-  const auto mean = [](auto a, auto b) {
-    return std::accumulate(a, b, 0.0) / static_cast<double>(b - a);
-  };
-  // From 50 m on, so that the first tenth is already a roadway and not an empty map.
-  const auto from = g.frame_s.begin() + static_cast<std::ptrdiff_t>(50.0 / spacing_m);
-  const std::size_t window =
-      std::max<std::size_t>(1, static_cast<std::size_t>(g.frame_s.end() - from) / 10);
-  g.first_to_last_ratio =
-      mean(g.frame_s.end() - static_cast<std::ptrdiff_t>(window), g.frame_s.end()) /
-      mean(from, from + static_cast<std::ptrdiff_t>(window));
+  g.first_to_last_ratio = last_over_first_tenth(g.frame_s, spacing_m);
+  g.first_to_last_cpu_ratio = last_over_first_tenth(g.frame_cpu_s, spacing_m);
   const auto& m = g.memory_mb_at_m;
   g.mb_per_100m =
       (m.rbegin()->second - m.begin()->second) / ((m.rbegin()->first - m.begin()->first) / 100.0);
@@ -201,6 +214,7 @@ void BM_GrowthTo1km(benchmark::State& state) {
   for (auto _ : state) g = grow_roadway(1000.0, 1.0);
   state.counters["frames"] = static_cast<double>(g.frame_s.size());
   state.counters["last_over_first_10pct"] = g.first_to_last_ratio;
+  state.counters["last_over_first_10pct_cpu"] = g.first_to_last_cpu_ratio;
   state.counters["MB_per_100m"] = g.mb_per_100m;
   state.counters["MB_at_50m"] = g.memory_mb_at_m.begin()->second;
   state.counters["MB_at_1km"] = g.memory_mb_at_m.rbegin()->second;
@@ -299,6 +313,7 @@ nlohmann::json summary(bool with_growth) {
     for (const auto& [m, mb] : g.memory_mb_at_m) memory[std::to_string(m)] = mb;
     j["growth"] = {{"frames", g.frame_s.size()},
                    {"last_over_first_10pct", g.first_to_last_ratio},
+                   {"last_over_first_10pct_cpu", g.first_to_last_cpu_ratio},
                    {"mb_per_100m", g.mb_per_100m},
                    {"memory_mb_at_m", memory}};
   }
