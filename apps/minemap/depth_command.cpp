@@ -12,6 +12,7 @@
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "minemap/core/error.hpp"
+#include "minemap/depth/depth_stream.hpp"
 #include "minemap/depth/filters.hpp"
 #include "minemap/depth/stereo_depth.hpp"
 #include "minemap/io/atomic_file.hpp"
@@ -137,8 +138,10 @@ void run_stereo(const StereoOptions& o) {
     throw InputError(at_file(o.right, std::to_string(right.size()) + " images, but " + o.left +
                                           " has " + std::to_string(left.size())));
   }
-  depth::StereoDepth stereo(*rig.stereo, o.config);
-  depth::DepthFilterChain chain(parse_chain(o.filters));
+  depth::DepthStreamConfig stream_config;
+  stream_config.stereo = o.config;
+  stream_config.filters = parse_chain(o.filters);
+  depth::DepthStream stream(*rig.stereo, stream_config);  // two frames in flight, in order
   const fs::path out = o.out;
   io::ensure_directory(out / "rgb");
   io::ensure_directory(out / "depth");
@@ -148,30 +151,35 @@ void run_stereo(const StereoOptions& o) {
              << " units per metre\n# timestamp filename\n";
   const auto start = std::chrono::steady_clock::now();
   double valid = 0.0;
-  for (std::size_t i = 0; i < left.size(); ++i) {
-    const depth::StereoDepth::Frame frame =
-        stereo.compute(io::read_color_image(left[i]), io::read_color_image(right[i]));
-    const cv::Mat depth_m = chain.apply(frame.depth_m);
+  std::size_t next = 0;
+  const auto source = [&]() -> std::optional<depth::StereoInput> {
+    if (next == left.size()) return std::nullopt;
+    const std::size_t i = next++;
+    return depth::StereoInput{io::read_color_image(left[i]), io::read_color_image(right[i])};
+  };
+  const auto sink = [&](depth::DepthStreamResult r) {  // in frame order
+    const cv::Mat& depth_m = r.filtered_m;
     valid += cv::countNonZero(depth_m) / static_cast<double>(depth_m.total());
-    const double t = timestamp_of(left[i], i, o.fps);
+    const double t = timestamp_of(left[r.index], r.index, o.fps);
     const std::string name = cv::format("%.6f.png", t);
-    io::write_image(out / "rgb" / name, frame.left_rectified);
+    io::write_image(out / "rgb" / name, r.stereo.left_rectified);
     io::write_image(out / "depth" / name, io::depth_to_u16(depth_m, rig.depth_scale));
     rgb_list << cv::format("%.6f", t) << " rgb/" << name << "\n";
     depth_list << cv::format("%.6f", t) << " depth/" << name << "\n";
-  }
+  };
+  stream.run(source, sink);
   io::write_text_atomically(out / "rgb.txt", rgb_list.str());
   io::write_text_atomically(out / "depth.txt", depth_list.str());
   // The depth (and the RGB written beside it) is in the rectified left camera.
   io::RigConfig depth_rig;
-  depth_rig.depth_camera = stereo.depth_camera();
+  depth_rig.depth_camera = stream.depth_camera();
   depth_rig.depth_scale = rig.depth_scale;
   io::write_rig_config(out / "rig.yaml", depth_rig);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   spdlog::info(
       "{} stereo pairs -> {} (baseline {:.4f} m, fx {:.2f}), {:.1f}% valid pixels, {:.1f} frames/s",
-      left.size(), out.string(), stereo.baseline_m(), stereo.depth_camera().fx,
+      left.size(), out.string(), stream.baseline_m(), stream.depth_camera().fx,
       100.0 * valid / static_cast<double>(left.size()), static_cast<double>(left.size()) / seconds);
 }
 
