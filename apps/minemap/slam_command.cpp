@@ -29,7 +29,7 @@ struct SlamOptions {
   int features = 1000;
   double stereo_weight = -1.0;  // unset: 0.1 for the TUM default camera, else 1
   double clahe_below_mean = 0.0;
-  bool no_triangulation = false;
+  bool triangulation = false;
   bool no_dust_filter = false;
   std::size_t min_keyframe_gap = 0;
 };
@@ -100,7 +100,7 @@ void run_slam(const SlamOptions& o) {
                               : o.camera.empty()     ? slam::kTumStereoWeight
                                                      : slam::RgbdCameraConfig{}.stereo_weight;
   config.clahe_below_mean = o.clahe_below_mean;
-  config.local_mapping.triangulate = !o.no_triangulation;
+  config.local_mapping.triangulate = o.triangulation;
   config.rgbd.dust_filter.enabled = !o.no_dust_filter;
   config.tracking.min_frames_between_keyframes = o.min_keyframe_gap;
   slam::SlamSystem system(rig.color_camera(), config);
@@ -157,8 +157,8 @@ void add_slam_command(CLI::App& root, Action& action) {
                   "(0: never, 256: always)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 256.0));
-  sub->add_flag("--no-triangulation", options->no_triangulation,
-                "Create map points from depth only, not by two-view triangulation");
+  sub->add_flag("--triangulation", options->triangulation,
+                "Also create map points by two-view triangulation between covisible keyframes");
   sub->add_option("--min-keyframe-gap", options->min_keyframe_gap,
                   "Frames after a keyframe during which only a badly tracked frame makes "
                   "another (emulates busy local mapping; 0: every frame may)")
