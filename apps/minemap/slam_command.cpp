@@ -31,6 +31,10 @@ struct SlamOptions {
   double stereo_weight = -1.0;  // unset: 0.1 for the TUM default camera, else 1
   bool threaded = false;
   bool realtime = false;  // feed frames at their time stamps' pace
+  double clahe_below_mean = 0.0;
+  bool triangulation = false;
+  bool no_dust_filter = false;
+  std::size_t min_keyframe_gap = 0;
 };
 
 // How the run kept pace with the recording's clock (--realtime).
@@ -45,6 +49,9 @@ nlohmann::json report_json(const slam::FrameReport& r) {
           {"state", slam::to_string(r.state)},
           {"features", r.features},
           {"features_with_depth", r.features_with_depth},
+          {"dust_specks", r.dust_specks},
+          {"rejected_on_dust", r.rejected_on_dust},
+          {"contrast_normalized", r.contrast_normalized},
           {"inliers", r.inliers},
           {"keyframe", r.new_keyframe},
           {"keyframe_declined", r.keyframe_declined},
@@ -148,6 +155,10 @@ void run_slam(const SlamOptions& o) {
                               : o.camera.empty()     ? slam::kTumStereoWeight
                                                      : slam::RgbdCameraConfig{}.stereo_weight;
   config.threaded = o.threaded;
+  config.clahe_below_mean = o.clahe_below_mean;
+  config.local_mapping.triangulate = o.triangulation;
+  config.rgbd.dust_filter.enabled = !o.no_dust_filter;
+  config.tracking.min_frames_between_keyframes = o.min_keyframe_gap;
   slam::SlamSystem system(rig.color_camera(), config);
   const std::size_t frames =
       o.max_frames > 0 ? std::min(o.max_frames, dataset.size()) : dataset.size();
@@ -213,6 +224,19 @@ void add_slam_command(CLI::App& root, Action& action) {
                 "every frame in order)");
   sub->add_flag("--realtime", options->realtime,
                 "Feed frames at the pace of their time stamps, as a live camera would");
+  sub->add_option("--clahe-below", options->clahe_below_mean,
+                  "Contrast-normalize (CLAHE) frames whose mean grey level is below this "
+                  "(0: never, 256: always)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 256.0));
+  sub->add_flag("--triangulation", options->triangulation,
+                "Also create map points by two-view triangulation between covisible keyframes");
+  sub->add_option("--min-keyframe-gap", options->min_keyframe_gap,
+                  "Frames after a keyframe during which only a badly tracked frame makes "
+                  "another (emulates busy local mapping; 0: every frame may)")
+      ->capture_default_str();
+  sub->add_flag("--no-dust-filter", options->no_dust_filter,
+                "Keep keypoints on isolated near depth specks (airborne dust)");
   sub->callback([options, &action]() { action = [options]() { run_slam(*options); }; });
 }
 

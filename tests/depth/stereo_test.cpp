@@ -6,6 +6,7 @@
 
 #include "minemap/core/error.hpp"
 #include "minemap/depth/depth_metrics.hpp"
+#include "minemap/depth/depth_stream.hpp"
 #include "minemap/depth/filters.hpp"
 #include "minemap/depth/stereo_depth.hpp"
 #include "minemap/io/image_io.hpp"
@@ -150,9 +151,88 @@ TEST(StereoDepth, RectifiedPairGivesFocalTimesBaselineOverDisparity) {
                InputError);
 }
 
+io::StereoPair test_pair() {
+  PinholeCamera camera;
+  camera.width = 320;
+  camera.height = 240;
+  camera.fx = camera.fy = 300.0;
+  camera.cx = 159.5;
+  camera.cy = 119.5;
+  return {camera, camera, Rigid3d(Eigen::Quaterniond::Identity(), {-0.075, 0.0, 0.0})};
+}
+
+// A square approaching the camera over the frames.
+StereoScene stream_frame(int frame) {
+  return make_scene(12.0f, 20.0f + 2.0f * static_cast<float>(frame),
+                    cv::Rect(100 + 4 * frame, 70, 90, 80));
+}
+
+TEST(DepthStream, FramesInFlightGiveExactlyTheSequentialResultsInOrder) {
+  constexpr int kFrames = 7;
+  StereoDepthConfig stereo_config;
+  stereo_config.matcher.num_disparities = 48;
+  // Sequential reference: one frame at a time.
+  StereoDepth stereo(test_pair(), stereo_config);
+  DepthFilterChain chain(default_chain());
+  std::vector<cv::Mat> expected_disparity, expected_filtered;
+  for (int i = 0; i < kFrames; ++i) {
+    const StereoScene s = stream_frame(i);
+    const StereoDepth::Frame frame = stereo.compute(s.left, s.right);
+    expected_disparity.push_back(frame.disparity_px);
+    expected_filtered.push_back(chain.apply(frame.depth_m).clone());
+  }
+  for (const int in_flight : {1, 2, 3}) {
+    DepthStreamConfig config;
+    config.stereo = stereo_config;
+    config.frames_in_flight = in_flight;
+    DepthStream stream(test_pair(), config);
+    int read = 0;
+    std::vector<DepthStreamResult> results;
+    stream.run(
+        [&]() -> std::optional<StereoInput> {
+          if (read == kFrames) return std::nullopt;
+          const StereoScene s = stream_frame(read++);
+          return StereoInput{s.left, s.right};
+        },
+        [&](DepthStreamResult r) { results.push_back(std::move(r)); });
+    ASSERT_EQ(results.size(), static_cast<std::size_t>(kFrames));
+    for (int i = 0; i < kFrames; ++i) {
+      const DepthStreamResult& r = results[static_cast<std::size_t>(i)];
+      EXPECT_EQ(r.index, static_cast<std::size_t>(i));
+      EXPECT_EQ(cv::norm(r.stereo.disparity_px, expected_disparity[i], cv::NORM_INF), 0.0)
+          << "in flight " << in_flight << ", frame " << i;
+      EXPECT_EQ(cv::norm(r.filtered_m, expected_filtered[i], cv::NORM_INF), 0.0)
+          << "in flight " << in_flight << ", frame " << i;
+    }
+    // And the depth is right: f * B / d of the scene, on most pixels of the last frame (the
+    // 48 px band at the left edge, 15 %, has no match).
+    const StereoScene last = stream_frame(kFrames - 1);
+    cv::Mat truth_m;
+    cv::divide(300.0 * 0.075, last.truth_px, truth_m);
+    const DepthAccuracy a = compare_depth(results.back().filtered_m, truth_m, 0.05);
+    EXPECT_GT(a.fill_rate, 0.75);
+    EXPECT_LT(a.mae_m, 0.03);
+  }
+}
+
+TEST(DepthStream, SourceErrorsPropagateAndBadConfigurationsAreRejected) {
+  DepthStreamConfig config;
+  config.stereo.matcher.num_disparities = 48;
+  DepthStream stream(test_pair(), config);
+  EXPECT_THROW(stream.run(
+                   []() -> std::optional<StereoInput> {
+                     return StereoInput{cv::Mat(10, 10, CV_8UC1), cv::Mat(10, 10, CV_8UC1)};
+                   },
+                   [](DepthStreamResult) {}),
+               InputError);  // wrong image size for the calibration
+  config.frames_in_flight = 0;
+  EXPECT_THROW(DepthStream(test_pair(), config), InputError);
+}
+
 // The Middlebury 2006 Aloe pair: GT disparity in pixels at this full size (0 = unknown).
 struct AloeFigures {
-  DisparityAccuracy opencv_default, ours_without_lr, ours, ours_second_pass, ours_filtered;
+  DisparityAccuracy opencv_default, ours_without_lr, ours, ours_second_pass, ours_filtered,
+      opencv_engine;
 };
 constexpr int kRange = 224;  // the truth reaches 211 px
 
@@ -179,6 +259,11 @@ AloeFigures aloe_figures(const std::filesystem::path& data) {
   f.ours = compare_disparity(disparity, truth);
   config.left_right_downscale = 1;
   f.ours_second_pass = compare_disparity(StereoMatcher(config).disparity(left, right), truth);
+  // The former default: OpenCV's 3-way SGBM for the left view, uniqueness 10, block-SAD 1/32.
+  config.left_right_downscale = 2;
+  config.own_sgm = false;
+  config.uniqueness_ratio = 10;
+  f.opencv_engine = compare_disparity(StereoMatcher(config).disparity(left, right), truth);
   // The depth filters on depth = 1 / disparity (any f * B), converted back for the comparison.
   SpatialConfig spatial;
   spatial.max_hole_px = 32;  // Aloe is 1282 px wide, twice the 640 px the default is sized for
@@ -202,12 +287,59 @@ TEST(StereoMatcher, MiddleburyAloeFewerBadPixelsThanOpenCvDefaults) {
   print("ours", f.ours);
   print("ours, full-res LR check", f.ours_second_pass);
   print("ours + median/speckle/spatial", f.ours_filtered);
+  print("ours, OpenCV SGBM engine", f.opencv_engine);
   EXPECT_LT(f.ours.bad1, f.opencv_default.bad1);
   EXPECT_LT(f.ours.bad2, f.opencv_default.bad2);
   EXPECT_LT(f.ours.bad2, f.ours_without_lr.bad2);  // the check removes mismatches
   EXPECT_LT(f.ours_second_pass.bad2, f.ours_without_lr.bad2);
   EXPECT_LT(f.ours_filtered.bad2, f.opencv_default.bad2);
   EXPECT_GE(f.ours_filtered.density, f.opencv_default.density);
+  // Our SGM (the default) against the former OpenCV engine: no more bad pixels, within a
+  // point of its density.
+  EXPECT_LE(f.ours.bad1, f.opencv_engine.bad1);
+  EXPECT_LE(f.ours.bad2, f.opencv_engine.bad2);
+  EXPECT_GT(f.ours.density, f.opencv_engine.density - 0.01);
+}
+
+// Our SGM against OpenCV's 5-path SGBM, which it follows (same cost, paths, penalties and
+// left-right test): on a textured slanted plane both find the truth to the same accuracy.
+TEST(SemiGlobalMatcher, MatchesOpenCvsFivePathSgbmOnASlantedPlane) {
+  cv::RNG rng(5);
+  cv::Mat texture(200, 400 + 100, CV_8UC1);
+  rng.fill(texture, cv::RNG::UNIFORM, 0, 255);
+  cv::GaussianBlur(texture, texture, cv::Size(0, 0), 1.2);
+  cv::Mat left(200, 400, CV_8UC1), right(200, 400, CV_8UC1), truth(200, 400, CV_32FC1);
+  for (int y = 0; y < left.rows; ++y) {
+    const int d = 10 + 30 * y / left.rows;
+    for (int x = 0; x < left.cols; ++x) {
+      left.at<uchar>(y, x) = texture.at<uchar>(y, x + 32);
+      right.at<uchar>(y, x) = texture.at<uchar>(y, x + 32 + d);
+      truth.at<float>(y, x) = static_cast<float>(d);
+    }
+  }
+  SgmConfig config;
+  config.num_disparities = 48;
+  config.stripe_rows = 60;       // several stripes
+  config.diagonal_paths = true;  // OpenCV's five paths
+  SemiGlobalMatcher ours(config);
+  const cv::Rect searched(48, 0, 400 - 48, 200);
+  const DisparityAccuracy a =
+      compare_disparity(ours.compute(left, right)(searched).clone(), truth(searched).clone());
+  const cv::Ptr<cv::StereoSGBM> sgbm = cv::StereoSGBM::create(0, 48, 5, config.p1, config.p2, 1, 63,
+                                                              10, 0, 0, cv::StereoSGBM::MODE_SGBM);
+  cv::Mat fixed_point, theirs;
+  sgbm->compute(left, right, fixed_point);
+  fixed_point.convertTo(theirs, CV_32F, 1.0 / 16.0);
+  cv::threshold(theirs, theirs, 0.0, 0.0, cv::THRESH_TOZERO);
+  const DisparityAccuracy b = compare_disparity(theirs(searched).clone(), truth(searched).clone());
+  std::printf(
+      "slanted plane: ours density %.3f mae %.3f px, OpenCV SGBM density %.3f mae %.3f px\n",
+      a.density, a.mae_px, b.density, b.mae_px);
+  EXPECT_GT(a.density, 0.97);
+  EXPECT_LT(a.bad1, 0.005);
+  EXPECT_LT(a.mae_px, b.mae_px * 1.1 + 0.01);
+  EXPECT_THROW(SemiGlobalMatcher(SgmConfig{50}), InputError);
+  EXPECT_THROW((void)ours.compute(left, right.colRange(0, 300).clone()), InputError);
 }
 
 }  // namespace

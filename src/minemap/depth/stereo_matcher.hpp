@@ -4,8 +4,11 @@
 // for close objects, a uniqueness (confidence) threshold and subpixel refinement to 1/32 px
 // (seed, sec. 3.3.3); depth = f * B / d.
 
+#include <memory>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
+
+#include "minemap/depth/sgm.hpp"
 
 namespace minemap::depth {
 
@@ -16,7 +19,7 @@ struct StereoMatcherConfig {
   int block_size = 5;               // odd
   int p1 = 8;                       // SGM smoothness penalties per channel and block pixel
   int p2 = 32;                      // (OpenCV's stereo_match sample: 8 and 32)
-  int uniqueness_ratio = 10;        // [%] the best cost must beat the second best by this
+  int uniqueness_ratio = 15;        // [%] the best cost must beat the second best by this
   bool left_right_check = true;
   // The right view is matched on the mirrored pair at 1/left_right_downscale resolution: 2
   // costs 1/8 of the left pass (the tolerance grows to 2 px); 1 is the full-resolution check.
@@ -25,6 +28,10 @@ struct StereoMatcherConfig {
   int subpixel_levels = 32;             // seed: 32; 16 keeps SGBM's own fixed-point result
   int pre_filter_cap = 63;
   bool full_dp = false;  // 8 paths (slow) instead of SGBM's 3-way mode (the fastest, measured)
+  // The left view matched by our own SGM (sgm.hpp: OpenCV's cost, left, right and up paths,
+  // 1/32 px from the parabola on its aggregated costs) instead of OpenCV's 3-way SGBM plus the
+  // block-SAD refinement: less CPU, Aloe figures in docs/depth.md. Needs min_disparity 0.
+  bool own_sgm = true;
 };
 
 // Invalid pixels are 0 in every disparity map (a disparity must be positive to give depth).
@@ -43,16 +50,20 @@ class StereoMatcher {
 
  private:
   [[nodiscard]] cv::Mat right_disparity(const cv::Mat& left_gray, const cv::Mat& right_gray);
+  [[nodiscard]] cv::Mat left_disparity(const cv::Mat& left_gray, const cv::Mat& right_gray);
   [[nodiscard]] int range() const;
 
   StereoMatcherConfig config_;
-  cv::Ptr<cv::StereoSGBM> sgbm_;        // the left view
-  cv::Ptr<cv::StereoSGBM> sgbm_right_;  // the mirrored right view, run alongside
+  cv::Ptr<cv::StereoSGBM> sgbm_;            // the left view (OpenCV)
+  std::unique_ptr<SemiGlobalMatcher> own_;  // the left view (ours), when own_sgm
+  cv::Ptr<cv::StereoSGBM> sgbm_right_;      // the mirrored right view, run alongside
 };
 
 // Invalidates left disparities whose match in the right view does not point back within
-// max_diff_px (occlusions, mismatches). Both CV_32FC1, 0 = invalid. Right pixels beyond
-// right_valid_until_x had no search range (the right image's border band): not checked.
+// max_diff_px (occlusions, mismatches). Both CV_32FC1 in full-resolution pixels, 0 = invalid;
+// the right map may be at 1/k of the left's size (k = 2: each right pixel covers 2x2 left
+// pixels). Right pixels beyond right_valid_until_x (full-resolution column) had no search
+// range (the right image's border band): not checked.
 void left_right_check(cv::Mat& left_disparity, const cv::Mat& right_disparity, float max_diff_px,
                       int right_valid_until_x);
 

@@ -21,19 +21,27 @@ struct VoxelKey {
 // Voxel coordinates stay within +-2^23 (+-419 km at 0.05 m): blocks pack into 63 bits.
 inline constexpr std::int64_t kMaxVoxelCoordinate = (std::int64_t{1} << 23) - 1;
 
-[[nodiscard]] inline VoxelKey key_of(const Eigen::Vector3d& point, double inverse_resolution) {
-  return {static_cast<std::int32_t>(std::floor(point.x() * inverse_resolution)),
-          static_cast<std::int32_t>(std::floor(point.y() * inverse_resolution)),
-          static_cast<std::int32_t>(std::floor(point.z() * inverse_resolution))};
+// floor(v) for v whose floor fits 32 bits, without a libm call (the baseline x86-64 has no
+// rounding instruction, and a scan takes millions of these).
+[[nodiscard]] inline std::int32_t floor_to_int(double v) {
+  const auto truncated = static_cast<std::int32_t>(v);
+  return truncated - (static_cast<double>(truncated) > v ? 1 : 0);
 }
 
-// True when the point is finite and its voxel lies inside the addressable range.
+[[nodiscard]] inline VoxelKey key_of(const Eigen::Vector3d& point, double inverse_resolution) {
+  return {floor_to_int(point.x() * inverse_resolution),
+          floor_to_int(point.y() * inverse_resolution),
+          floor_to_int(point.z() * inverse_resolution)};
+}
+
+// True when the point is finite and its voxel lies inside the addressable range:
+// floor(v) in [-max, max] is v in [-max, max + 1).
 [[nodiscard]] inline bool in_map_range(const Eigen::Vector3d& point, double inverse_resolution) {
-  for (int i = 0; i < 3; ++i) {
-    const double v = std::floor(point[i] * inverse_resolution);
-    if (!(std::abs(v) <= static_cast<double>(kMaxVoxelCoordinate))) return false;
-  }
-  return true;
+  constexpr auto lo = -static_cast<double>(kMaxVoxelCoordinate);
+  constexpr auto hi = static_cast<double>(kMaxVoxelCoordinate + 1);
+  const double x = point.x() * inverse_resolution, y = point.y() * inverse_resolution,
+               z = point.z() * inverse_resolution;
+  return x >= lo && x < hi && y >= lo && y < hi && z >= lo && z < hi;
 }
 
 [[nodiscard]] inline Eigen::Vector3d center_of(const VoxelKey& key, double resolution) {

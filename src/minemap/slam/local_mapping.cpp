@@ -39,6 +39,12 @@ void LocalMapper::refine(MapStore& map, LocalMappingStats& stats,
                          const std::function<bool()>& stop_requested) {
   const KeyFrameId kf = stats.keyframe;
   if (map.keyframes().size() < 2 || !map.has_keyframe(kf)) return;
+  if (config_.triangulate) {
+    const std::vector<MapPointId> triangulated =
+        triangulate_new_points(map, kf, camera_, config_.triangulation);
+    recent_points_.insert(recent_points_.end(), triangulated.begin(), triangulated.end());
+    stats.triangulated = static_cast<int>(triangulated.size());
+  }
   stats.fused = fuse_with_neighbours(map, kf);
   if (map.keyframes().size() > 2) {
     LocalBundleAdjustmentConfig bundle_adjustment = config_.bundle_adjustment;

@@ -32,6 +32,11 @@ struct SlamConfig {
   KeyframeIndexConfig index;  // bag-of-words relocalization candidates
   bool threaded = false;      // local mapping on its own thread (not deterministic)
   MappingStageConfig mapping_stage;
+  // Contrast normalization (CLAHE) of frames whose mean grey level is below this (0: never,
+  // 256: every frame). Off by default: it did not help on the sequences measured (docs/slam.md).
+  double clahe_below_mean = 0.0;
+  double clahe_clip_limit = 2.0;
+  int clahe_tiles = 8;
 };
 
 struct FrameReport {
@@ -40,6 +45,9 @@ struct FrameReport {
   TrackingState state = TrackingState::kNotInitialized;
   int features = 0;
   int features_with_depth = 0;
+  int dust_specks = 0;       // pixels painted out before extraction (dust_filter.hpp)
+  int rejected_on_dust = 0;  // keypoints left out next to a remaining speck
+  bool contrast_normalized = false;
   int inliers = 0;
   KeyFrameId new_keyframe = kNoId;  // made from this frame (threaded: once it is mapped)
   bool keyframe_declined = false;   // threaded: wanted, but local mapping was busy
