@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <ctime>
 #include <filesystem>
 #include <iostream>
@@ -165,6 +166,10 @@ struct Growth {
   std::vector<double> frame_s, frame_cpu_s;  // wall, and the process's CPU time
   std::map<int, double> memory_mb_at_m;      // every 50 m
   double first_to_last_ratio = 0.0, first_to_last_cpu_ratio = 0.0, mb_per_100m = 0.0;
+  // The last tenth's frames on the full map over the same frames, integrated alternately,
+  // on a map started 50 m before them (as large as the first tenth's map): load swings
+  // of minutes between the first and the last tenth do not enter this ratio.
+  double same_frames_ratio = 0.0, same_frames_cpu_ratio = 0.0;
 };
 
 double process_cpu_seconds() {
@@ -187,15 +192,36 @@ double last_over_first_tenth(const std::vector<double>& t, double spacing_m) {
 
 Growth grow_roadway(double length_m, double spacing_m) {
   Growth g;
-  OccupancyMap map;
+  OccupancyMap map, fresh;
+  const auto frames = static_cast<std::ptrdiff_t>(std::llround(length_m / spacing_m)) + 1;
+  const auto from = static_cast<std::ptrdiff_t>(50.0 / spacing_m);
+  const std::ptrdiff_t last_window = frames - std::max<std::ptrdiff_t>(1, (frames - from) / 10);
+  double big_s = 0.0, big_cpu_s = 0.0, fresh_s = 0.0, fresh_cpu_s = 0.0;
   int next_mark = 50;
-  for (double x = 0.0; x <= length_m + 1e-9; x += spacing_m) {
+  for (std::ptrdiff_t i = 0; i < frames; ++i) {
+    const double x = static_cast<double>(i) * spacing_m;
     const Frame f = make_frame(x);  // rendering is not timed
+    const auto integrate_fresh = [&] {
+      if (i < last_window - from) return;
+      const auto start = Clock::now();
+      const double cpu_start = process_cpu_seconds();
+      fresh.integrate_depth(f.depth, roadway_rays(), f.pose);
+      if (i >= last_window) {
+        fresh_cpu_s += process_cpu_seconds() - cpu_start;
+        fresh_s += seconds_since(start);
+      }
+    };
+    if (i % 2 == 1) integrate_fresh();  // alternate which map sees the frame first
     const auto start = Clock::now();
     const double cpu_start = process_cpu_seconds();
     map.integrate_depth(f.depth, roadway_rays(), f.pose);
     g.frame_cpu_s.push_back(process_cpu_seconds() - cpu_start);
     g.frame_s.push_back(seconds_since(start));
+    if (i >= last_window) {
+      big_cpu_s += g.frame_cpu_s.back();
+      big_s += g.frame_s.back();
+    }
+    if (i % 2 == 0) integrate_fresh();
     if (x + 1e-9 >= next_mark) {
       g.memory_mb_at_m[next_mark] = map.memory_bytes() / 1e6;
       next_mark += 50;
@@ -203,6 +229,8 @@ Growth grow_roadway(double length_m, double spacing_m) {
   }
   g.first_to_last_ratio = last_over_first_tenth(g.frame_s, spacing_m);
   g.first_to_last_cpu_ratio = last_over_first_tenth(g.frame_cpu_s, spacing_m);
+  g.same_frames_ratio = big_s / fresh_s;
+  g.same_frames_cpu_ratio = big_cpu_s / fresh_cpu_s;
   const auto& m = g.memory_mb_at_m;
   g.mb_per_100m =
       (m.rbegin()->second - m.begin()->second) / ((m.rbegin()->first - m.begin()->first) / 100.0);
@@ -215,6 +243,8 @@ void BM_GrowthTo1km(benchmark::State& state) {
   state.counters["frames"] = static_cast<double>(g.frame_s.size());
   state.counters["last_over_first_10pct"] = g.first_to_last_ratio;
   state.counters["last_over_first_10pct_cpu"] = g.first_to_last_cpu_ratio;
+  state.counters["last_10pct_over_fresh_map"] = g.same_frames_ratio;
+  state.counters["last_10pct_over_fresh_map_cpu"] = g.same_frames_cpu_ratio;
   state.counters["MB_per_100m"] = g.mb_per_100m;
   state.counters["MB_at_50m"] = g.memory_mb_at_m.begin()->second;
   state.counters["MB_at_1km"] = g.memory_mb_at_m.rbegin()->second;
@@ -314,6 +344,8 @@ nlohmann::json summary(bool with_growth) {
     j["growth"] = {{"frames", g.frame_s.size()},
                    {"last_over_first_10pct", g.first_to_last_ratio},
                    {"last_over_first_10pct_cpu", g.first_to_last_cpu_ratio},
+                   {"last_10pct_over_fresh_map", g.same_frames_ratio},
+                   {"last_10pct_over_fresh_map_cpu", g.same_frames_cpu_ratio},
                    {"mb_per_100m", g.mb_per_100m},
                    {"memory_mb_at_m", memory}};
   }
