@@ -117,7 +117,7 @@ SgmConfig own_config(const StereoMatcherConfig& c, int range) {
   s.uniqueness_ratio = c.uniqueness_ratio;
   s.pre_filter_cap = c.pre_filter_cap;
   s.left_right_check = false;  // the check below, on a right-referenced match, is stronger
-  s.subpixel_levels = 16;  // then the block-SAD parabola to 1/32 px, as after OpenCV's
+  s.subpixel_levels = 16;      // then the block-SAD parabola to 1/32 px, as after OpenCV's
   return s;
 }
 
