@@ -105,16 +105,18 @@ FrameReport SlamSystem::process(const io::RgbdFrame& input) {
   return report;
 }
 
-void SlamSystem::track(Frame frame, FrameReport& report) {
-  const TrackingResult tracked = tracker_.track(frame, map_, &index_);
+bool SlamSystem::report_tracking(const TrackingResult& tracked, FrameReport& report) {
   report.state = tracked.state;
   report.inliers = tracked.inliers;
   report.times.frame_to_frame_ms = tracked.times.frame_to_frame_ms;
   report.times.relocalization_ms = tracked.times.relocalization_ms;
   report.times.local_map_ms = tracked.times.local_map_ms;
-  if (tracked.state != TrackingState::kTracked && tracked.state != TrackingState::kRelocalized) {
-    return;
-  }
+  return tracked.state == TrackingState::kTracked || tracked.state == TrackingState::kRelocalized;
+}
+
+void SlamSystem::track(Frame frame, FrameReport& report) {
+  const TrackingResult tracked = tracker_.track(frame, map_, &index_);
+  if (!report_tracking(tracked, report)) return;
   KeyFrameId reference = tracked.reference_keyframe;
   if (tracked.needs_keyframe) {
     const auto mapping_start = Clock::now();

@@ -96,6 +96,8 @@ class SlamSystem {
   void initialize(Frame frame, FrameReport& report);
   void track(Frame frame, FrameReport& report);
   void track_threaded(Frame frame, FrameReport& report);
+  // Copies tracking's state, inliers and stage times into the report; true when it has a pose.
+  static bool report_tracking(const TrackingResult& tracked, FrameReport& report);
   void push_keyframe(Frame frame, const Rigid3d& camera_from_world,
                      const std::vector<MapPointId>& matches, bool initial);
   void install(std::unique_ptr<MapSnapshot> snapshot, FrameReport& current);

@@ -33,14 +33,7 @@ void SlamSystem::track_threaded(Frame frame, FrameReport& report) {
     tracked = tracker_.track(frame, map_, &index_);
     report.waited_for_mapping = true;
   }
-  report.state = tracked.state;
-  report.inliers = tracked.inliers;
-  report.times.frame_to_frame_ms = tracked.times.frame_to_frame_ms;
-  report.times.relocalization_ms = tracked.times.relocalization_ms;
-  report.times.local_map_ms = tracked.times.local_map_ms;
-  if (tracked.state != TrackingState::kTracked && tracked.state != TrackingState::kRelocalized) {
-    return;
-  }
+  if (!report_tracking(tracked, report)) return;
   if (tracked.needs_keyframe) {
     if (config_.mapping_stage.wait_for_idle) {
       if (std::unique_ptr<MapSnapshot> snapshot = stage_->wait_idle()) {
