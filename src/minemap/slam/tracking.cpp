@@ -216,8 +216,25 @@ std::optional<PoseEstimate> Tracker::track_local_map(const Frame& frame, MapStor
                               ? config_.min_inliers_after_relocalization
                               : config_.min_local_map_inliers;
   std::optional<PoseEstimate> refined =
-      optimize(frame, map, estimate.matches, estimate.camera_from_world, min_inliers);
-  if (!refined) return std::nullopt;
+      optimize(frame, map, estimate.matches, estimate.camera_from_world, 0);
+  if (refined &&
+      refined->inliers < config_.research_inlier_ratio * count_matches(estimate.matches)) {
+    // Most matches disagree with the optimized pose: the search was made around a poor
+    // prediction (a turn faster than the motion model). Search again from the optimized pose,
+    // keeping its inliers, and take the second solution when it explains more.
+    std::vector<MapPointId> matches = refined->matches;
+    const std::set<MapPointId> kept(matches.begin(), matches.end());
+    std::vector<ProjectionQuery> free;
+    for (const ProjectionQuery& q : queries) {
+      if (!kept.contains(q.point)) free.push_back(q);
+    }
+    search_by_projection(frame, refined->camera_from_world, camera_, free, config_.projection,
+                         matches);
+    std::optional<PoseEstimate> again =
+        optimize(frame, map, std::move(matches), refined->camera_from_world, 0);
+    if (again && again->inliers > refined->inliers) refined = std::move(again);
+  }
+  if (!refined || refined->inliers < min_inliers) return std::nullopt;
   for (MapPointId p : refined->matches) {
     if (p != kNoId) map.count_found(p);
   }
@@ -245,7 +262,12 @@ bool Tracker::needs_keyframe(const Frame& frame, const MapStore& map,
   const bool timeout = frame.index >= last_keyframe_frame_ + config_.max_frames_between_keyframes;
   // Single-threaded mapping is always idle, so ORB-SLAM's c1b holds every frame.
   const bool weak = result.inliers < ratio * reference_points || need_close;
-  const bool busy = frame.index < last_keyframe_frame_ + config_.min_frames_between_keyframes;
+  const bool fast =
+      config_.max_keyframe_rotation_deg > 0.0 && last_ &&
+      Eigen::AngleAxisd((result.camera_from_world * last_->camera_from_world.inverse()).rotation())
+              .angle() > config_.max_keyframe_rotation_deg * M_PI / 180.0;
+  const bool busy =
+      fast || frame.index < last_keyframe_frame_ + config_.min_frames_between_keyframes;
   if (busy && result.inliers >= config_.busy_reference_ratio * reference_points) return false;
   return (timeout || weak) && result.inliers > 15;
 }

@@ -28,6 +28,9 @@ struct TrackingConfig {
   int min_inliers_after_relocalization = 50;
   std::size_t recent_relocalization_frames = 30;
   std::size_t max_local_keyframes = 80;
+  // Local map: when fewer than this share of the matches are inliers of the optimized pose,
+  // search again from that pose (0: never).
+  double research_inlier_ratio = 0.5;
   // Keyframe decision (ORB-SLAM, RGB-D): few tracked points relative to the reference
   // keyframe, or too few close points tracked while many are visible.
   std::size_t max_frames_between_keyframes = 30;
@@ -36,6 +39,10 @@ struct TrackingConfig {
   // busy_reference_ratio x the reference keyframe's points makes one. 0: always idle.
   std::size_t min_frames_between_keyframes = 0;
   double busy_reference_ratio = 0.25;
+  // A frame that turned more than this since the previous one is motion-blurred and its depth
+  // (taken apart from colour) misregistered: it only makes a keyframe when tracking is
+  // critical (as busy mapping above); the next slower frame makes it instead. 0: no limit.
+  double max_keyframe_rotation_deg = 3.0;
   double reference_ratio = 0.75;
   int close_tracked_below = 100;
   int close_untracked_above = 70;
