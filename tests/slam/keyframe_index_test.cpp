@@ -56,14 +56,20 @@ TEST(Vocabulary, IsDeterministicAndMapsEveryTrainingDescriptorToAWord) {
   EXPECT_THROW((void)Vocabulary::train(scene.descriptors, {1, 3, 6, 7}), InputError);
 }
 
-TEST(KeyframeIndex, ARevisitedPlaceRetrievesItsKeyframeFirst) {
-  const RgbdCamera camera = test::test_camera();
-  std::vector<test::Scene> scenes;
-  const MapStore map = map_of_places(camera, scenes);
+// An index trained on all the places of the map.
+KeyframeIndex index_of(const MapStore& map) {
   KeyframeIndexConfig config;
   config.train_after_keyframes = kPlaces;
   KeyframeIndex index(config);
   index.update(map);
+  return index;
+}
+
+TEST(KeyframeIndex, ARevisitedPlaceRetrievesItsKeyframeFirst) {
+  const RgbdCamera camera = test::test_camera();
+  std::vector<test::Scene> scenes;
+  const MapStore map = map_of_places(camera, scenes);
+  KeyframeIndex index = index_of(map);
   ASSERT_TRUE(index.trained());
   ASSERT_EQ(index.size(), static_cast<std::size_t>(kPlaces));
   for (int place = 0; place < kPlaces; ++place) {
@@ -116,10 +122,7 @@ TEST(KeyframeIndex, RelocalizationWithTheIndexFindsTheRightKeyframe) {
   const RgbdCamera camera = test::test_camera();
   std::vector<test::Scene> scenes;
   const MapStore map = map_of_places(camera, scenes);
-  KeyframeIndexConfig config;
-  config.train_after_keyframes = kPlaces;
-  KeyframeIndex index(config);
-  index.update(map);
+  KeyframeIndex index = index_of(map);
   RelocalizationConfig reloc;
   reloc.index_candidates = 5;
   const Frame frame = revisit(scenes[12], camera, 79);
