@@ -51,8 +51,7 @@ void BM_SlamFirst150Frames(benchmark::State& state) {
   for (std::size_t i = 0; i < 150; ++i) frames.push_back(dataset.load(i));
   std::vector<double> extraction, frame_to_frame, local_map, tracking, mapping;
   for (auto _ : state) {
-    minemap::slam::SlamConfig config;
-    config.rgbd.stereo_weight = minemap::slam::kTumStereoWeight;
+    minemap::slam::SlamConfig config = minemap::slam::tum_freiburg1_config();
     minemap::slam::SlamSystem system(minemap::io::tum_freiburg1_rig().depth_camera, config);
     for (const auto& frame : frames) {
       const minemap::slam::FrameReport r = system.process(frame);
@@ -85,8 +84,7 @@ void BM_SlamThreaded30Hz(benchmark::State& state) {
   std::vector<double> tracking, late, wait, insert, mapping, snapshot;
   double declined = 0.0, max_queue = 0.0, lost = 0.0, unrefined = 0.0, waited = 0.0, stopped = 0.0;
   for (auto _ : state) {
-    minemap::slam::SlamConfig config;
-    config.rgbd.stereo_weight = minemap::slam::kTumStereoWeight;
+    minemap::slam::SlamConfig config = minemap::slam::tum_freiburg1_config();
     config.threaded = true;
     minemap::slam::SlamSystem system(minemap::io::tum_freiburg1_rig().depth_camera, config);
     const auto start = Clock::now();

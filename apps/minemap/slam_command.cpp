@@ -35,6 +35,7 @@ struct SlamOptions {
   bool triangulation = false;
   bool no_dust_filter = false;
   std::size_t min_keyframe_gap = 0;
+  double readout_s = -1.0;  // unset: the rig's color_readout_s
 };
 
 // How the run kept pace with the recording's clock (--realtime).
@@ -159,6 +160,7 @@ void run_slam(const SlamOptions& o) {
   config.local_mapping.triangulate = o.triangulation;
   config.rgbd.dust_filter.enabled = !o.no_dust_filter;
   config.tracking.min_frames_between_keyframes = o.min_keyframe_gap;
+  config.rolling_shutter_readout_s = o.readout_s >= 0.0 ? o.readout_s : rig.color_readout_s;
   slam::SlamSystem system(rig.color_camera(), config);
   const std::size_t frames =
       o.max_frames > 0 ? std::min(o.max_frames, dataset.size()) : dataset.size();
@@ -235,6 +237,11 @@ void add_slam_command(CLI::App& root, Action& action) {
                   "Frames after a keyframe during which only a badly tracked frame makes "
                   "another (emulates busy local mapping; 0: every frame may)")
       ->capture_default_str();
+  sub->add_option("--readout", options->readout_s,
+                  "Rolling-shutter readout of the colour camera, first to last row [s]; "
+                  "default: the camera file's color_readout_s (TUM Freiburg-1: 0.024; 0: "
+                  "global shutter)")
+      ->check(CLI::Range(0.0, 0.999));
   sub->add_flag("--no-dust-filter", options->no_dust_filter,
                 "Keep keypoints on isolated near depth specks (airborne dust)");
   sub->callback([options, &action]() { action = [options]() { run_slam(*options); }; });

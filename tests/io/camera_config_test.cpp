@@ -17,6 +17,7 @@ RigConfig full_rig() {
       Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(0.01, Eigen::Vector3d::UnitY())),
               Eigen::Vector3d(-0.0375, 0.0, 0.001));
   rig.depth_scale = 1000.0;
+  rig.color_readout_s = 0.031;
   const PinholeCamera mono{640, 400, 450.0, 450.0, 320.0, 200.0, {}};
   rig.stereo = StereoPair{mono, mono,
                           Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-0.075, 0, 0))};
@@ -43,6 +44,7 @@ TEST(RigConfig, RoundTripYamlAndJson) {
     expect_same_camera(*back.rgb_camera, *rig.rgb_camera);
     EXPECT_TRUE(back.rgb_from_depth.matrix().isApprox(rig.rgb_from_depth.matrix(), 1e-12));
     EXPECT_DOUBLE_EQ(back.depth_scale, 1000.0);
+    EXPECT_DOUBLE_EQ(back.color_readout_s, 0.031);
     ASSERT_TRUE(back.stereo.has_value());
     EXPECT_NEAR(back.stereo->right_from_left.translation().norm(), 0.075, 1e-12);
   }
@@ -57,6 +59,7 @@ TEST(RigConfig, MinimalHandWrittenYaml) {
   const RigConfig rig = read_rig_config(dir / "cam.yaml");
   EXPECT_DOUBLE_EQ(rig.depth_camera.fx, 517.3);
   EXPECT_DOUBLE_EQ(rig.depth_scale, 5000.0);
+  EXPECT_DOUBLE_EQ(rig.color_readout_s, 0.0) << "global shutter unless the file says otherwise";
   EXPECT_FALSE(rig.rgb_camera.has_value());
 }
 
@@ -74,6 +77,11 @@ TEST(RigConfig, ErrorsNameFileAndKey) {
                    "%YAML:1.0\ndepth_camera:\n  width: 640\n  height: 480\n  fx: -5\n  fy: 1\n  "
                    "cx: 1\n  cy: 1\n");
   test::expect_input_error([&] { (void)read_rig_config(dir / "neg.yaml"); }, {"fx"});
+  test::write_file(dir / "readout.yaml",
+                   "%YAML:1.0\ncolor_readout_s: -0.01\ndepth_camera:\n  width: 640\n  height: "
+                   "480\n  fx: 5\n  fy: 5\n  cx: 1\n  cy: 1\n");
+  test::expect_input_error([&] { (void)read_rig_config(dir / "readout.yaml"); },
+                           {"readout.yaml", "color_readout_s"});
   test::expect_input_error([&] { (void)read_rig_config(dir / "absent.yaml"); },
                            {"absent.yaml", "not found"});
 }

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "minemap/slam/dust_filter.hpp"
+#include "minemap/slam/pose_optimizer.hpp"
 #include "minemap/slam/system.hpp"
 #include "synthetic_scene.hpp"
 
@@ -136,6 +137,98 @@ TEST(ContrastNormalization, AppliesOnlyBelowTheMeanLevelAndRaisesTheFeatureCount
   EXPECT_FALSE(skipped.contrast_normalized);
   EXPECT_EQ(skipped.features, plain.features);
   EXPECT_GT(normalized.features, plain.features + 100);
+}
+
+// A rolling shutter turning 4 degrees per frame interval about the vertical axis, with a
+// readout of 0.8 intervals: row v sees the world through row_from_middle(v).
+struct RollingShutterRig {
+  PinholeCamera pinhole = test::test_pinhole();
+  RgbdCamera camera = test::test_camera();
+  Eigen::Quaterniond turn{Eigen::AngleAxisd(4.0 * M_PI / 180.0, Eigen::Vector3d::UnitY())};
+  double readout_fraction = 0.8;
+
+  [[nodiscard]] Eigen::Quaterniond row_from_middle(double v) const {
+    return Eigen::Quaterniond::Identity().slerp((v - 240.0) / 480.0 * readout_fraction, turn);
+  }
+  // Where a point (middle-row camera frame) is seen: the row it falls on depends on itself.
+  [[nodiscard]] Eigen::Vector2d observe(const Eigen::Vector3d& point_middle) const {
+    Eigen::Vector2d pixel = camera.project(point_middle);
+    for (int i = 0; i < 20; ++i) pixel = camera.project(row_from_middle(pixel.y()) * point_middle);
+    return pixel;
+  }
+  [[nodiscard]] ExposureTiming timing() const { return {{}, turn, readout_fraction}; }
+};
+
+TEST(RollingShutter, MakeFrameTurnsKeypointsBackToTheMiddleRowExposure) {
+  const RollingShutterRig rig;
+  // A wall 3 m in front of the middle row's camera, as the rolling shutter sees it.
+  cv::Mat depth(480, 640, CV_32FC1);
+  for (int v = 0; v < depth.rows; ++v) {
+    for (int u = 0; u < depth.cols; ++u) {
+      const Eigen::Vector3d ray((u - rig.pinhole.cx) / rig.pinhole.fx,
+                                (v - rig.pinhole.cy) / rig.pinhole.fy, 1.0);
+      depth.at<float>(v, u) =
+          static_cast<float>(3.0 / (rig.row_from_middle(v).inverse() * ray).z());
+    }
+  }
+  std::vector<Eigen::Vector3d> points;
+  OrbFeatures orb;
+  for (double y = -1.2; y <= 1.2; y += 0.4) {
+    for (double x = -1.6; x <= 1.6; x += 0.4) {
+      points.emplace_back(x, y, 3.0);
+      orb.keypoints.push_back({rig.observe(points.back()).cast<float>(), 0, 0.0f, 1.0f});
+      orb.descriptors.push_back({points.size(), 0, 0, 0});
+    }
+  }
+  DustFilterConfig no_dust;
+  no_dust.enabled = false;
+  RgbdCamera camera = rig.camera;
+  camera.dust_filter = no_dust;
+  const Frame corrected = make_frame(0, 0.0, orb, depth, rig.pinhole, camera, rig.timing());
+  const Frame uncorrected = make_frame(0, 0.0, orb, depth, rig.pinhole, camera);
+  ASSERT_EQ(corrected.size(), points.size());
+  ASSERT_EQ(uncorrected.size(), points.size());
+  double worst_uncorrected_px = 0.0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector2d truth = rig.camera.project(points[i]);
+    EXPECT_LT((corrected.features[i].pixel - truth).norm(), 0.01) << i;
+    ASSERT_TRUE(corrected.features[i].has_depth());
+    EXPECT_NEAR(corrected.features[i].depth_m, 3.0, 0.01) << i;
+    worst_uncorrected_px =
+        std::max(worst_uncorrected_px, (uncorrected.features[i].pixel - truth).norm());
+  }
+  EXPECT_GT(worst_uncorrected_px, 8.0) << "the scene must show the rolling shutter";
+}
+
+TEST(RollingShutter, CorrectedKeypointsGiveTheMiddleRowPose) {
+  const RollingShutterRig rig;
+  const test::Scene scene = test::random_scene(300, 11);
+  const Rigid3d camera_from_world = test::pose_from(0.05, -0.1, 0.02, {0.1, -0.05, 0.2});
+  OrbFeatures orb;
+  std::vector<Eigen::Vector3d> seen;
+  for (const Eigen::Vector3d& point : scene.points_world) {
+    const Eigen::Vector3d p = camera_from_world * point;
+    const Eigen::Vector2d pixel = rig.observe(p);
+    if (pixel.x() < 1 || pixel.y() < 1 || pixel.x() > 638 || pixel.y() > 478) continue;
+    orb.keypoints.push_back({pixel.cast<float>(), 0, 0.0f, 1.0f});
+    orb.descriptors.push_back({});
+    seen.push_back(point);
+  }
+  ASSERT_GT(seen.size(), 100u);
+  const Rigid3d start = test::pose_from(0.0, 0.0, 0.0, {0.0, 0.0, 0.1}) * camera_from_world;
+  auto pose_error_m = [&](const ExposureTiming& timing) {
+    const Frame frame = make_frame(0, 0.0, orb, cv::Mat(), rig.pinhole, rig.camera, timing);
+    std::vector<PoseObservation> observations;
+    for (std::size_t i = 0; i < frame.size(); ++i) {
+      observations.push_back({seen[i], frame.features[i].pixel, 0.0, false, 1.0, 1.0});
+    }
+    PoseOptimizerConfig robust_free;
+    robust_free.robust_rounds = 0;
+    const PoseOptimizationResult r = optimize_pose(observations, start, rig.camera, robust_free);
+    return test::translation_error(r.camera_from_world, camera_from_world);
+  };
+  EXPECT_LT(pose_error_m(rig.timing()), 1e-4);
+  EXPECT_GT(pose_error_m({}), 0.01) << "a global-shutter model is biased";
 }
 
 }  // namespace

@@ -23,11 +23,7 @@ namespace fs = std::filesystem;
 
 constexpr const char* kRpy = "tum_rgbd_freiburg1_rpy";
 
-SlamConfig tum_config() {
-  SlamConfig config;
-  config.rgbd.stereo_weight = kTumStereoWeight;
-  return config;
-}
+SlamConfig tum_config() { return tum_freiburg1_config(); }
 
 double ape_rmse(const Trajectory& reference, const Trajectory& estimate) {
   eval::ApeConfig config;
@@ -35,22 +31,47 @@ double ape_rmse(const Trajectory& reference, const Trajectory& estimate) {
   return eval::compute_ape(reference, estimate, config).statistics.rmse;
 }
 
-TEST(SlamEndToEnd, TracksTheFirst100FramesOfFr1RpyWithinTheApeBound) {
+// The whole 300-frame subset of fr1_rpy (fast roll, pitch and yaw with motion blur) with the
+// defaults: every frame tracked, APE within the bound of 0.025 m.
+TEST(SlamEndToEnd, TracksFr1RpyWithinTheApeBound) {
   MINEMAP_REQUIRE_DATA(data, kRpy);
   const io::TumDataset dataset = io::TumDataset::open(data);
   SlamSystem system(io::tum_freiburg1_rig().depth_camera, tum_config());
-  for (std::size_t i = 0; i < 100; ++i) {
+  for (std::size_t i = 0; i < dataset.size(); ++i) {
     const FrameReport report = system.process(dataset.load(i));
     EXPECT_TRUE(report.state == TrackingState::kTracked ||
                 report.state == TrackingState::kRelocalized)
         << i;
+    if (i + 1 == 100) {
+      // Measured 0.0142 m (docs/slam.md); the bound leaves room for platform differences.
+      EXPECT_LT(ape_rmse(*dataset.groundtruth(), system.trajectory()), 0.025);
+    }
   }
   const Trajectory trajectory = system.trajectory();
-  ASSERT_EQ(trajectory.size(), 100u);
-  // Measured 0.027 m (docs/slam.md); the bound leaves room for platform differences.
-  EXPECT_LT(ape_rmse(*dataset.groundtruth(), trajectory), 0.04);
+  ASSERT_EQ(trajectory.size(), dataset.size());
+  // Measured 0.0138 m over the 300 frames.
+  EXPECT_LT(ape_rmse(*dataset.groundtruth(), trajectory), 0.025);
   EXPECT_TRUE(system.map().invariant_violations().empty());
-  EXPECT_GT(system.map().keyframes().size(), 3u);
+  EXPECT_GT(system.map().keyframes().size(), 10u);
+}
+
+// Without the rolling-shutter correction the same run is markedly worse: the correction,
+// not chance, carries the figure above.
+TEST(SlamEndToEnd, RollingShutterCorrectionImprovesFr1Rpy) {
+  MINEMAP_REQUIRE_DATA(data, kRpy);
+  const io::TumDataset dataset = io::TumDataset::open(data);
+  SlamConfig global_shutter = tum_config();
+  global_shutter.rolling_shutter_readout_s = 0.0;
+  SlamSystem corrected(io::tum_freiburg1_rig().depth_camera, tum_config());
+  SlamSystem uncorrected(io::tum_freiburg1_rig().depth_camera, global_shutter);
+  for (std::size_t i = 0; i < 100; ++i) {
+    const io::RgbdFrame frame = dataset.load(i);
+    (void)corrected.process(frame);
+    (void)uncorrected.process(frame);
+  }
+  const double with = ape_rmse(*dataset.groundtruth(), corrected.trajectory());
+  const double without = ape_rmse(*dataset.groundtruth(), uncorrected.trajectory());
+  EXPECT_LT(with, 0.8 * without) << with << " vs " << without;
 }
 
 // Frames 10-14 lose their depth or go black; every frame must still be reported, and the

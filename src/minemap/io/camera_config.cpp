@@ -22,6 +22,7 @@ RigConfig tum_freiburg1_rig() {
   c.cy = 255.3;
   c.distortion = {0.2624, -0.9531, -0.0054, 0.0026, 1.1633};
   rig.depth_scale = 5000.0;
+  rig.color_readout_s = kTumFreiburg1ReadoutS;
   return rig;
 }
 
@@ -143,6 +144,10 @@ RigConfig read_rig_config(const fs::path& file) {
     rig.rgb_camera = read_camera(root.child("rgb_camera"));
     rig.rgb_from_depth = read_transform(root.child("rgb_from_depth"), file, "rgb_from_depth");
   }
+  if (root.has("color_readout_s")) rig.color_readout_s = root.number("color_readout_s");
+  if (!(rig.color_readout_s >= 0.0 && rig.color_readout_s < 1.0)) {
+    throw InputError(at_file(file, "key 'color_readout_s' must be in [0, 1) s"));
+  }
   if (root.has("stereo")) {
     const Reader stereo = root.child("stereo");
     rig.stereo =
@@ -159,6 +164,7 @@ void write_rig_config(const fs::path& file, const RigConfig& rig) {
   cv::FileStorage storage(file.extension() == ".json" ? ".json" : ".yaml",
                           cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
   storage << "depth_scale" << rig.depth_scale;
+  storage << "color_readout_s" << rig.color_readout_s;
   write_camera(storage, "depth_camera", rig.depth_camera);
   if (rig.rgb_camera) {
     write_camera(storage, "rgb_camera", *rig.rgb_camera);

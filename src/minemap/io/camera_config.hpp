@@ -23,6 +23,9 @@ struct RigConfig {
   Rigid3d rgb_from_depth;                   // used only with rgb_camera
   double depth_scale = 5000.0;              // PNG units per metre
   std::optional<StereoPair> stereo;
+  // Rolling shutter of the colour image: time from the first row's exposure to the last's,
+  // seconds (0: global shutter).
+  double color_readout_s = 0.0;
 
   // The camera whose pixels the RGB image holds.
   [[nodiscard]] const PinholeCamera& color_camera() const {
@@ -31,7 +34,9 @@ struct RigConfig {
 };
 
 // TUM Freiburg-1 (fx 517.3, fy 516.5, cx 318.6, cy 255.3, depth scale 5000, with
-// TUM's published distortion), depth registered to RGB.
+// TUM's published distortion), depth registered to RGB; the Kinect's colour camera is a
+// rolling shutter, readout kTumFreiburg1ReadoutS (docs/slam.md, "Rolling shutter").
+inline constexpr double kTumFreiburg1ReadoutS = 0.024;
 [[nodiscard]] RigConfig tum_freiburg1_rig();
 
 // By extension: .yaml/.yml or .json. Throws InputError naming the file and key.

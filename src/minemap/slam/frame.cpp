@@ -113,9 +113,14 @@ bool on_dust_speck(const cv::Mat& depth_m, int u, int v, const DustFilterConfig&
 }
 
 Frame make_frame(std::size_t index, double timestamp_s, OrbFeatures orb, const cv::Mat& depth_m,
-                 const PinholeCamera& camera, const RgbdCamera& rgbd,
-                 const Eigen::Quaterniond& depth_from_color, double stereo_weight) {
-  const bool rotate = !depth_from_color.coeffs().isApprox(Eigen::Quaterniond::Identity().coeffs());
+                 const PinholeCamera& camera, const RgbdCamera& rgbd, const ExposureTiming& timing,
+                 double stereo_weight) {
+  const Eigen::Quaterniond identity = Eigen::Quaterniond::Identity();
+  const Eigen::Quaterniond& depth_from_color = timing.depth_from_color;
+  const bool rotate = !depth_from_color.coeffs().isApprox(identity.coeffs());
+  const bool rolling = timing.readout_fraction > 0.0 &&
+                       !timing.turn_per_interval.coeffs().isApprox(identity.coeffs());
+  const double rows = camera.height;
   Frame frame;
   frame.index = index;
   frame.timestamp_s = timestamp_s;
@@ -125,7 +130,15 @@ Frame make_frame(std::size_t index, double timestamp_s, OrbFeatures orb, const c
     const OrbKeypoint& key = orb.keypoints[k];
     Feature f;
     const Eigen::Vector3d ray = camera.ray(key.pixel.cast<double>());
-    f.pixel = {rgbd.fx * ray.x() + rgbd.cx, rgbd.fy * ray.y() + rgbd.cy};
+    // middle_from_row: the camera at the middle row's exposure from the camera at this row's.
+    Eigen::Quaterniond middle_from_row = identity;
+    if (rolling) {
+      const double fraction = (key.pixel.y() - rows / 2.0) / rows * timing.readout_fraction;
+      middle_from_row = identity.slerp(fraction, timing.turn_per_interval).inverse();
+    }
+    const Eigen::Vector3d ray_middle = rolling ? Eigen::Vector3d(middle_from_row * ray) : ray;
+    f.pixel = {rgbd.fx * ray_middle.x() / ray_middle.z() + rgbd.cx,
+               rgbd.fy * ray_middle.y() / ray_middle.z() + rgbd.cy};
     f.octave = key.octave;
     f.angle_rad = key.angle_rad;
     Eigen::Vector2d depth_pixel = key.pixel.cast<double>();
@@ -140,7 +153,9 @@ Frame make_frame(std::size_t index, double timestamp_s, OrbFeatures orb, const c
       continue;
     }
     if (!depth_m.empty() && u >= 0 && v >= 0 && u < depth_m.cols && v < depth_m.rows) {
-      const double d = depth_m.at<float>(v, u);
+      const double raw = depth_m.at<float>(v, u);
+      // The depth along the ray (z = raw in the row's camera), seen from the middle row's.
+      const double d = rolling ? raw * ray_middle.z() : raw;
       if (std::isfinite(d) && d >= rgbd.min_depth_m && d <= rgbd.max_depth_m) {
         f.depth_m = d;
         f.u_right = f.pixel.x() - rgbd.bf / d;

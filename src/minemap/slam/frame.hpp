@@ -111,15 +111,29 @@ struct Frame {
 [[nodiscard]] bool on_dust_speck(const cv::Mat& depth_m, int u, int v,
                                  const DustFilterConfig& config);
 
+// When the frame's pixels were exposed, relative to its time stamp, and how the camera was
+// turning meanwhile (predicted by the motion model). Identity rotations: no correction.
+struct ExposureTiming {
+  // The camera's turn between the colour and the depth exposure.
+  Eigen::Quaterniond depth_from_color = Eigen::Quaterniond::Identity();
+  // Rolling shutter: the camera's turn over one frame interval (current_from_last), and the
+  // readout time as a fraction of that interval. Row v is exposed at
+  // (v - rows / 2) / rows x readout_fraction intervals after the middle row.
+  Eigen::Quaterniond turn_per_interval = Eigen::Quaterniond::Identity();
+  double readout_fraction = 0.0;
+};
+
 // Builds the frame from extracted ORB features and the registered depth image (metres,
 // CV_32FC1, 0 = invalid), undistorting keypoints with the colour camera model.
-// The depth of a keypoint is read where its ray, rotated by depth_from_color (the camera's
-// turn between the two exposures), meets the depth image. Keypoints on dust specks
+// With a rolling shutter (timing.readout_fraction > 0) each keypoint's ray is turned back
+// from its row's exposure to the middle row's, so the frame is one pose in time (the
+// rotation-only rolling-shutter model; translation over a readout is neglected).
+// The depth of a keypoint is read where its ray, rotated by timing.depth_from_color (the
+// camera's turn between the two exposures), meets the depth image. Keypoints on dust specks
 // (on_dust_speck) are left out.
-[[nodiscard]] Frame make_frame(
-    std::size_t index, double timestamp_s, OrbFeatures orb, const cv::Mat& depth_m,
-    const PinholeCamera& camera, const RgbdCamera& rgbd,
-    const Eigen::Quaterniond& depth_from_color = Eigen::Quaterniond::Identity(),
-    double stereo_weight = 1.0);
+[[nodiscard]] Frame make_frame(std::size_t index, double timestamp_s, OrbFeatures orb,
+                               const cv::Mat& depth_m, const PinholeCamera& camera,
+                               const RgbdCamera& rgbd, const ExposureTiming& timing = {},
+                               double stereo_weight = 1.0);
 
 }  // namespace minemap::slam

@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "minemap/core/error.hpp"
+#include "minemap/io/camera_config.hpp"
 #include "minemap/slam/dust_filter.hpp"
 
 namespace minemap::slam {
@@ -26,6 +27,12 @@ MapStoreConfig map_config(const OrbConfig& orb) {
 
 }  // namespace
 
+SlamConfig tum_freiburg1_config(SlamConfig config) {
+  config.rgbd.stereo_weight = kTumStereoWeight;
+  config.rolling_shutter_readout_s = io::tum_freiburg1_rig().color_readout_s;
+  return config;
+}
+
 SlamSystem::SlamSystem(const PinholeCamera& camera, SlamConfig config)
     : camera_(camera),
       config_(config),
@@ -44,15 +51,22 @@ SlamSystem::SlamSystem(const PinholeCamera& camera, SlamConfig config)
 
 SlamSystem::~SlamSystem() = default;  // the mapping stage, if any, stops and joins
 
-Eigen::Quaterniond SlamSystem::depth_from_color(const io::RgbdFrame& input) const {
+ExposureTiming SlamSystem::exposure_timing(const io::RgbdFrame& input) const {
+  ExposureTiming timing;
   const std::optional<Tracker::Motion> motion = tracker_.motion();
-  if (!config_.compensate_depth_delay || !motion || input.timestamp_s <= motion->last_timestamp_s) {
-    return Eigen::Quaterniond::Identity();
+  if (!motion || input.timestamp_s <= motion->last_timestamp_s) return timing;
+  const double interval_s = input.timestamp_s - motion->last_timestamp_s;
+  const Eigen::Quaterniond turn = motion->current_from_last.rotation();
+  if (config_.compensate_depth_delay) {
+    // The rotation over the depth-to-colour delay, a fraction of the last frame-to-frame one.
+    const double fraction = (input.depth_timestamp_s - input.timestamp_s) / interval_s;
+    timing.depth_from_color = Eigen::Quaterniond::Identity().slerp(fraction, turn);
   }
-  // The rotation over the depth-to-colour delay, a fraction of the last frame-to-frame one.
-  const double fraction = (input.depth_timestamp_s - input.timestamp_s) /
-                          (input.timestamp_s - motion->last_timestamp_s);
-  return Eigen::Quaterniond::Identity().slerp(fraction, motion->current_from_last.rotation());
+  if (config_.rolling_shutter_readout_s > 0.0) {
+    timing.turn_per_interval = turn;
+    timing.readout_fraction = config_.rolling_shutter_readout_s / interval_s;
+  }
+  return timing;
 }
 
 FrameReport SlamSystem::process(const io::RgbdFrame& input) {
@@ -86,19 +100,32 @@ FrameReport SlamSystem::process(const io::RgbdFrame& input) {
     gray = normalized;
     report.contrast_normalized = true;
   }
-  Frame frame = make_frame(report.index, timestamp_s, extractor_.extract(gray), depth, camera_,
-                           rgbd_, depth_from_color(input), config_.rgbd.stereo_weight);
+  OrbFeatures orb = extractor_.extract(gray);
+  const ExposureTiming timing = exposure_timing(input);
+  FrameRebuilder rebuild;
+  if (timing.readout_fraction > 0.0) {
+    // Tracking redoes the rolling-shutter correction with the turn it measures.
+    rebuild = [this, orb, timing, depth, index = report.index,
+               timestamp_s](const Eigen::Quaterniond& turn) {
+      ExposureTiming measured = timing;
+      measured.turn_per_interval = turn;
+      return make_frame(index, timestamp_s, orb, depth, camera_, rgbd_, measured,
+                        config_.rgbd.stereo_weight);
+    };
+  }
+  Frame frame = make_frame(report.index, timestamp_s, std::move(orb), depth, camera_, rgbd_, timing,
+                           config_.rgbd.stereo_weight);
   report.times.extraction_ms = ms_since(start);
   report.features = static_cast<int>(frame.size());
   report.rejected_on_dust = frame.rejected_on_dust;
   for (const Feature& f : frame.features) report.features_with_depth += f.has_depth() ? 1 : 0;
 
   if (stage_) {
-    track_threaded(std::move(frame), report);
+    track_threaded(std::move(frame), report, rebuild);
   } else if (map_.keyframes().empty()) {
     initialize(std::move(frame), report);
   } else {
-    track(std::move(frame), report);
+    track(std::move(frame), report, rebuild);
   }
   report.total_ms = ms_since(start);
   reports_.push_back(report);
@@ -114,9 +141,10 @@ bool SlamSystem::report_tracking(const TrackingResult& tracked, FrameReport& rep
   return tracked.state == TrackingState::kTracked || tracked.state == TrackingState::kRelocalized;
 }
 
-void SlamSystem::track(Frame frame, FrameReport& report) {
-  const TrackingResult tracked = tracker_.track(frame, map_, &index_);
+void SlamSystem::track(Frame frame, FrameReport& report, const FrameRebuilder& rebuild) {
+  TrackingResult tracked = tracker_.track(frame, map_, &index_, rebuild);
   if (!report_tracking(tracked, report)) return;
+  if (tracked.rebuilt) frame = std::move(*tracked.rebuilt);
   KeyFrameId reference = tracked.reference_keyframe;
   if (tracked.needs_keyframe) {
     const auto mapping_start = Clock::now();

@@ -29,6 +29,9 @@ struct SlamConfig {
   LocalMappingConfig local_mapping;
   int min_initial_depth_features = 500;  // ORB-SLAM's stereo/RGB-D initialization
   bool compensate_depth_delay = true;
+  // Rolling shutter of the colour camera: top-to-bottom readout time (0: global shutter).
+  // Keypoints are turned to the middle row's exposure (make_frame, ExposureTiming).
+  double rolling_shutter_readout_s = 0.0;
   KeyframeIndexConfig index;  // bag-of-words relocalization candidates
   bool threaded = false;      // local mapping on its own thread (not deterministic)
   MappingStageConfig mapping_stage;
@@ -38,6 +41,10 @@ struct SlamConfig {
   double clahe_clip_limit = 2.0;
   int clahe_tiles = 8;
 };
+
+// SlamConfig for the TUM Freiburg-1 Kinect (io::tum_freiburg1_rig): the virtual-stereo weight
+// kTumStereoWeight and the colour camera's rolling-shutter readout, applied to `config`.
+[[nodiscard]] SlamConfig tum_freiburg1_config(SlamConfig config = {});
 
 struct FrameReport {
   std::size_t index = 0;
@@ -94,8 +101,8 @@ class SlamSystem {
     Rigid3d keyframe_from_camera;
   };
   void initialize(Frame frame, FrameReport& report);
-  void track(Frame frame, FrameReport& report);
-  void track_threaded(Frame frame, FrameReport& report);
+  void track(Frame frame, FrameReport& report, const FrameRebuilder& rebuild);
+  void track_threaded(Frame frame, FrameReport& report, const FrameRebuilder& rebuild);
   // Copies tracking's state, inliers and stage times into the report; true when it has a pose.
   static bool report_tracking(const TrackingResult& tracked, FrameReport& report);
   void push_keyframe(Frame frame, const Rigid3d& camera_from_world,
@@ -103,7 +110,7 @@ class SlamSystem {
   void install(std::unique_ptr<MapSnapshot> snapshot, FrameReport& current);
   void apply_records(std::vector<KeyframeRecord> records, FrameReport* current);
   [[nodiscard]] std::vector<CounterDelta> counter_changes();
-  [[nodiscard]] Eigen::Quaterniond depth_from_color(const io::RgbdFrame& input) const;
+  [[nodiscard]] ExposureTiming exposure_timing(const io::RgbdFrame& input) const;
 
   PinholeCamera camera_;
   SlamConfig config_;

@@ -5,7 +5,7 @@
 
 namespace minemap::slam {
 
-void SlamSystem::track_threaded(Frame frame, FrameReport& report) {
+void SlamSystem::track_threaded(Frame frame, FrameReport& report, const FrameRebuilder& rebuild) {
   if (awaiting_keyframe_ && config_.mapping_stage.wait_for_insertion) {
     install(stage_->wait_snapshot(jobs_pushed_), report);
     report.waited_for_mapping = true;
@@ -26,14 +26,15 @@ void SlamSystem::track_threaded(Frame frame, FrameReport& report) {
   // mapped: then it waits for that keyframe's points and tries the frame again.
   std::optional<Tracker> before;
   if (awaiting_keyframe_) before = tracker_;
-  TrackingResult tracked = tracker_.track(frame, map_, &index_);
+  TrackingResult tracked = tracker_.track(frame, map_, &index_, rebuild);
   if (tracked.state == TrackingState::kLost && before) {
     tracker_ = std::move(*before);
     install(stage_->wait_snapshot(jobs_pushed_), report);
-    tracked = tracker_.track(frame, map_, &index_);
+    tracked = tracker_.track(frame, map_, &index_, rebuild);
     report.waited_for_mapping = true;
   }
   if (!report_tracking(tracked, report)) return;
+  if (tracked.rebuilt) frame = std::move(*tracked.rebuilt);
   if (tracked.needs_keyframe) {
     if (config_.mapping_stage.wait_for_idle) {
       if (std::unique_ptr<MapSnapshot> snapshot = stage_->wait_idle()) {

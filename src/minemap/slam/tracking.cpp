@@ -36,7 +36,8 @@ const char* to_string(TrackingState state) {
   return "unknown";
 }
 
-TrackingResult Tracker::track(const Frame& frame, MapStore& map, const KeyframeIndex* index) {
+TrackingResult Tracker::track(const Frame& frame, MapStore& map, const KeyframeIndex* index,
+                              const FrameRebuilder& rebuild) {
   TrackingResult result;
   auto start = Clock::now();
   std::optional<PoseEstimate> estimate;
@@ -58,6 +59,12 @@ TrackingResult Tracker::track(const Frame& frame, MapStore& map, const KeyframeI
   if (estimate) {
     start = Clock::now();
     estimate = track_local_map(frame, map, *estimate, relocalized);
+    if (estimate && rebuild) {
+      if (auto again = rebuild_for_measured_turn(frame, map, *estimate, rebuild)) {
+        result.rebuilt = std::move(again->first);
+        estimate = std::move(again->second);
+      }
+    }
     result.times.local_map_ms = ms_since(start);
   }
 
@@ -74,10 +81,31 @@ TrackingResult Tracker::track(const Frame& frame, MapStore& map, const KeyframeI
   result.inliers = estimate->inliers;
   if (map.has_keyframe(estimate->keyframe)) reference_keyframe_ = estimate->keyframe;
   result.reference_keyframe = reference_keyframe_;
-  result.needs_keyframe = needs_keyframe(frame, map, result);
+  const Frame& used = result.rebuilt ? *result.rebuilt : frame;
+  result.needs_keyframe = needs_keyframe(used, map, result);
   if (last_) velocity_ = estimate->camera_from_world * last_->camera_from_world.inverse();
-  last_ = LastFrame{frame, estimate->camera_from_world, estimate->matches};
+  last_ = LastFrame{used, estimate->camera_from_world, estimate->matches};
   return result;
+}
+
+std::optional<std::pair<Frame, PoseEstimate>> Tracker::rebuild_for_measured_turn(
+    const Frame& frame, const MapStore& map, const PoseEstimate& estimate,
+    const FrameRebuilder& rebuild) const {
+  if (!last_) return std::nullopt;
+  const Eigen::Quaterniond measured =
+      (estimate.camera_from_world * last_->camera_from_world.inverse()).rotation();
+  const Eigen::Quaterniond predicted =
+      velocity_ ? velocity_->rotation() : Eigen::Quaterniond::Identity();
+  if (measured.angularDistance(predicted) < config_.rebuild_turn_difference_deg * M_PI / 180.0) {
+    return std::nullopt;
+  }
+  Frame rebuilt = rebuild(measured);
+  if (rebuilt.size() != frame.size()) return std::nullopt;
+  std::optional<PoseEstimate> refined =
+      optimize(rebuilt, map, estimate.matches, estimate.camera_from_world, 0);
+  if (!refined || refined->inliers < estimate.inliers / 2) return std::nullopt;
+  refined->keyframe = estimate.keyframe;
+  return std::make_pair(std::move(rebuilt), std::move(*refined));
 }
 
 std::optional<Tracker::Motion> Tracker::motion() const {

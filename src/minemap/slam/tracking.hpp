@@ -3,6 +3,7 @@
 // motion model (or reference keyframe) -> relocalization when both fail -> local map ->
 // keyframe decision.
 
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -43,6 +44,9 @@ struct TrackingConfig {
   // (taken apart from colour) misregistered: it only makes a keyframe when tracking is
   // critical (as busy mapping above); the next slower frame makes it instead. 0: no limit.
   double max_keyframe_rotation_deg = 3.0;
+  // Rolling shutter: when the turn tracking measured differs from the motion model's by more
+  // than this, the frame is rebuilt for the measured turn and its pose optimized again.
+  double rebuild_turn_difference_deg = 0.1;
   double reference_ratio = 0.75;
   int close_tracked_below = 100;
   int close_untracked_above = 70;
@@ -59,8 +63,14 @@ struct StageTimes {
   double local_mapping_ms = 0.0;
 };
 
+// Rebuilds the frame's keypoints for a given frame-to-frame turn (current_from_last): the
+// rolling-shutter correction of make_frame with the turn tracking measured. Same keypoints,
+// in the same order; only their corrected pixels and depths change.
+using FrameRebuilder = std::function<Frame(const Eigen::Quaterniond& turn_per_interval)>;
+
 struct TrackingResult {
   TrackingState state = TrackingState::kLost;
+  std::optional<Frame> rebuilt;  // the frame rebuilt for the measured turn, when it was
   Rigid3d camera_from_world;
   std::vector<MapPointId> matches;  // per feature, inliers only
   int inliers = 0;
@@ -75,8 +85,10 @@ class Tracker {
 
   // map is read, and its points' visible/found counters are updated. index, when given,
   // supplies relocalization candidates (else every keyframe is tried).
+  // rebuild, when given, redoes the rolling-shutter correction (FrameRebuilder).
   [[nodiscard]] TrackingResult track(const Frame& frame, MapStore& map,
-                                     const KeyframeIndex* index = nullptr);
+                                     const KeyframeIndex* index = nullptr,
+                                     const FrameRebuilder& rebuild = {});
   struct Motion {
     Rigid3d current_from_last;  // the constant-velocity model, per frame interval
     double last_timestamp_s = 0.0;
@@ -98,6 +110,11 @@ class Tracker {
   [[nodiscard]] std::optional<PoseEstimate> optimize(const Frame& frame, const MapStore& map,
                                                      std::vector<MapPointId> matches,
                                                      const Rigid3d& initial, int min_inliers) const;
+  // The frame rebuilt for the turn the estimate implies and the pose optimized on it, when
+  // that turn differs from the motion model's (rolling shutter).
+  [[nodiscard]] std::optional<std::pair<Frame, PoseEstimate>> rebuild_for_measured_turn(
+      const Frame& frame, const MapStore& map, const PoseEstimate& estimate,
+      const FrameRebuilder& rebuild) const;
   [[nodiscard]] std::vector<KeyFrameId> local_keyframes(
       const MapStore& map, const std::vector<MapPointId>& matches) const;
   [[nodiscard]] bool needs_keyframe(const Frame& frame, const MapStore& map,
