@@ -32,9 +32,9 @@ struct SlamOptions {
   bool threaded = false;
   bool realtime = false;  // feed frames at their time stamps' pace
   double clahe_below_mean = 0.0;
-  bool triangulation = false;
+  bool no_triangulation = false;
   bool no_dust_filter = false;
-  std::size_t min_keyframe_gap = 0;
+  std::size_t min_keyframe_gap = slam::TrackingConfig{}.min_frames_between_keyframes;
   double readout_s = -1.0;  // unset: the rig's color_readout_s
 };
 
@@ -157,7 +157,7 @@ void run_slam(const SlamOptions& o) {
                                                      : slam::RgbdCameraConfig{}.stereo_weight;
   config.threaded = o.threaded;
   config.clahe_below_mean = o.clahe_below_mean;
-  config.local_mapping.triangulate = o.triangulation;
+  config.local_mapping.triangulate = !o.no_triangulation;
   config.rgbd.dust_filter.enabled = !o.no_dust_filter;
   config.tracking.min_frames_between_keyframes = o.min_keyframe_gap;
   config.rolling_shutter_readout_s = o.readout_s >= 0.0 ? o.readout_s : rig.color_readout_s;
@@ -231,8 +231,9 @@ void add_slam_command(CLI::App& root, Action& action) {
                   "(0: never, 256: always)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 256.0));
-  sub->add_flag("--triangulation", options->triangulation,
-                "Also create map points by two-view triangulation between covisible keyframes");
+  sub->add_flag("--no-triangulation", options->no_triangulation,
+                "Map points from depth only, none by two-view triangulation between covisible "
+                "keyframes");
   sub->add_option("--min-keyframe-gap", options->min_keyframe_gap,
                   "Frames after a keyframe during which only a badly tracked frame makes "
                   "another (emulates busy local mapping; 0: every frame may)")

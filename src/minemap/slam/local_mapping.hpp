@@ -16,9 +16,9 @@ namespace minemap::slam {
 struct LocalMappingConfig {
   LocalBundleAdjustmentConfig bundle_adjustment;
   TriangulationConfig triangulation;
-  // New points from two views besides those from depth. Off by default: it made fr1_rpy and
-  // the clear roadway less accurate (docs/slam.md, Results).
-  bool triangulate = false;
+  // New points from two views besides those from depth. Needed where depth is unreliable (a
+  // dusty roadway is lost without it); neutral on fr1_rpy (docs/slam.md, Results).
+  bool triangulate = true;
   std::size_t min_new_points = 100;  // from depth, closest first, even beyond close depth
   std::size_t fuse_neighbours = 10;  // best covisible keyframes (plus 5 of each of theirs)
   double fuse_radius_px = 3.0;       // times the octave scale

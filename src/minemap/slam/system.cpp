@@ -163,9 +163,14 @@ void SlamSystem::track(Frame frame, FrameReport& report, const FrameRebuilder& r
   poses_.push_back({report.timestamp_s, reference, keyframe_from_camera});
 }
 
+bool SlamSystem::can_initialize(const FrameReport& report) const {
+  return report.features > config_.min_initial_features &&
+         report.features_with_depth >= config_.min_initial_depth_features;
+}
+
 void SlamSystem::initialize(Frame frame, FrameReport& report) {
   report.state = TrackingState::kNotInitialized;
-  if (report.features_with_depth < config_.min_initial_depth_features) return;
+  if (!can_initialize(report)) return;
   const auto start = Clock::now();
   const double timestamp_s = frame.timestamp_s;
   const LocalMappingStats stats = mapper_.process(map_, std::move(frame), Rigid3d(), {}, true);

@@ -27,7 +27,11 @@ struct SlamConfig {
   RgbdCameraConfig rgbd;
   TrackingConfig tracking;
   LocalMappingConfig local_mapping;
-  int min_initial_depth_features = 500;  // ORB-SLAM's stereo/RGB-D initialization
+  // The map starts from the first frame with more than min_initial_features keypoints (ORB-SLAM's
+  // stereo/RGB-D rule), min_initial_depth_features of them with depth (its least number of new
+  // points per keyframe). Requiring 500 with depth kept weak-texture roadways from starting.
+  int min_initial_features = 500;
+  int min_initial_depth_features = 100;
   bool compensate_depth_delay = true;
   // Rolling shutter of the colour camera: top-to-bottom readout time (0: global shutter).
   // Keypoints are turned to the middle row's exposure (make_frame, ExposureTiming).
@@ -100,6 +104,7 @@ class SlamSystem {
     KeyFrameId reference;  // threaded: kNoId until the frame's keyframe is mapped
     Rigid3d keyframe_from_camera;
   };
+  [[nodiscard]] bool can_initialize(const FrameReport& report) const;
   void initialize(Frame frame, FrameReport& report);
   void track(Frame frame, FrameReport& report, const FrameRebuilder& rebuild);
   void track_threaded(Frame frame, FrameReport& report, const FrameRebuilder& rebuild);

@@ -14,7 +14,7 @@ void SlamSystem::track_threaded(Frame frame, FrameReport& report, const FrameReb
   }
   if (map_.keyframes().empty()) {
     report.state = TrackingState::kNotInitialized;
-    if (report.features_with_depth < config_.min_initial_depth_features) return;
+    if (!can_initialize(report)) return;
     // The first keyframe is mapped before anything can be tracked against it.
     push_keyframe(std::move(frame), Rigid3d(), {}, true);
     install(stage_->wait_snapshot(jobs_pushed_), report);

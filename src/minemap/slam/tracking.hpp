@@ -37,8 +37,10 @@ struct TrackingConfig {
   std::size_t max_frames_between_keyframes = 30;
   // Frames after a keyframe during which local mapping counts as busy (ORB-SLAM's c1b fails
   // in its threaded mode while mapping runs); then only a frame tracking fewer than
-  // busy_reference_ratio x the reference keyframe's points makes one. 0: always idle.
-  std::size_t min_frames_between_keyframes = 0;
+  // busy_reference_ratio x the reference keyframe's points makes one. 0: always idle. The
+  // default keeps the single-threaded mode at ORB-SLAM's threaded pace, which a dusty roadway
+  // needs (else nearly every frame becomes a keyframe and the map fills with dust).
+  std::size_t min_frames_between_keyframes = 5;
   double busy_reference_ratio = 0.25;
   // A frame that turned more than this since the previous one is motion-blurred and its depth
   // (taken apart from colour) misregistered: it only makes a keyframe when tracking is
