@@ -104,8 +104,6 @@ std::vector<cv::KeyPoint> round_robin(std::vector<std::vector<cv::KeyPoint>>& ce
 struct OrbExtractor::LevelFeatures {
   std::vector<OrbKeypoint> keypoints;
   std::vector<Descriptor> descriptors;
-  int cells = 0;
-  int weak_cells = 0;  // the first FAST threshold found nothing
 };
 
 OrbExtractor::OrbExtractor(OrbConfig config) : config_(config), pattern_(make_pattern()) {
@@ -147,11 +145,7 @@ OrbExtractor::LevelFeatures OrbExtractor::extract_level(const cv::Mat& image, in
                                  cv::Range(x0 - kFastMargin, x1 + kFastMargin));
       std::vector<cv::KeyPoint>& found = cells[static_cast<std::size_t>(r * columns + c)];
       cv::FAST(cell, found, config_.fast_threshold, true);
-      ++out.cells;
-      if (found.empty()) {
-        ++out.weak_cells;
-        cv::FAST(cell, found, config_.fast_min_threshold, true);
-      }
+      if (found.empty()) cv::FAST(cell, found, config_.fast_min_threshold, true);
       for (cv::KeyPoint& k : found) {
         k.pt.x += static_cast<float>(x0 - kFastMargin);
         k.pt.y += static_cast<float>(y0 - kFastMargin);
@@ -194,16 +188,12 @@ OrbFeatures OrbExtractor::extract(const cv::Mat& gray) const {
     levels[level] = extract_level(pyramid[level], static_cast<int>(level));
   });
   OrbFeatures features;
-  int cells = 0, weak_cells = 0;
   for (LevelFeatures& level : levels) {
-    cells += level.cells;
-    weak_cells += level.weak_cells;
     features.keypoints.insert(features.keypoints.end(), level.keypoints.begin(),
                               level.keypoints.end());
     features.descriptors.insert(features.descriptors.end(), level.descriptors.begin(),
                                 level.descriptors.end());
   }
-  features.weak_cell_fraction = cells > 0 ? static_cast<double>(weak_cells) / cells : 0.0;
   return features;
 }
 

@@ -39,9 +39,6 @@ struct OrbKeypoint {
 struct OrbFeatures {
   std::vector<OrbKeypoint> keypoints;
   std::vector<Descriptor> descriptors;
-  // Share of the detection cells (all levels) where the first FAST threshold found no
-  // corner and the retry threshold was needed: high on weak texture and low contrast.
-  double weak_cell_fraction = 0.0;
 };
 
 class OrbExtractor {
