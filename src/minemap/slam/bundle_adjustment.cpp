@@ -198,7 +198,7 @@ LocalBundleAdjustmentResult local_bundle_adjustment(MapStore& map, KeyFrameId ne
   result.observations = static_cast<int>(residuals.size());
 
   ceres::Solver::Options options;
-  options.linear_solver_type = ceres::SPARSE_SCHUR;
+  options.linear_solver_type = ceres::DENSE_SCHUR;
   options.logging_type = ceres::SILENT;
   options.num_threads = config.threads;
   options.max_num_iterations = config.first_iterations;
