@@ -81,8 +81,9 @@ void BM_SlamThreaded30Hz(benchmark::State& state) {
   const minemap::io::TumDataset dataset = minemap::io::TumDataset::open(kData);
   std::vector<minemap::io::RgbdFrame> frames;
   for (std::size_t i = 0; i < 150; ++i) frames.push_back(dataset.load(i));
-  std::vector<double> tracking, late, wait, insert, mapping, snapshot;
-  double declined = 0.0, max_queue = 0.0, lost = 0.0, unrefined = 0.0, waited = 0.0, stopped = 0.0;
+  std::vector<double> tracking, late;
+  double lost = 0.0;
+  minemap::slam::MappingStageSummary mapping;
   for (auto _ : state) {
     minemap::slam::SlamConfig config = minemap::slam::tum_freiburg1_config();
     config.threaded = true;
@@ -94,36 +95,28 @@ void BM_SlamThreaded30Hz(benchmark::State& state) {
       late.push_back(std::chrono::duration<double, std::milli>(Clock::now() - due).count());
       const minemap::slam::FrameReport r = system.process(frames[i]);
       tracking.push_back(r.total_ms);
-      declined += r.keyframe_declined ? 1.0 : 0.0;
-      waited += r.waited_for_mapping ? 1.0 : 0.0;
       lost += r.state == minemap::slam::TrackingState::kLost ? 1.0 : 0.0;
     }
     system.finish();
-    for (const minemap::slam::KeyframeRecord& k : system.mapping_records()) {
-      wait.push_back(k.wait_ms);
-      insert.push_back(k.insert_ms);
-      unrefined += k.refined ? 0.0 : 1.0;
-      stopped += k.adjustment_stopped ? 1.0 : 0.0;
-      mapping.push_back(k.mapping_ms);
-      snapshot.push_back(k.snapshot_ms);
-      max_queue = std::max(max_queue, static_cast<double>(k.queue_length));
-    }
+    mapping = minemap::slam::summarize_mapping_stage(system);  // one iteration
   }
   state.counters["median_tracking_ms"] = median(tracking);
   state.counters["frames_late_over_33ms"] = static_cast<double>(
       std::count_if(late.begin(), late.end(), [](double ms) { return ms > 1000.0 / 30.0; }));
   state.counters["max_late_ms"] = *std::max_element(late.begin(), late.end());
-  state.counters["keyframes_mapped"] = static_cast<double>(mapping.size());
-  state.counters["keyframes_declined"] = declined;
-  state.counters["max_queue_length"] = max_queue;
-  state.counters["median_mapping_ms"] = mapping.empty() ? 0.0 : median(mapping);
-  state.counters["median_wait_ms"] = wait.empty() ? 0.0 : median(wait);
-  state.counters["median_new_points_ready_ms"] = insert.empty() ? 0.0 : median(insert);
-  state.counters["keyframes_not_refined"] = unrefined;
-  state.counters["adjustments_stopped_early"] = stopped;
-  state.counters["median_snapshot_ms"] = snapshot.empty() ? 0.0 : median(snapshot);
+  state.counters["keyframes_mapped"] = static_cast<double>(mapping.keyframes_mapped);
+  state.counters["keyframes_declined"] = static_cast<double>(mapping.keyframes_declined);
+  state.counters["max_queue_length"] = static_cast<double>(mapping.max_queue_length);
+  state.counters["median_mapping_ms"] = mapping.median_mapping_ms;
+  state.counters["median_wait_ms"] = mapping.median_wait_ms;
+  state.counters["median_new_points_ready_ms"] = mapping.median_new_points_ready_ms;
+  state.counters["keyframes_not_refined"] = static_cast<double>(mapping.keyframes_not_refined);
+  state.counters["adjustments_stopped_early"] =
+      static_cast<double>(mapping.adjustments_stopped_early);
+  state.counters["median_snapshot_ms"] = mapping.median_snapshot_ms;
   state.counters["frames_lost"] = lost;
-  state.counters["frames_waited_for_mapping"] = waited;
+  state.counters["frames_waited_for_mapping"] =
+      static_cast<double>(mapping.frames_waited_for_mapping);
 }
 BENCHMARK(BM_SlamThreaded30Hz)->Unit(benchmark::kSecond)->Iterations(1);
 

@@ -73,43 +73,24 @@ double median(std::vector<double> values) {
   return values[values.size() / 2];
 }
 
-double max_of(const std::vector<double>& values) {
-  return values.empty() ? 0.0 : *std::max_element(values.begin(), values.end());
-}
-
 // The mapping stage of the threaded mode: did it keep up?
 nlohmann::json mapping_json(const slam::SlamSystem& system, const Pacing& pacing) {
-  std::vector<double> wait, insert, mapping, snapshot;
-  std::size_t max_queue = 0, unrefined = 0, stopped = 0;
-  for (const slam::KeyframeRecord& r : system.mapping_records()) {
-    wait.push_back(r.wait_ms);
-    insert.push_back(r.insert_ms);
-    unrefined += r.refined ? 0 : 1;
-    stopped += r.adjustment_stopped ? 1 : 0;
-    mapping.push_back(r.mapping_ms);
-    snapshot.push_back(r.snapshot_ms);
-    max_queue = std::max(max_queue, r.queue_length);
-  }
-  int declined = 0, waited = 0;
-  for (const slam::FrameReport& r : system.reports()) {
-    declined += r.keyframe_declined ? 1 : 0;
-    waited += r.waited_for_mapping ? 1 : 0;
-  }
+  const slam::MappingStageSummary m = slam::summarize_mapping_stage(system);
   const auto late = std::count_if(pacing.late_ms.begin(), pacing.late_ms.end(),
                                   [](double ms) { return ms > 1000.0 / 30.0; });
-  return {{"keyframes_mapped", mapping.size()},
-          {"keyframes_declined", declined},
-          {"frames_waited_for_mapping", waited},
-          {"max_queue_length", max_queue},
-          {"median_wait_ms", median(wait)},
-          {"max_wait_ms", max_of(wait)},
-          {"median_new_points_ready_ms", median(insert)},
-          {"max_new_points_ready_ms", max_of(insert)},
-          {"keyframes_not_refined", unrefined},
-          {"adjustments_stopped_early", stopped},
-          {"median_mapping_ms", median(mapping)},
-          {"max_mapping_ms", max_of(mapping)},
-          {"median_snapshot_ms", median(snapshot)},
+  return {{"keyframes_mapped", m.keyframes_mapped},
+          {"keyframes_declined", m.keyframes_declined},
+          {"frames_waited_for_mapping", m.frames_waited_for_mapping},
+          {"max_queue_length", m.max_queue_length},
+          {"median_wait_ms", m.median_wait_ms},
+          {"max_wait_ms", m.max_wait_ms},
+          {"median_new_points_ready_ms", m.median_new_points_ready_ms},
+          {"max_new_points_ready_ms", m.max_new_points_ready_ms},
+          {"keyframes_not_refined", m.keyframes_not_refined},
+          {"adjustments_stopped_early", m.adjustments_stopped_early},
+          {"median_mapping_ms", m.median_mapping_ms},
+          {"max_mapping_ms", m.max_mapping_ms},
+          {"median_snapshot_ms", m.median_snapshot_ms},
           {"frames_late_over_one_period", pacing.realtime ? late : 0},
           {"median_late_ms", median(pacing.late_ms)}};
 }

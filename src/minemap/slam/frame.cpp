@@ -112,9 +112,9 @@ bool on_dust_speck(const cv::Mat& depth_m, int u, int v, const DustFilterConfig&
   return near_core && near_pixels <= config.max_near_pixels;
 }
 
-Frame make_frame(std::size_t index, double timestamp_s, OrbFeatures orb, const cv::Mat& depth_m,
-                 const PinholeCamera& camera, const RgbdCamera& rgbd, const ExposureTiming& timing,
-                 double stereo_weight) {
+Frame make_frame(std::size_t index, double timestamp_s, const OrbFeatures& orb,
+                 const cv::Mat& depth_m, const PinholeCamera& camera, const RgbdCamera& rgbd,
+                 const ExposureTiming& timing, double stereo_weight) {
   const Eigen::Quaterniond identity = Eigen::Quaterniond::Identity();
   const Eigen::Quaterniond& depth_from_color = timing.depth_from_color;
   const bool rotate = !depth_from_color.coeffs().isApprox(identity.coeffs());

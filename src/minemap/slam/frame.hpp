@@ -131,7 +131,7 @@ struct ExposureTiming {
 // The depth of a keypoint is read where its ray, rotated by timing.depth_from_color (the
 // camera's turn between the two exposures), meets the depth image. Keypoints on dust specks
 // (on_dust_speck) are left out.
-[[nodiscard]] Frame make_frame(std::size_t index, double timestamp_s, OrbFeatures orb,
+[[nodiscard]] Frame make_frame(std::size_t index, double timestamp_s, const OrbFeatures& orb,
                                const cv::Mat& depth_m, const PinholeCamera& camera,
                                const RgbdCamera& rgbd, const ExposureTiming& timing = {},
                                double stereo_weight = 1.0);

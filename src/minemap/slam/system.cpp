@@ -1,5 +1,6 @@
 #include "minemap/slam/system.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
@@ -26,6 +27,48 @@ MapStoreConfig map_config(const OrbConfig& orb) {
 }
 
 }  // namespace
+
+namespace {
+
+double upper_median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), middle, values.end());
+  return *middle;
+}
+
+double max_of(const std::vector<double>& values) {
+  return values.empty() ? 0.0 : *std::max_element(values.begin(), values.end());
+}
+
+}  // namespace
+
+MappingStageSummary summarize_mapping_stage(const SlamSystem& system) {
+  MappingStageSummary s;
+  std::vector<double> wait, insert, mapping, snapshot;
+  for (const KeyframeRecord& r : system.mapping_records()) {
+    wait.push_back(r.wait_ms);
+    insert.push_back(r.insert_ms);
+    mapping.push_back(r.mapping_ms);
+    snapshot.push_back(r.snapshot_ms);
+    s.keyframes_not_refined += r.refined ? 0 : 1;
+    s.adjustments_stopped_early += r.adjustment_stopped ? 1 : 0;
+    s.max_queue_length = std::max(s.max_queue_length, r.queue_length);
+  }
+  for (const FrameReport& r : system.reports()) {
+    s.keyframes_declined += r.keyframe_declined ? 1 : 0;
+    s.frames_waited_for_mapping += r.waited_for_mapping ? 1 : 0;
+  }
+  s.keyframes_mapped = mapping.size();
+  s.median_wait_ms = upper_median(wait);
+  s.max_wait_ms = max_of(wait);
+  s.median_new_points_ready_ms = upper_median(insert);
+  s.max_new_points_ready_ms = max_of(insert);
+  s.median_mapping_ms = upper_median(mapping);
+  s.max_mapping_ms = max_of(mapping);
+  s.median_snapshot_ms = upper_median(snapshot);
+  return s;
+}
 
 SlamConfig tum_freiburg1_config(SlamConfig config) {
   config.rgbd.stereo_weight = kTumStereoWeight;
@@ -100,12 +143,13 @@ FrameReport SlamSystem::process(const io::RgbdFrame& input) {
     gray = normalized;
     report.contrast_normalized = true;
   }
-  OrbFeatures orb = extractor_.extract(gray);
+  const OrbFeatures orb = extractor_.extract(gray);
   const ExposureTiming timing = exposure_timing(input);
   FrameRebuilder rebuild;
   if (timing.readout_fraction > 0.0) {
-    // Tracking redoes the rolling-shutter correction with the turn it measures.
-    rebuild = [this, orb, timing, depth, index = report.index,
+    // Tracking redoes the rolling-shutter correction with the turn it measures. It calls this
+    // only within this process() call, so the features and depth are borrowed, not copied.
+    rebuild = [this, &orb, &depth, timing, index = report.index,
                timestamp_s](const Eigen::Quaterniond& turn) {
       ExposureTiming measured = timing;
       measured.turn_per_interval = turn;
@@ -113,7 +157,7 @@ FrameReport SlamSystem::process(const io::RgbdFrame& input) {
                         config_.rgbd.stereo_weight);
     };
   }
-  Frame frame = make_frame(report.index, timestamp_s, std::move(orb), depth, camera_, rgbd_, timing,
+  Frame frame = make_frame(report.index, timestamp_s, orb, depth, camera_, rgbd_, timing,
                            config_.rgbd.stereo_weight);
   report.times.extraction_ms = ms_since(start);
   report.features = static_cast<int>(frame.size());

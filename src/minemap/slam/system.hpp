@@ -137,4 +137,20 @@ class SlamSystem {
   std::vector<CounterDelta> pending_counters_;
 };
 
+// How the threaded mode's mapping stage kept up: its keyframe records and the frames'
+// reports summarized (all zero in the single-threaded mode). Medians are upper medians.
+struct MappingStageSummary {
+  std::size_t keyframes_mapped = 0;
+  std::size_t keyframes_declined = 0;
+  std::size_t frames_waited_for_mapping = 0;
+  std::size_t max_queue_length = 0;
+  std::size_t keyframes_not_refined = 0;
+  std::size_t adjustments_stopped_early = 0;
+  double median_wait_ms = 0.0, max_wait_ms = 0.0;
+  double median_new_points_ready_ms = 0.0, max_new_points_ready_ms = 0.0;
+  double median_mapping_ms = 0.0, max_mapping_ms = 0.0;
+  double median_snapshot_ms = 0.0;
+};
+[[nodiscard]] MappingStageSummary summarize_mapping_stage(const SlamSystem& system);
+
 }  // namespace minemap::slam
