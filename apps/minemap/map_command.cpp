@@ -40,13 +40,7 @@ Eigen::Vector3d parse_origin(const std::string& text) {
   return origin;
 }
 
-bool is_octomap_file(const fs::path& file) {
-  return file.extension() == ".bt" || file.extension() == ".ot";
-}
-
-OccupancyMap read_map(const fs::path& file) {
-  return is_octomap_file(file) ? occupancy::read_octomap(file) : occupancy::load_map(file);
-}
+OccupancyMap read_map(const fs::path& file) { return occupancy::read_map_file(file); }
 
 void write_map(const fs::path& file, const OccupancyMap& map) {
   if (file.extension() == ".bt") {

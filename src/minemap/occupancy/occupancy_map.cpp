@@ -162,6 +162,12 @@ BlockData OccupancyMap::block(std::size_t index) const {
   return data;
 }
 
+std::optional<BlockData> OccupancyMap::find_block_data(const VoxelKey& block_coords) const {
+  const std::uint32_t b = find_block(block_coords);
+  if (b == BlockIndex::kMissing) return std::nullopt;
+  return block(b);
+}
+
 void OccupancyMap::prune() {
   for (Block& b : blocks_) {
     for (int c = 0; c < kBlockChildren; ++c) collapse_if_uniform(b, c);

@@ -163,6 +163,8 @@ class OccupancyMap {
 
   [[nodiscard]] std::size_t block_count() const { return blocks_.size(); }
   [[nodiscard]] BlockData block(std::size_t index) const;
+  // The block at block coordinates (voxel coordinates / 8); nullopt if none is stored.
+  [[nodiscard]] std::optional<BlockData> find_block_data(const VoxelKey& block_coords) const;
   [[nodiscard]] MapStats stats() const;
   // Every byte this map holds on the heap and in itself (excluding allocator overhead).
   [[nodiscard]] std::size_t memory_bytes() const;

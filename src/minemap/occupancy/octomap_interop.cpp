@@ -5,6 +5,7 @@
 
 #include "minemap/core/error.hpp"
 #include "minemap/io/atomic_file.hpp"
+#include "minemap/occupancy/map_file.hpp"
 
 namespace minemap::occupancy {
 
@@ -96,6 +97,11 @@ OccupancyMap read_octomap(const std::filesystem::path& file, OccupancyConfig bas
     return from_octree(*octree, base);
   }
   throw InputError(at_file(file, "not an OctoMap file (no '# Octomap OcTree' header)"));
+}
+
+OccupancyMap read_map_file(const std::filesystem::path& file) {
+  const auto extension = file.extension();
+  return extension == ".bt" || extension == ".ot" ? read_octomap(file) : load_map(file);
 }
 
 }  // namespace minemap::occupancy

@@ -27,4 +27,7 @@ void write_octomap_ot(const std::filesystem::path& file, const OccupancyMap& map
 [[nodiscard]] OccupancyMap read_octomap(const std::filesystem::path& file,
                                         OccupancyConfig base = {});
 
+// Any map file by its extension: .bt / .ot through read_octomap, anything else as .mmap.
+[[nodiscard]] OccupancyMap read_map_file(const std::filesystem::path& file);
+
 }  // namespace minemap::occupancy
