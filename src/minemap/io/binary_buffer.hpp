@@ -100,4 +100,28 @@ class ByteCursor {
   const std::filesystem::path& file_;
 };
 
+// FNV-1a, 64 bits: the checksum of minemap's own binary files.
+inline std::uint64_t fnv1a(const unsigned char* data, std::size_t n) {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  for (std::size_t i = 0; i < n; ++i) {
+    h ^= data[i];
+    h *= 0x100000001b3ull;
+  }
+  return h;
+}
+
+// Appends a scalar's bytes (little-endian machines only, as every file here assumes).
+template <class T>
+void put(std::vector<unsigned char>& out, const T& value) {
+  const auto* p = reinterpret_cast<const unsigned char*>(&value);
+  out.insert(out.end(), p, p + sizeof(T));
+}
+
+template <class T>
+T get(ByteCursor& cursor, const char* what) {
+  T value;
+  std::memcpy(&value, cursor.take(sizeof(T), what), sizeof(T));
+  return value;
+}
+
 }  // namespace minemap::io

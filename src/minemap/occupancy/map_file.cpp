@@ -15,27 +15,9 @@ namespace {
 constexpr char kMagic[8] = {'M', 'N', 'M', 'P', 'O', 'C', 'C', '\0'};
 enum ChildKind : std::uint8_t { kUniformChild = 0, kFloatChild = 1, kTernaryChild = 2 };
 
-std::uint64_t fnv1a(const unsigned char* data, std::size_t n) {
-  std::uint64_t h = 0xcbf29ce484222325ull;
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= data[i];
-    h *= 0x100000001b3ull;
-  }
-  return h;
-}
-
-template <class T>
-void put(std::vector<unsigned char>& out, const T& value) {
-  const auto* p = reinterpret_cast<const unsigned char*>(&value);
-  out.insert(out.end(), p, p + sizeof(T));
-}
-
-template <class T>
-T get(io::ByteCursor& cursor, const char* what) {
-  T value;
-  std::memcpy(&value, cursor.take(sizeof(T), what), sizeof(T));
-  return value;
-}
+using io::fnv1a;
+using io::get;
+using io::put;
 
 // 0 unknown, 1 clamp_min, 2 clamp_max; -1 for any other value.
 int ternary_code(float v, const LogOddsModel& m) {

@@ -1,0 +1,96 @@
+#include "minemap/feasible/domain.hpp"
+
+#include <chrono>
+#include <sstream>
+
+namespace minemap::feasible {
+
+namespace {
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+FeasibleDomain::FeasibleDomain(const occupancy::OccupancyMap& map,
+                               const io::VehicleConfig& vehicle, DomainConfig config)
+    : config_(config) {
+  const auto t0 = std::chrono::steady_clock::now();
+  floor_ = std::make_unique<FloorGrid>(build_floor_grid(map, vehicle, config.floor));
+  checker_ = std::make_unique<FootprintChecker>(*floor_, vehicle);
+  floor_seconds_ = seconds_since(t0);
+  const auto t1 = std::chrono::steady_clock::now();
+  headings_ = compute_heading_grid(*checker_, config.heading_bins);
+  headings_seconds_ = seconds_since(t1);
+}
+
+nlohmann::json FeasibleDomain::summary() const {
+  const FloorGrid& g = *floor_;
+  nlohmann::json status;
+  const auto counts = g.counts();
+  for (int s = 0; s < kCellStatusCount; ++s) {
+    status[to_string(static_cast<CellStatus>(s))] = counts[static_cast<std::size_t>(s)];
+  }
+  const double cell_area = g.resolution_m * g.resolution_m;
+  const std::size_t any = headings_.cells_with_any_heading();
+  const io::VehicleConfig& v = vehicle();
+  return {{"vehicle",
+           {{"name", v.name},
+            {"length_m", v.length_m},
+            {"width_m", v.width_m},
+            {"height_m", v.height_m},
+            {"margin_m", v.margin_m},
+            {"ground_clearance_m", v.ground_clearance_m},
+            {"max_slope_deg", v.max_slope_deg},
+            {"max_step_m", v.max_step_m},
+            {"min_turning_radius_m", v.min_turning_radius_m}}},
+          {"grid",
+           {{"resolution_m", g.resolution_m},
+            {"origin_m", {g.x0 * g.resolution_m, g.y0 * g.resolution_m}},
+            {"cells", {g.nx, g.ny}}}},
+          {"unknown_is_free", config_.floor.unknown_is_free},
+          {"floor_cells", status},
+          {"floor_feasible_area_m2", counts[0] * cell_area},
+          {"heading_bins", headings_.bins},
+          {"cells_per_heading", headings_.cells_per_heading()},
+          {"vehicle_feasible_cells", any},
+          {"vehicle_feasible_area_m2", static_cast<double>(any) * cell_area},
+          {"floor_seconds", floor_seconds_},
+          {"headings_seconds", headings_seconds_}};
+}
+
+nlohmann::json to_json(const PlanResult& plan) {
+  nlohmann::json poses = nlohmann::json::array();
+  for (const PathPose& p : plan.path) {
+    poses.push_back({{"x", p.x},
+                     {"y", p.y},
+                     {"z", p.z},
+                     {"heading_deg", p.heading_rad * 180.0 / M_PI},
+                     {"clearance_m", p.clearance_m},
+                     {"reverse", p.reverse}});
+  }
+  nlohmann::json j = {{"status", to_string(plan.status)},
+                      {"found", plan.status == PlanStatus::kFound},
+                      {"expansions", plan.expansions},
+                      {"seconds", plan.seconds},
+                      {"poses", poses}};
+  if (plan.status == PlanStatus::kFound) {
+    j["length_m"] = plan.length_m;
+    j["min_clearance_m"] = plan.min_clearance_m;
+  } else {
+    j["reason"] = plan.reason;
+  }
+  return j;
+}
+
+std::string to_csv(const PlanResult& plan) {
+  std::ostringstream out;
+  out << "x,y,z,heading_deg,clearance_m,reverse\n";
+  out.precision(6);
+  for (const PathPose& p : plan.path) {
+    out << std::fixed << p.x << ',' << p.y << ',' << p.z << ',' << p.heading_rad * 180.0 / M_PI
+        << ',' << p.clearance_m << ',' << (p.reverse ? 1 : 0) << '\n';
+  }
+  return out.str();
+}
+
+}  // namespace minemap::feasible

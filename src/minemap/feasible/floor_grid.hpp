@@ -1,0 +1,83 @@
+#pragma once
+// The 2.5-D floor of an occupancy map at the map's resolution: for each column, the
+// supported floor (an occupied voxel with free space above), its height, the free height
+// above it, its slope and the step to its neighbours, and whether a given vehicle may
+// stand on it — or why not.
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "minemap/io/vehicle_config.hpp"
+#include "minemap/occupancy/occupancy_map.hpp"
+
+namespace minemap::feasible {
+
+// Why a floor cell is not feasible; kFeasible when it is. The order is the order of checks.
+enum class CellStatus : std::uint8_t {
+  kFeasible,
+  kRock,      // no free space in the column (inside a wall, pillar or rock)
+  kUnknown,   // the floor was not observed (or the column not at all)
+  kObstacle,  // the floor rises above a neighbour by more than the vehicle's step
+  kStep,      // the floor drops below a neighbour by more than the vehicle's step
+  kSlope,     // steeper than the vehicle's maximum slope
+  kHeadroom,  // less free height than the vehicle's height plus margin
+};
+inline constexpr int kCellStatusCount = 7;
+[[nodiscard]] const char* to_string(CellStatus status);
+
+struct FloorConfig {
+  bool unknown_is_free = false;  // unknown voxels above the floor count as free (unsafe)
+  double slope_radius_m = 0.3;   // floor heights within this radius give the slope
+  // Throws InputError naming the value.
+  void validate() const;
+};
+
+struct FloorCell {
+  float floor_z = std::numeric_limits<float>::quiet_NaN();  // top of the floor voxel
+  float headroom_m = 0.0f;  // free height above the floor
+  float slope_deg = 0.0f;
+  float step_m = 0.0f;  // largest height difference to an 8-neighbour with a floor
+  CellStatus status = CellStatus::kUnknown;
+  [[nodiscard]] bool has_floor() const { return !std::isnan(floor_z); }
+};
+
+struct FloorGrid {
+  double resolution_m = 0.05;
+  int x0 = 0, y0 = 0;  // voxel x, y of cell (0, 0)
+  int nx = 0, ny = 0;
+  std::vector<FloorCell> cells;  // x fastest
+
+  [[nodiscard]] bool contains(int ix, int iy) const {
+    return ix >= 0 && iy >= 0 && ix < nx && iy < ny;
+  }
+  [[nodiscard]] const FloorCell& at(int ix, int iy) const {
+    return cells[static_cast<std::size_t>(iy) * static_cast<std::size_t>(nx) +
+                 static_cast<std::size_t>(ix)];
+  }
+  [[nodiscard]] FloorCell& at(int ix, int iy) {
+    return cells[static_cast<std::size_t>(iy) * static_cast<std::size_t>(nx) +
+                 static_cast<std::size_t>(ix)];
+  }
+  // The cell holding a world point's x, y (may lie outside the grid).
+  [[nodiscard]] Eigen::Vector2i cell_of(const Eigen::Vector2d& xy) const {
+    return {occupancy::floor_to_int(xy.x() / resolution_m) - x0,
+            occupancy::floor_to_int(xy.y() / resolution_m) - y0};
+  }
+  [[nodiscard]] Eigen::Vector2d center(int ix, int iy) const {
+    return {(ix + x0 + 0.5) * resolution_m, (iy + y0 + 0.5) * resolution_m};
+  }
+  // Cells outside the grid are unknown.
+  [[nodiscard]] CellStatus status(int ix, int iy) const {
+    return contains(ix, iy) ? at(ix, iy).status : CellStatus::kUnknown;
+  }
+  [[nodiscard]] std::array<std::size_t, kCellStatusCount> counts() const;
+};
+
+// Throws InputError for a bad config.
+[[nodiscard]] FloorGrid build_floor_grid(const occupancy::OccupancyMap& map,
+                                         const io::VehicleConfig& vehicle, FloorConfig config = {});
+
+}  // namespace minemap::feasible

@@ -1,0 +1,209 @@
+#include "minemap/feasible/footprint.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <string>
+
+#include "minemap/core/error.hpp"
+#include "minemap/feasible/edt.hpp"
+
+namespace minemap::feasible {
+
+namespace {
+
+// Distances (m) from each cell centre to the nearest infeasible cell centre, cells beyond
+// the grid counting as infeasible; capped at cap_cells.
+std::vector<float> infeasible_distance(const FloorGrid& grid, std::int32_t cap_cells) {
+  const int nx = grid.nx + 2, ny = grid.ny + 2;  // a border of infeasible cells
+  std::vector<std::int32_t> f(static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny), 0);
+  for (int iy = 0; iy < grid.ny; ++iy) {
+    for (int ix = 0; ix < grid.nx; ++ix) {
+      if (grid.at(ix, iy).status == CellStatus::kFeasible) {
+        f[static_cast<std::size_t>(iy + 1) * static_cast<std::size_t>(nx) +
+          static_cast<std::size_t>(ix + 1)] = kFar;
+      }
+    }
+  }
+  const std::int32_t cap = cap_cells * cap_cells;
+  tbb::parallel_for(0, ny, [&](int y) {
+    EnvelopeScratch s;
+    squared_distance_1d(f.data() + static_cast<std::ptrdiff_t>(y) * nx, static_cast<std::size_t>(nx), 1, cap, s);
+  });
+  tbb::parallel_for(0, nx, [&](int x) {
+    EnvelopeScratch s;
+    squared_distance_1d(f.data() + x, static_cast<std::size_t>(ny), nx, cap, s);
+  });
+  std::vector<float> distance(static_cast<std::size_t>(grid.nx) * static_cast<std::size_t>(grid.ny));
+  for (int iy = 0; iy < grid.ny; ++iy) {
+    for (int ix = 0; ix < grid.nx; ++ix) {
+      const std::int32_t v = f[static_cast<std::size_t>(iy + 1) * static_cast<std::size_t>(nx) +
+                               static_cast<std::size_t>(ix + 1)];
+      distance[static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx) +
+               static_cast<std::size_t>(ix)] =
+          static_cast<float>((v >= kFar ? cap_cells : std::sqrt(static_cast<double>(v))) *
+                             grid.resolution_m);
+    }
+  }
+  return distance;
+}
+
+}  // namespace
+
+FootprintChecker::FootprintChecker(const FloorGrid& grid, const io::VehicleConfig& vehicle)
+    : grid_(grid), vehicle_(vehicle) {
+  vehicle_.validate();
+  const double grow = grid.resolution_m * std::sqrt(0.5);
+  half_length_ = 0.5 * std::max(vehicle.length_m, vehicle.width_m) + vehicle.margin_m + grow;
+  half_width_ = 0.5 * std::min(vehicle.length_m, vehicle.width_m) + vehicle.margin_m + grow;
+  if (vehicle.width_m > vehicle.length_m) {
+    throw InputError("vehicle: width " + std::to_string(vehicle.width_m) +
+                     " m exceeds length " + std::to_string(vehicle.length_m) +
+                     " m; give the length along the direction of travel");
+  }
+  circumradius_ = std::hypot(half_length_, half_width_);
+  // Covering discs no more than one cell wider than the footprint.
+  const double slack = grid.resolution_m;
+  const double half_spacing = std::sqrt(std::pow(half_width_ + slack, 2) - half_width_ * half_width_);
+  discs_ = std::max(1, static_cast<int>(std::ceil(half_length_ / half_spacing)));
+  disc_radius_ = std::hypot(half_width_, half_length_ / discs_);
+  body_disc_radius_ = std::hypot(0.5 * vehicle.width_m, 0.5 * vehicle.length_m / discs_);
+  const auto cap = static_cast<std::int32_t>(std::ceil((circumradius_ + 1.0) / grid.resolution_m));
+  distance_ = infeasible_distance(grid, cap);
+
+  buckets_x_ = (grid.nx + kBucketEdge - 1) / kBucketEdge;
+  buckets_y_ = (grid.ny + kBucketEdge - 1) / kBucketEdge;
+  border_.resize(static_cast<std::size_t>(buckets_x_) * static_cast<std::size_t>(buckets_y_));
+  for (int iy = 0; iy < grid.ny; ++iy) {
+    for (int ix = 0; ix < grid.nx; ++ix) {
+      if (grid.at(ix, iy).status == CellStatus::kFeasible) continue;
+      bool border = false;
+      for (int d = 0; d < 9 && !border; ++d) {
+        border = grid.status(ix + d % 3 - 1, iy + d / 3 - 1) == CellStatus::kFeasible;
+      }
+      if (border) {
+        border_[static_cast<std::size_t>(iy / kBucketEdge) * static_cast<std::size_t>(buckets_x_) +
+                static_cast<std::size_t>(ix / kBucketEdge)]
+            .emplace_back(ix, iy);
+      }
+    }
+  }
+}
+
+double FootprintChecker::lower_bound(const Eigen::Vector2d& p) const {
+  const Eigen::Vector2i c = grid_.cell_of(p);
+  if (!grid_.contains(c.x(), c.y())) return 0.0;
+  return distance_[index(c.x(), c.y())] - (p - grid_.center(c.x(), c.y())).norm();
+}
+
+double FootprintChecker::upper_bound(const Eigen::Vector2d& p) const {
+  const Eigen::Vector2i c = grid_.cell_of(p);
+  if (!grid_.contains(c.x(), c.y())) return 0.0;
+  return distance_[index(c.x(), c.y())] + (p - grid_.center(c.x(), c.y())).norm();
+}
+
+std::optional<Eigen::Vector2i> FootprintChecker::exact_blocking(const Pose2& pose) const {
+  const Eigen::Vector2d axis(std::cos(pose.heading_rad), std::sin(pose.heading_rad));
+  const Eigen::Vector2d centre(pose.x, pose.y);
+  const Eigen::Vector2i lo = grid_.cell_of(centre - Eigen::Vector2d::Constant(circumradius_));
+  const Eigen::Vector2i hi = grid_.cell_of(centre + Eigen::Vector2d::Constant(circumradius_));
+  const int bx0 = std::max(0, lo.x() / kBucketEdge), by0 = std::max(0, lo.y() / kBucketEdge);
+  const int bx1 = std::min(buckets_x_ - 1, hi.x() / kBucketEdge);
+  const int by1 = std::min(buckets_y_ - 1, hi.y() / kBucketEdge);
+  for (int by = by0; by <= by1; ++by) {
+    for (int bx = bx0; bx <= bx1; ++bx) {
+      for (const Eigen::Vector2i& cell :
+           border_[static_cast<std::size_t>(by) * static_cast<std::size_t>(buckets_x_) +
+                   static_cast<std::size_t>(bx)]) {
+        const Eigen::Vector2d d = grid_.center(cell.x(), cell.y()) - centre;
+        const double along = d.dot(axis), across = axis.x() * d.y() - axis.y() * d.x();
+        if (std::abs(along) <= half_length_ && std::abs(across) <= half_width_) return cell;
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+FitResult FootprintChecker::check(const Pose2& pose) const {
+  const Eigen::Vector2d centre(pose.x, pose.y);
+  const Eigen::Vector2i c = grid_.cell_of(centre);
+  if (grid_.status(c.x(), c.y()) != CellStatus::kFeasible) return {false, c};
+  if (lower_bound(centre) > circumradius_) return {true, std::nullopt};
+  const Eigen::Vector2d axis(std::cos(pose.heading_rad), std::sin(pose.heading_rad));
+  bool covered = true;
+  for (int i = 0; i < discs_; ++i) {
+    const double s = -half_length_ + (2 * i + 1) * half_length_ / discs_;
+    const Eigen::Vector2d p = centre + s * axis;
+    if (lower_bound(p) <= disc_radius_) covered = false;
+    // An inscribed disc (radius half_width_) around a point of the axis holding an
+    // infeasible cell centre proves a collision.
+    const double inner = std::clamp(s, -(half_length_ - half_width_), half_length_ - half_width_);
+    if (upper_bound(centre + inner * axis) < half_width_) {
+      return {false, std::nullopt};
+    }
+  }
+  if (covered) return {true, std::nullopt};
+  const std::optional<Eigen::Vector2i> blocking = exact_blocking(pose);
+  return {!blocking.has_value(), blocking};
+}
+
+double FootprintChecker::clearance(const Pose2& pose) const {
+  const Eigen::Vector2d centre(pose.x, pose.y);
+  const Eigen::Vector2d axis(std::cos(pose.heading_rad), std::sin(pose.heading_rad));
+  const double half = 0.5 * vehicle_.length_m;
+  double best = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < discs_; ++i) {
+    const double s = -half + (2 * i + 1) * half / discs_;
+    best = std::min(best, lower_bound(centre + s * axis) - body_disc_radius_);
+  }
+  return std::max(0.0, best);
+}
+
+int HeadingGrid::bin_of(double heading_rad) const {
+  const double turns = heading_rad / (2.0 * M_PI);
+  const double wrapped = turns - std::floor(turns);
+  return static_cast<int>(std::lround(wrapped * bins)) % bins;
+}
+
+std::vector<std::size_t> HeadingGrid::cells_per_heading() const {
+  std::vector<std::size_t> n(static_cast<std::size_t>(bins), 0);
+  for (std::uint32_t m : masks) {
+    for (int k = 0; k < bins; ++k) n[static_cast<std::size_t>(k)] += (m >> k) & 1u;
+  }
+  return n;
+}
+
+std::size_t HeadingGrid::cells_with_any_heading() const {
+  return static_cast<std::size_t>(std::count_if(masks.begin(), masks.end(), [](std::uint32_t m) { return m != 0; }));
+}
+
+HeadingGrid compute_heading_grid(const FootprintChecker& checker, int bins) {
+  if (bins < 1 || bins > 32) {
+    throw InputError("feasible: heading bins " + std::to_string(bins) + " must be in [1, 32]");
+  }
+  const FloorGrid& grid = checker.grid();
+  HeadingGrid out;
+  out.bins = bins;
+  out.masks.assign(grid.cells.size(), 0);
+  tbb::parallel_for(0, grid.ny, [&](int iy) {
+    for (int ix = 0; ix < grid.nx; ++ix) {
+      if (grid.at(ix, iy).status != CellStatus::kFeasible) continue;
+      const Eigen::Vector2d c = grid.center(ix, iy);
+      // The footprint is symmetric: heading k and k + bins / 2 cover the same cells.
+      const int distinct = bins % 2 == 0 ? bins / 2 : bins;
+      std::uint32_t mask = 0;
+      for (int k = 0; k < distinct; ++k) {
+        if (!checker.fits({c.x(), c.y(), out.heading(k)})) continue;
+        mask |= 1u << k;
+        if (distinct < bins) mask |= 1u << (k + distinct);
+      }
+      out.masks[static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx) +
+                static_cast<std::size_t>(ix)] = mask;
+    }
+  });
+  return out;
+}
+
+}  // namespace minemap::feasible

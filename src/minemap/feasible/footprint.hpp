@@ -1,0 +1,83 @@
+#pragma once
+// Does the vehicle fit at a pose? Its footprint is the rectangle of its length and width
+// plus the margin on every side, grown by half a cell's diagonal so that every cell the
+// rectangle touches counts; the vehicle fits when every cell of the footprint is a
+// feasible floor cell (supported, no step, slope or missing headroom: the body's box plus
+// margin is then free above each cell's floor).
+//
+// Speed: a 2-D Euclidean distance field of the infeasible cells accepts a pose when a row
+// of discs covering the footprint is clear, and rejects it when a disc inscribed in the
+// footprint holds an infeasible cell; the few poses in between are checked exactly
+// against the infeasible cells bordering feasible ones.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "minemap/feasible/floor_grid.hpp"
+
+namespace minemap::feasible {
+
+struct Pose2 {
+  double x = 0.0, y = 0.0, heading_rad = 0.0;  // heading: the vehicle's forward axis from +x
+};
+
+struct FitResult {
+  bool fits = false;
+  std::optional<Eigen::Vector2i> blocking_cell;  // an infeasible footprint cell, when found
+};
+
+class FootprintChecker {
+ public:
+  FootprintChecker(const FloorGrid& grid, const io::VehicleConfig& vehicle);
+
+  [[nodiscard]] FitResult check(const Pose2& pose) const;
+  [[nodiscard]] bool fits(const Pose2& pose) const { return check(pose).fits; }
+  // A lower bound on the distance from the vehicle's body (without margin) to the centre
+  // of the nearest infeasible cell; 0 when it touches one.
+  [[nodiscard]] double clearance(const Pose2& pose) const;
+  // Metres from a cell's centre to the nearest infeasible cell's centre (capped).
+  [[nodiscard]] float cell_distance(int ix, int iy) const {
+    return grid_.contains(ix, iy) ? distance_[index(ix, iy)] : 0.0f;
+  }
+  [[nodiscard]] const FloorGrid& grid() const { return grid_; }
+  [[nodiscard]] const io::VehicleConfig& vehicle() const { return vehicle_; }
+
+ private:
+  [[nodiscard]] std::size_t index(int ix, int iy) const {
+    return static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid_.nx) +
+           static_cast<std::size_t>(ix);
+  }
+  // Bounds of the distance at a point from the nearest cell centre's value.
+  [[nodiscard]] double lower_bound(const Eigen::Vector2d& p) const;
+  [[nodiscard]] double upper_bound(const Eigen::Vector2d& p) const;
+  [[nodiscard]] std::optional<Eigen::Vector2i> exact_blocking(const Pose2& pose) const;
+
+  const FloorGrid& grid_;
+  io::VehicleConfig vehicle_;
+  double half_length_ = 0.0, half_width_ = 0.0;  // the footprint's, grown
+  double circumradius_ = 0.0;
+  int discs_ = 1;
+  double disc_radius_ = 0.0;       // covering discs of the footprint
+  double body_disc_radius_ = 0.0;  // covering discs of the body
+  std::vector<float> distance_;
+  static constexpr int kBucketEdge = 32;  // cells
+  int buckets_x_ = 0, buckets_y_ = 0;
+  std::vector<std::vector<Eigen::Vector2i>> border_;  // infeasible cells next to feasible ones
+};
+
+// Which headings fit at every feasible cell's centre: bit k of mask is heading 2 pi k / bins.
+struct HeadingGrid {
+  int bins = 16;
+  std::vector<std::uint32_t> masks;  // per cell of the floor grid, x fastest
+  [[nodiscard]] double heading(int bin) const { return 2.0 * M_PI * bin / bins; }
+  [[nodiscard]] int bin_of(double heading_rad) const;
+  [[nodiscard]] std::vector<std::size_t> cells_per_heading() const;
+  [[nodiscard]] std::size_t cells_with_any_heading() const;
+};
+
+// Throws InputError unless 1 <= bins <= 32.
+[[nodiscard]] HeadingGrid compute_heading_grid(const FootprintChecker& checker, int bins = 16);
+
+}  // namespace minemap::feasible
