@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   minemap::app::add_demo_command(app, action);
   minemap::app::add_slam_command(app, action);
   minemap::app::add_map_command(app, action);
+  minemap::app::add_feasible_command(app, action);
   minemap::app::add_sim_command(app, action);
   minemap::app::add_calib_command(app, action);
   minemap::app::add_depth_command(app, action);

@@ -1,5 +1,6 @@
 %YAML:1.0
-# A small tracked inspection robot (skid-steer, turns on the spot) carrying a sensor mast.
+# A small tracked inspection robot (skid-steer, turns on the spot) carrying a sensor mast; it clears
+# the 0.14 m rails of a track roadway.
 # Class figures of tracked mine-inspection platforms (about 1.8 m x 1.2 m, mast 1.5 m);
 # replace them with your machine's data sheet.
 name: inspection-robot
@@ -7,7 +8,7 @@ length_m: 1.8
 width_m: 1.2
 height_m: 1.5
 margin_m: 0.15
-ground_clearance_m: 0.12
+ground_clearance_m: 0.2
 max_slope_deg: 20
-max_step_m: 0.15
+max_step_m: 0.2
 min_turning_radius_m: 0

@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <map>
+#include <optional>
 #include <string>
 
 #include "minemap/core/error.hpp"
@@ -56,9 +57,10 @@ struct Column {
   std::vector<VoxelState> states;
 };
 
-// The floor of a column: the lowest occupied voxel with free space above it, allowing a
-// gap of unknown voxels no higher than the vehicle's ground clearance; the headroom runs
-// from the floor's top to the first voxel above that is not free.
+// The floor of a column: the lowest occupied voxel with free space above it (a gap of
+// unknown voxels no higher than the vehicle's ground clearance allowed) whose free run is
+// taller than that gap; the headroom runs from the floor's top to the first voxel above
+// that is not free.
 void scan_column(const Column& col, double resolution, int max_gap, bool unknown_is_free,
                  FloorCell& cell) {
   const int n = static_cast<int>(col.states.size());
@@ -74,6 +76,9 @@ void scan_column(const Column& col, double resolution, int max_gap, bool unknown
   const auto passable = [&](VoxelState s) {
     return s == VoxelState::kFree || (unknown_is_free && s == VoxelState::kUnknown);
   };
+  // A candidate whose free run is shorter than the gap lies inside the floor's clutter (a
+  // voxel of air between the floor and a rail's top): the surface above it is the floor.
+  std::optional<std::pair<int, int>> first;  // floor voxel, first non-free voxel above
   for (int z = 0; z + 1 < n; ++z) {
     if (col.states[static_cast<std::size_t>(z)] != VoxelState::kOccupied) continue;
     int above = z + 1;
@@ -84,12 +89,19 @@ void scan_column(const Column& col, double resolution, int max_gap, bool unknown
     if (above >= n || col.states[static_cast<std::size_t>(above)] != VoxelState::kFree) continue;
     int top = above;
     while (top < n && passable(col.states[static_cast<std::size_t>(top)])) ++top;
-    cell.floor_z = static_cast<float>((col.z0 + z + 1) * resolution);
-    cell.headroom_m = static_cast<float>((top - z - 1) * resolution);
-    cell.status = CellStatus::kFeasible;  // refined with the neighbours
+    if (!first) first = {z, top};
+    if (top - z - 1 > max_gap) {
+      first = {z, top};
+      break;
+    }
+  }
+  if (!first) {
+    cell.status = CellStatus::kUnknown;
     return;
   }
-  cell.status = CellStatus::kUnknown;
+  cell.floor_z = static_cast<float>((col.z0 + first->first + 1) * resolution);
+  cell.headroom_m = static_cast<float>((first->second - first->first - 1) * resolution);
+  cell.status = CellStatus::kFeasible;  // refined with the neighbours
 }
 
 // Fills floor heights and headroom column by column, one block column (8 x 8) per task.
@@ -127,14 +139,16 @@ void scan_columns(const OccupancyMap& map, int max_gap, bool unknown_is_free, Fl
 }
 
 // Slope of the least-squares plane through the floor heights within radius cells that lie
-// within one step of the cell's own height (a higher or lower floor is a step, not slope).
+// within one step of the cell's own height (a higher or lower floor is a step, not slope),
+// sampled on a sub-grid of about 13 x 13 cells whatever the radius.
 float plane_slope_deg(const FloorGrid& grid, int ix, int iy, int radius, double max_step) {
   const float z0 = grid.at(ix, iy).floor_z;
+  const int stride = std::max(1, radius / 6);
   Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
   Eigen::Vector3d atb = Eigen::Vector3d::Zero();
   int n = 0;
-  for (int dy = -radius; dy <= radius; ++dy) {
-    for (int dx = -radius; dx <= radius; ++dx) {
+  for (int dy = -radius; dy <= radius; dy += stride) {
+    for (int dx = -radius; dx <= radius; dx += stride) {
       if (dx * dx + dy * dy > radius * radius || !grid.contains(ix + dx, iy + dy)) continue;
       const FloorCell& c = grid.at(ix + dx, iy + dy);
       if (!c.has_floor() || std::abs(c.floor_z - z0) > max_step) continue;
@@ -149,33 +163,71 @@ float plane_slope_deg(const FloorGrid& grid, int ix, int iy, int radius, double 
   return static_cast<float>(std::atan(std::hypot(p.x(), p.y())) * 180.0 / M_PI);
 }
 
+// The local ground level: the lowest floor within a square of half-size radius cells
+// (two separable running minima). Rails and stones rise above it; a ramp's lower side
+// sets it, which makes the headroom and bump tests conservative on slopes.
+std::vector<float> ground_level(const FloorGrid& grid, int radius) {
+  const float none = std::numeric_limits<float>::infinity();
+  std::vector<float> rows(grid.cells.size(), none), out(grid.cells.size(), none);
+  const auto idx = [&](int ix, int iy) {
+    return static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx) + static_cast<std::size_t>(ix);
+  };
+  tbb::parallel_for(0, grid.ny, [&](int iy) {
+    for (int ix = 0; ix < grid.nx; ++ix) {
+      float m = none;
+      for (int d = std::max(0, ix - radius); d <= std::min(grid.nx - 1, ix + radius); ++d) {
+        const FloorCell& c = grid.at(d, iy);
+        if (c.has_floor()) m = std::min(m, c.floor_z);
+      }
+      rows[idx(ix, iy)] = m;
+    }
+  });
+  tbb::parallel_for(0, grid.ny, [&](int iy) {
+    for (int ix = 0; ix < grid.nx; ++ix) {
+      float m = none;
+      for (int d = std::max(0, iy - radius); d <= std::min(grid.ny - 1, iy + radius); ++d) {
+        m = std::min(m, rows[idx(ix, d)]);
+      }
+      out[idx(ix, iy)] = m;
+    }
+  });
+  return out;
+}
+
+// The vehicle's body is a box from ground + ground clearance to ground + height + margin:
+// a cell is feasible when its floor stays below the body (no obstacle), the wheels can
+// climb to every neighbour (no step), the floor is not too steep and the free space
+// above it reaches the top of the box.
 void classify_cells(const io::VehicleConfig& vehicle, const FloorConfig& config,
                     FloorGrid& grid) {
-  const int radius = std::max(1, static_cast<int>(std::lround(config.slope_radius_m / grid.resolution_m)));
-  const double needed_headroom = vehicle.height_m + vehicle.margin_m;
+  constexpr float kTolerance = 1e-3f;  // float heights of whole voxels
+  // The slope the vehicle feels: over half its width at least.
+  const double slope_radius = std::max(config.slope_radius_m, 0.5 * vehicle.width_m);
+  const int radius = std::max(1, static_cast<int>(std::lround(slope_radius / grid.resolution_m)));
+  const int ground_radius =
+      std::max(1, static_cast<int>(std::ceil(0.5 * vehicle.width_m / grid.resolution_m)));
+  const std::vector<float> ground = ground_level(grid, ground_radius);
+  const double top = vehicle.height_m + vehicle.margin_m;
   tbb::parallel_for(0, grid.ny, [&](int iy) {
     for (int ix = 0; ix < grid.nx; ++ix) {
       FloorCell& cell = grid.at(ix, iy);
       if (!cell.has_floor()) continue;
-      float rise = 0.0f, drop = 0.0f;
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          if ((dx == 0 && dy == 0) || !grid.contains(ix + dx, iy + dy)) continue;
-          const FloorCell& n = grid.at(ix + dx, iy + dy);
-          if (!n.has_floor()) continue;
-          rise = std::max(rise, cell.floor_z - n.floor_z);
-          drop = std::max(drop, n.floor_z - cell.floor_z);
-        }
+      float step = 0.0f;
+      for (int d = 0; d < 9; ++d) {
+        const int nx = ix + d % 3 - 1, ny = iy + d / 3 - 1;
+        if (!grid.contains(nx, ny) || !grid.at(nx, ny).has_floor()) continue;
+        step = std::max(step, std::abs(cell.floor_z - grid.at(nx, ny).floor_z));
       }
-      cell.step_m = std::max(rise, drop);
+      cell.step_m = step;
       cell.slope_deg = plane_slope_deg(grid, ix, iy, radius, vehicle.max_step_m);
-      if (rise > vehicle.max_step_m) {
+      const float g = ground[static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx) + static_cast<std::size_t>(ix)];
+      if (cell.floor_z - g > vehicle.ground_clearance_m + kTolerance) {
         cell.status = CellStatus::kObstacle;
-      } else if (drop > vehicle.max_step_m) {
+      } else if (step > vehicle.max_step_m + kTolerance) {
         cell.status = CellStatus::kStep;
       } else if (cell.slope_deg > vehicle.max_slope_deg) {
         cell.status = CellStatus::kSlope;
-      } else if (cell.headroom_m + 1e-6 < needed_headroom) {
+      } else if (cell.floor_z + cell.headroom_m - g + kTolerance < top) {
         cell.status = CellStatus::kHeadroom;
       }
     }

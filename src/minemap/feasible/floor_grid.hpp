@@ -20,8 +20,8 @@ enum class CellStatus : std::uint8_t {
   kFeasible,
   kRock,      // no free space in the column (inside a wall, pillar or rock)
   kUnknown,   // the floor was not observed (or the column not at all)
-  kObstacle,  // the floor rises above a neighbour by more than the vehicle's step
-  kStep,      // the floor drops below a neighbour by more than the vehicle's step
+  kObstacle,  // the floor rises above the local ground into the body (above ground clearance)
+  kStep,      // the floor differs from a neighbour's by more than the vehicle's step
   kSlope,     // steeper than the vehicle's maximum slope
   kHeadroom,  // less free height than the vehicle's height plus margin
 };
@@ -30,7 +30,7 @@ inline constexpr int kCellStatusCount = 7;
 
 struct FloorConfig {
   bool unknown_is_free = false;  // unknown voxels above the floor count as free (unsafe)
-  double slope_radius_m = 0.3;   // floor heights within this radius give the slope
+  double slope_radius_m = 0.3;   // the slope is fitted over this radius or half the width
   // Throws InputError naming the value.
   void validate() const;
 };
@@ -40,6 +40,8 @@ struct FloorCell {
   float headroom_m = 0.0f;  // free height above the floor
   float slope_deg = 0.0f;
   float step_m = 0.0f;  // largest height difference to an 8-neighbour with a floor
+  // headroom_m counts from the floor; the feasibility test from the local ground (the
+  // lowest floor within half the vehicle's width)
   CellStatus status = CellStatus::kUnknown;
   [[nodiscard]] bool has_floor() const { return !std::isnan(floor_z); }
 };

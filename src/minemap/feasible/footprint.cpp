@@ -76,18 +76,22 @@ FootprintChecker::FootprintChecker(const FloorGrid& grid, const io::VehicleConfi
   buckets_x_ = (grid.nx + kBucketEdge - 1) / kBucketEdge;
   buckets_y_ = (grid.ny + kBucketEdge - 1) / kBucketEdge;
   border_.resize(static_cast<std::size_t>(buckets_x_) * static_cast<std::size_t>(buckets_y_));
-  for (int iy = 0; iy < grid.ny; ++iy) {
-    for (int ix = 0; ix < grid.nx; ++ix) {
-      if (grid.at(ix, iy).status == CellStatus::kFeasible) continue;
+  // Infeasible cells next to feasible ones, the ring just outside the grid included: a
+  // footprint whose centre cell is feasible and that holds an infeasible cell holds one of
+  // these (the footprint's cells are 8-connected).
+  for (int iy = -1; iy <= grid.ny; ++iy) {
+    for (int ix = -1; ix <= grid.nx; ++ix) {
+      if (grid.status(ix, iy) == CellStatus::kFeasible) continue;
       bool border = false;
       for (int d = 0; d < 9 && !border; ++d) {
         border = grid.status(ix + d % 3 - 1, iy + d / 3 - 1) == CellStatus::kFeasible;
       }
-      if (border) {
-        border_[static_cast<std::size_t>(iy / kBucketEdge) * static_cast<std::size_t>(buckets_x_) +
-                static_cast<std::size_t>(ix / kBucketEdge)]
-            .emplace_back(ix, iy);
-      }
+      if (!border) continue;
+      const int bx = std::clamp(ix, 0, grid.nx - 1) / kBucketEdge;
+      const int by = std::clamp(iy, 0, grid.ny - 1) / kBucketEdge;
+      border_[static_cast<std::size_t>(by) * static_cast<std::size_t>(buckets_x_) +
+              static_cast<std::size_t>(bx)]
+          .emplace_back(ix, iy);
     }
   }
 }
@@ -109,9 +113,9 @@ std::optional<Eigen::Vector2i> FootprintChecker::exact_blocking(const Pose2& pos
   const Eigen::Vector2d centre(pose.x, pose.y);
   const Eigen::Vector2i lo = grid_.cell_of(centre - Eigen::Vector2d::Constant(circumradius_));
   const Eigen::Vector2i hi = grid_.cell_of(centre + Eigen::Vector2d::Constant(circumradius_));
-  const int bx0 = std::max(0, lo.x() / kBucketEdge), by0 = std::max(0, lo.y() / kBucketEdge);
-  const int bx1 = std::min(buckets_x_ - 1, hi.x() / kBucketEdge);
-  const int by1 = std::min(buckets_y_ - 1, hi.y() / kBucketEdge);
+  const auto bucket = [](int cell, int cells) { return std::clamp(cell, 0, cells - 1) / kBucketEdge; };
+  const int bx0 = bucket(lo.x(), grid_.nx), by0 = bucket(lo.y(), grid_.ny);
+  const int bx1 = bucket(hi.x(), grid_.nx), by1 = bucket(hi.y(), grid_.ny);
   for (int by = by0; by <= by1; ++by) {
     for (int bx = bx0; bx <= bx1; ++bx) {
       for (const Eigen::Vector2i& cell :
@@ -147,6 +151,12 @@ FitResult FootprintChecker::check(const Pose2& pose) const {
   if (covered) return {true, std::nullopt};
   const std::optional<Eigen::Vector2i> blocking = exact_blocking(pose);
   return {!blocking.has_value(), blocking};
+}
+
+std::optional<Eigen::Vector2i> FootprintChecker::blocking_cell(const Pose2& pose) const {
+  const Eigen::Vector2i c = grid_.cell_of({pose.x, pose.y});
+  if (grid_.status(c.x(), c.y()) != CellStatus::kFeasible) return c;
+  return exact_blocking(pose);
 }
 
 double FootprintChecker::clearance(const Pose2& pose) const {

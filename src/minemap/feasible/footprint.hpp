@@ -34,6 +34,8 @@ class FootprintChecker {
 
   [[nodiscard]] FitResult check(const Pose2& pose) const;
   [[nodiscard]] bool fits(const Pose2& pose) const { return check(pose).fits; }
+  // An infeasible cell of the footprint (exact search), for messages; nullopt if it fits.
+  [[nodiscard]] std::optional<Eigen::Vector2i> blocking_cell(const Pose2& pose) const;
   // A lower bound on the distance from the vehicle's body (without margin) to the centre
   // of the nearest infeasible cell; 0 when it touches one.
   [[nodiscard]] double clearance(const Pose2& pose) const;

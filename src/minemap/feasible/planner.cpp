@@ -198,7 +198,8 @@ std::string describe_misfit(const FootprintChecker& checker, const Pose2& pose) 
   if (fit.fits) return "";
   const FloorGrid& grid = checker.grid();
   const Eigen::Vector2i centre = grid.cell_of({pose.x, pose.y});
-  const Eigen::Vector2i cell = fit.blocking_cell.value_or(centre);
+  const Eigen::Vector2i cell =
+      fit.blocking_cell.value_or(checker.blocking_cell(pose).value_or(centre));
   const Eigen::Vector2d xy = grid.center(cell.x(), cell.y());
   char text[200];
   if (!grid.contains(cell.x(), cell.y())) {

@@ -1,0 +1,116 @@
+// Floor grid, footprint test and heading grid on the analytic corridor.
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "feasible/scene.hpp"
+#include "minemap/feasible/domain.hpp"
+
+namespace minemap::feasible {
+namespace {
+
+using test::corridor;
+
+const FloorCell& cell_at(const FloorGrid& g, double x, double y) {
+  const Eigen::Vector2i c = g.cell_of({x, y});
+  return g.at(c.x(), c.y());
+}
+
+TEST(FloorGrid, FloorHeightsHeadroomAndReasons) {
+  const occupancy::OccupancyMap map = corridor();
+  io::VehicleConfig tall = test::small_vehicle();
+  tall.height_m = 2.0;
+  const FloorGrid g = build_floor_grid(map, tall);
+  EXPECT_FLOAT_EQ(cell_at(g, 1.0, 0.0).floor_z, 0.0f);
+  EXPECT_NEAR(cell_at(g, 1.0, 0.0).headroom_m, 2.5f, 1e-5);
+  EXPECT_EQ(cell_at(g, 1.0, 0.0).status, CellStatus::kFeasible);
+  EXPECT_NEAR(cell_at(g, 11.0, 0.0).floor_z, 0.25f, 1e-5);
+  EXPECT_EQ(cell_at(g, 11.0, 0.0).status, CellStatus::kFeasible);  // on top of the step
+  EXPECT_EQ(cell_at(g, 10.01, 0.0).status, CellStatus::kObstacle);  // its upper edge
+  EXPECT_EQ(cell_at(g, 9.99, 0.0).status, CellStatus::kStep);       // its foot
+  EXPECT_NEAR(cell_at(g, 8.5, 0.0).headroom_m, 1.8f, 1e-5);
+  EXPECT_EQ(cell_at(g, 8.5, 0.0).status, CellStatus::kHeadroom);  // 1.8 m < 2.0 + 0.1
+  EXPECT_EQ(cell_at(g, 5.0, 1.5).status, CellStatus::kRock);
+  EXPECT_EQ(cell_at(g, 1.0, 1.99).status, CellStatus::kFeasible);
+  EXPECT_EQ(g.status(-100, -100), CellStatus::kUnknown);
+  // A shorter vehicle passes under the low roof.
+  const FloorGrid small = build_floor_grid(map, test::small_vehicle());
+  EXPECT_EQ(cell_at(small, 8.5, 0.0).status, CellStatus::kFeasible);
+}
+
+TEST(FloorGrid, UnobservedFloorIsUnknownNeverFeasible) {
+  const occupancy::OccupancyMap map = corridor({.unobserved_floor_patch = true});
+  const FloorGrid g = build_floor_grid(map, test::small_vehicle());
+  EXPECT_EQ(cell_at(g, 2.5, 0.0).status, CellStatus::kUnknown);
+  const FootprintChecker checker(g, test::small_vehicle());
+  EXPECT_FALSE(checker.fits({2.5, 0.0, 0.0}));
+  EXPECT_FALSE(checker.fits({2.5, 0.0, M_PI / 2}));
+  // Asking for unknown-as-free does not invent a floor either.
+  const FloorGrid relaxed = build_floor_grid(map, test::small_vehicle(), {.unknown_is_free = true});
+  EXPECT_EQ(cell_at(relaxed, 2.5, 0.0).status, CellStatus::kUnknown);
+}
+
+// Every cell whose centre lies in the grown footprint, by enumeration.
+bool brute_force_fits(const FloorGrid& g, const io::VehicleConfig& v, const Pose2& p) {
+  const double grow = g.resolution_m * std::sqrt(0.5);
+  const double hl = 0.5 * v.length_m + v.margin_m + grow, hw = 0.5 * v.width_m + v.margin_m + grow;
+  const Eigen::Vector2d axis(std::cos(p.heading_rad), std::sin(p.heading_rad));
+  const Eigen::Vector2i lo = g.cell_of({p.x - 6, p.y - 6}), hi = g.cell_of({p.x + 6, p.y + 6});
+  for (int iy = lo.y(); iy <= hi.y(); ++iy) {
+    for (int ix = lo.x(); ix <= hi.x(); ++ix) {
+      const Eigen::Vector2d d = g.center(ix, iy) - Eigen::Vector2d(p.x, p.y);
+      const double along = d.dot(axis), across = axis.x() * d.y() - axis.y() * d.x();
+      if (std::abs(along) <= hl && std::abs(across) <= hw && g.status(ix, iy) != CellStatus::kFeasible) {
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+TEST(Footprint, EqualsBruteForceOnRandomPoses) {
+  const occupancy::OccupancyMap map = corridor({.unobserved_floor_patch = true});
+  for (const io::VehicleConfig& v : {test::small_vehicle(), test::wide_vehicle()}) {
+    const FloorGrid g = build_floor_grid(map, v);
+    const FootprintChecker checker(g, v);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> x(-0.5, 12.5), y(-2.5, 2.5), h(-M_PI, M_PI);
+    int fits = 0;
+    for (int i = 0; i < 4000; ++i) {
+      const Pose2 p{x(rng), y(rng), h(rng)};
+      const bool expected = brute_force_fits(g, v, p);
+      ASSERT_EQ(checker.fits(p), expected) << v.name << " at " << p.x << "," << p.y << "," << p.heading_rad;
+      fits += expected;
+    }
+    EXPECT_GT(fits, 3) << v.name;
+  }
+}
+
+TEST(Footprint, TheNarrowSectionPassesTheSmallVehicleAndStopsTheWideOne) {
+  const occupancy::OccupancyMap map = corridor();
+  const FeasibleDomain small(map, test::small_vehicle());
+  const FeasibleDomain wide(map, test::wide_vehicle());
+  EXPECT_TRUE(small.checker().fits({5.0, 0.0, 0.0}));
+  EXPECT_FALSE(wide.checker().fits({5.0, 0.0, 0.0}));
+  EXPECT_FALSE(wide.checker().fits({5.0, 0.0, M_PI / 2}));
+  EXPECT_TRUE(wide.checker().fits({2.0, 0.0, 0.0}));
+  EXPECT_TRUE(wide.checker().fits({2.0, 0.0, M_PI / 2}));  // 3.4 m + margins across 4 m
+  EXPECT_FALSE(wide.checker().fits({2.0, 0.0, M_PI / 4}));  // its corners hit the walls
+  // Heading grid agrees with the checker and with the symmetry of the box.
+  const HeadingGrid& hg = wide.headings();
+  const Eigen::Vector2i c = wide.floor().cell_of({2.0, 0.0});
+  const std::uint32_t mask = hg.masks[static_cast<std::size_t>(c.y()) * wide.floor().nx + c.x()];
+  EXPECT_TRUE(mask & 1u);
+  EXPECT_TRUE(mask & (1u << 8));
+  EXPECT_TRUE(mask & (1u << 4));
+  EXPECT_FALSE(mask & (1u << 2));
+  EXPECT_GT(small.headings().cells_with_any_heading(), wide.headings().cells_with_any_heading());
+  // The clearance of a centred small vehicle in the 2 m gap: (2 - 0.8) / 2 = 0.6 m, as a lower bound.
+  const double clearance = small.checker().clearance({5.0, 0.0, 0.0});
+  EXPECT_LE(clearance, 0.6 + 1e-9);
+  EXPECT_GT(clearance, 0.45);
+}
+
+}  // namespace
+}  // namespace minemap::feasible
