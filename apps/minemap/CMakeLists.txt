@@ -4,6 +4,6 @@ add_executable(minemap main.cpp cli_support.cpp eval_command.cpp cloud_command.c
                        calib_command.cpp depth_command.cpp bench_command.cpp feasible_command.cpp)
 target_link_libraries(minemap PRIVATE minemap::io minemap::cloud minemap::eval minemap::report
                                       minemap::slam minemap::occupancy minemap::sim
-                                      minemap::calib minemap::depth minemap::feasible
+                                      minemap::calib minemap::depth minemap::feasible minemap::pipeline
                                       CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 minemap_target_defaults(minemap)

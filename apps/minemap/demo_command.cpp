@@ -1,5 +1,4 @@
-// `minemap demo`: runs every stage that exists on a simulated mine roadway and
-// writes a report; names the stages that do not exist yet.
+// `minemap demo`: runs every stage on a simulated mine roadway and writes a report.
 
 #include <spdlog/spdlog.h>
 
@@ -22,6 +21,7 @@
 #include "minemap/io/tum_dataset.hpp"
 #include "minemap/occupancy/map_file.hpp"
 #include "minemap/occupancy/octomap_interop.hpp"
+#include "minemap/pipeline/feasible_stage.hpp"
 #include "minemap/sim/recording.hpp"
 #include "minemap/slam/system.hpp"
 
@@ -49,6 +49,22 @@ sim::RecordingConfig demo_recording(const DemoOptions& o) {
   config.motion.max_frames = o.frames;
   config.occupancy_resolution_m = 0.1;
   return config;
+}
+
+// The demo's vehicle: the small inspection robot of config/vehicles/inspection-robot.yaml,
+// which fits the short demo roadway (a shuttle car is longer than what the camera sees).
+io::VehicleConfig demo_vehicle() {
+  io::VehicleConfig v;
+  v.name = "inspection-robot";
+  v.length_m = 1.8;
+  v.width_m = 1.2;
+  v.height_m = 1.5;
+  v.margin_m = 0.15;
+  v.ground_clearance_m = 0.25;
+  v.max_slope_deg = 20.0;
+  v.max_step_m = 0.2;
+  v.min_turning_radius_m = 0.0;
+  return v;
 }
 
 // Stages: depth filtering, the dense point cloud (seed Algorithm 1) and the
@@ -174,11 +190,13 @@ void run_demo(const DemoOptions& o) {
   nlohmann::json slam_report;
   const Trajectory estimate = run_slam(out / "sim", groundtruth, out, slam_report);
   const nlohmann::json mapping = map_recording(out / "sim", estimate, roadway.world, out);
+  const nlohmann::json feasible = pipeline::run_feasible_stage(
+      occupancy::load_map(out / "map.mmap"), roadway.world, groundtruth,
+      {demo_vehicle(), {}, 2}, out / "feasible");
 
-  const std::vector<std::string> missing = {"feasible (vehicle queries)"};
   const nlohmann::json report = {
-      {"stages_run", {"sim", "slam", "eval", "depth filters", "cloud", "occupancy"}},
-      {"stages_missing", missing},
+      {"stages_run", {"sim", "slam", "eval", "depth filters", "cloud", "occupancy", "feasible"}},
+      {"stages_missing", nlohmann::json::array()},
       {"sim",
        {{"folder", (out / "sim").string()},
         {"frames", recording.frames},
@@ -186,9 +204,11 @@ void run_demo(const DemoOptions& o) {
         {"render_seconds", recording.render_seconds}}},
       {"slam", slam_report},
       {"cloud", mapping["cloud"]},
-      {"map", mapping["map"]}};
+      {"map", mapping["map"]},
+      {"feasible", feasible},
+      {"false_feasible", feasible["false_feasible"]},
+      {"feasible_recall", feasible["feasible_recall"]}};
   io::write_text_atomically(out / "report.json", report.dump(2) + "\n");
-  for (const std::string& stage : missing) spdlog::warn("stage not implemented yet: {}", stage);
   spdlog::info("report: {}", (out / "report.json").string());
 }
 

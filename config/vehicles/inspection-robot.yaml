@@ -8,7 +8,7 @@ length_m: 1.8
 width_m: 1.2
 height_m: 1.5
 margin_m: 0.15
-ground_clearance_m: 0.2
+ground_clearance_m: 0.25
 max_slope_deg: 20
 max_step_m: 0.2
 min_turning_radius_m: 0

@@ -1,0 +1,36 @@
+#pragma once
+// The feasible-domain stage of a run on a simulated recording: the domain of the vehicle in
+// the map, its files, a path along the recording's route, and every figure that scores
+// them against the simulated world (false feasible, recall, planned poses in collision,
+// the path against the same planner's on the true world).
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "minemap/feasible/truth.hpp"
+#include "minemap/geometry/rigid3.hpp"
+#include "minemap/sim/world.hpp"
+
+namespace minemap::pipeline {
+
+struct FeasibleStageConfig {
+  io::VehicleConfig vehicle;
+  feasible::DomainConfig domain;
+  int score_stride = 2;  // score every n-th cell (all headings)
+};
+
+// The world as the truth functions see it.
+[[nodiscard]] feasible::WorldProbe probe_of(const sim::World& world);
+
+// The world's exact occupancy at the given resolution as a map (rock and surfaces occupied,
+// open space free): the map a perfect sensor would build.
+[[nodiscard]] occupancy::OccupancyMap truth_map(const sim::World& world, double resolution_m);
+
+// Writes feasible.{png,json,pgm,yaml}, path.{json,csv,png} and vehicle.yaml into out;
+// returns the stage's report.
+[[nodiscard]] nlohmann::json run_feasible_stage(const occupancy::OccupancyMap& map,
+                                                const sim::World& world, const Trajectory& route,
+                                                const FeasibleStageConfig& config,
+                                                const std::filesystem::path& out);
+
+}  // namespace minemap::pipeline
