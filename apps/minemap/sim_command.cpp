@@ -29,6 +29,7 @@ struct SimOptions {
   double height_m = 3.6;
   double junction_spacing_m = 45.0;
   bool no_furniture = false;
+  bool course = false;
   std::string mount = "vehicle";
   double speed_mps = 1.5;
   bool out_and_back = false;
@@ -48,6 +49,10 @@ void apply_preset(const std::string& preset, const CLI::App& cmd, sim::Recording
     config.render.texture_contrast = 0.05;
   }
   if (preset == "loop") config.roadway.layout = sim::LayoutKind::kLoop;
+  if (preset == "feasible") {
+    config.roadway.feasibility_course = true;
+    if (!given("--length")) config.roadway.length_m = 55.0;
+  }
 }
 
 sim::RecordingConfig recording_config(const SimOptions& o, const CLI::App& cmd) {
@@ -62,6 +67,7 @@ sim::RecordingConfig recording_config(const SimOptions& o, const CLI::App& cmd) 
   c.roadway.height_m = o.height_m;
   c.roadway.junction_spacing_m = o.junction_spacing_m;
   c.roadway.furniture = !o.no_furniture;
+  c.roadway.feasibility_course = o.course;
   c.motion.mount = o.mount == "handheld" ? sim::RigMount::kHandheld : sim::RigMount::kVehicle;
   c.motion.speed_mps = o.speed_mps;
   c.motion.out_and_back = o.out_and_back;
@@ -158,7 +164,7 @@ void add_sim_command(CLI::App& root, Action& action) {
   cmd->add_option("--out", o->out, "Output folder (must be empty unless --force)")->required();
   cmd->add_flag("--force", o->force, "Write into an existing, non-empty folder");
   cmd->add_option("--preset", o->preset, "Conditions preset")
-      ->check(CLI::IsMember({"clear", "dusty", "dark", "weak-texture", "loop"}))
+      ->check(CLI::IsMember({"clear", "dusty", "dark", "weak-texture", "loop", "feasible"}))
       ->capture_default_str();
   cmd->add_option("--length", o->length_m, "Main roadway length, m (loop: each leg)")
       ->capture_default_str();
@@ -177,6 +183,9 @@ void add_sim_command(CLI::App& root, Action& action) {
   cmd->add_option("--junction-spacing", o->junction_spacing_m, "Mean junction spacing, m (0: none)")
       ->capture_default_str();
   cmd->add_flag("--no-furniture", o->no_furniture, "No pipes, rails, piles or obstacles");
+  cmd->add_flag("--course", o->course,
+                "The feasibility course: narrow section, low roof, blocked branch, ramp, step "
+                "(length >= 54 m)");
   cmd->add_option("--mount", o->mount, "Camera rig")
       ->check(CLI::IsMember({"vehicle", "handheld"}))
       ->capture_default_str();

@@ -142,6 +142,13 @@ TEST(SimWorld, GeneratedRoadwaysCastOntoTheirDistanceZeroLevel) {
   loop.layout = LayoutKind::kLoop;
   loop.length_m = 40.0;
   expect_casts_match_distance(generate_roadway(loop), 4);
+  RoadwayConfig course;
+  course.feasibility_course = true;
+  course.length_m = 55.0;
+  for (const std::uint64_t seed : {1, 2}) {
+    course.seed = seed;
+    expect_casts_match_distance(generate_roadway(course), 5 + seed);
+  }
 }
 
 TEST(SimWorld, DistanceIsNotCutShortAtJointsBetweenCells) {

@@ -36,55 +36,85 @@ const char* lighting_name(Lighting l) {
   return l == Lighting::kLit ? "lit" : l == Lighting::kUneven ? "uneven" : "dark";
 }
 
+nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+// The feasibility course's features, as Roadway::features: kind, box, route distance,
+// and the design values of the kind.
+nlohmann::json course_json(const Roadway& roadway) {
+  nlohmann::json features = nlohmann::json::array();
+  for (const CourseFeature& f : roadway.features) {
+    nlohmann::json j = {{"kind", course_feature_name(f.kind)},
+                        {"center", vec(f.center)},
+                        {"half_extents", vec(f.half_extents)},
+                        {"yaw_rad", f.yaw_rad},
+                        {"route_s_m", f.route_s_m},
+                        {"on_route", f.on_route},
+                        {"obstacles", f.obstacles}};
+    if (f.clear_width_m > 0.0) j["clear_width_m"] = f.clear_width_m;
+    if (f.clearance_m > 0.0) j["clearance_m"] = f.clearance_m;
+    if (f.rise_m > 0.0) j["rise_m"] = f.rise_m;
+    if (f.slope_length_m > 0.0) j["slope_length_m"] = f.slope_length_m;
+    if (f.top_length_m > 0.0) j["top_length_m"] = f.top_length_m;
+    features.push_back(std::move(j));
+  }
+  nlohmann::json route = nlohmann::json::array();
+  for (const Eigen::Vector2d& p : roadway.route_xy) route.push_back({p.x(), p.y()});
+  return {{"route_xy", route}, {"features", features}};
+}
+
 nlohmann::json metadata(const RecordingConfig& c, const Roadway& roadway,
                         const RecordingSummary& summary) {
   const RoadwaySummary& r = roadway.summary;
-  return {{"generator", "minemap sim"},
-          {"preset", c.preset},
-          {"seed", c.roadway.seed},
-          {"world",
-           {{"layout", c.roadway.layout == LayoutKind::kLoop ? "loop" : "roadway"},
-            {"length_m", c.roadway.length_m},
-            {"section", r.section},
-            {"width_m", c.roadway.width_m},
-            {"height_m", c.roadway.height_m},
-            {"network_length_m", r.network_length_m},
-            {"cells", r.cells},
-            {"curves", r.curves},
-            {"t_junctions", r.t_junctions},
-            {"cross_junctions", r.cross_junctions},
-            {"obstacles", r.obstacles},
-            {"thin_obstacles", r.thin_obstacles},
-            {"rib_spacing_m", c.roadway.rib_spacing_m},
-            {"furniture", c.roadway.furniture},
-            {"bounds_min", {roadway.world.bounds_min().x(), roadway.world.bounds_min().y(), 0.0}},
-            {"bounds_max",
-             {roadway.world.bounds_max().x(), roadway.world.bounds_max().y(),
-              roadway.world.bounds_max().z()}}}},
-          {"conditions",
-           {{"lighting", lighting_name(c.render.lighting)},
-            {"dust_density", c.render.dust_density},
-            {"texture_contrast", c.render.texture_contrast},
-            {"motion_blur_samples", c.render.motion_blur_samples}}},
-          {"rig",
-           {{"mount", c.motion.mount == RigMount::kVehicle ? "vehicle" : "handheld"},
-            {"speed_mps", c.motion.speed_mps},
-            {"rate_hz", c.motion.rate_hz},
-            {"out_and_back", c.motion.out_and_back},
-            {"closed_loop", roadway.closed_route}}},
-          {"depth_sensor",
-           {{"baseline_m", c.render.depth.baseline_m},
-            {"disparity_noise_px", c.render.depth.disparity_noise_px},
-            {"subpixel_levels", c.render.depth.subpixel_levels},
-            {"min_range_m", c.render.depth.min_range_m},
-            {"max_range_m", c.render.depth.max_range_m},
-            {"depth_scale", 5000.0}}},
-          {"frames", summary.frames},
-          {"duration_s", summary.duration_s},
-          {"path_length_m", summary.path_length_m},
-          {"stereo", c.stereo},
-          {"ir_pattern", c.ir_pattern},
-          {"occupancy_resolution_m", c.occupancy_resolution_m}};
+  nlohmann::json meta = {
+      {"generator", "minemap sim"},
+      {"preset", c.preset},
+      {"seed", c.roadway.seed},
+      {"world",
+       {{"layout", c.roadway.layout == LayoutKind::kLoop ? "loop" : "roadway"},
+        {"length_m", c.roadway.length_m},
+        {"section", r.section},
+        {"width_m", c.roadway.width_m},
+        {"height_m", c.roadway.height_m},
+        {"network_length_m", r.network_length_m},
+        {"cells", r.cells},
+        {"curves", r.curves},
+        {"t_junctions", r.t_junctions},
+        {"cross_junctions", r.cross_junctions},
+        {"obstacles", r.obstacles},
+        {"thin_obstacles", r.thin_obstacles},
+        {"rib_spacing_m", c.roadway.rib_spacing_m},
+        {"furniture", c.roadway.furniture},
+        {"feasibility_course", c.roadway.feasibility_course},
+        {"bounds_min", {roadway.world.bounds_min().x(), roadway.world.bounds_min().y(), 0.0}},
+        {"bounds_max",
+         {roadway.world.bounds_max().x(), roadway.world.bounds_max().y(),
+          roadway.world.bounds_max().z()}}}},
+      {"conditions",
+       {{"lighting", lighting_name(c.render.lighting)},
+        {"dust_density", c.render.dust_density},
+        {"texture_contrast", c.render.texture_contrast},
+        {"motion_blur_samples", c.render.motion_blur_samples}}},
+      {"rig",
+       {{"mount", c.motion.mount == RigMount::kVehicle ? "vehicle" : "handheld"},
+        {"speed_mps", c.motion.speed_mps},
+        {"rate_hz", c.motion.rate_hz},
+        {"out_and_back", c.motion.out_and_back},
+        {"closed_loop", roadway.closed_route}}},
+      {"depth_sensor",
+       {{"baseline_m", c.render.depth.baseline_m},
+        {"disparity_noise_px", c.render.depth.disparity_noise_px},
+        {"subpixel_levels", c.render.depth.subpixel_levels},
+        {"min_range_m", c.render.depth.min_range_m},
+        {"max_range_m", c.render.depth.max_range_m},
+        {"depth_scale", 5000.0}}},
+      {"frames", summary.frames},
+      {"duration_s", summary.duration_s},
+      {"path_length_m", summary.path_length_m},
+      {"stereo", c.stereo},
+      {"ir_pattern", c.ir_pattern},
+      {"occupancy_resolution_m", c.occupancy_resolution_m}};
+  if (c.roadway.feasibility_course) meta["course"] = course_json(roadway);
+  return meta;
 }
 
 }  // namespace

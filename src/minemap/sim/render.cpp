@@ -55,14 +55,15 @@ CullShape cull_shape(const World& world, int index, const Eigen::Vector3d& origi
   const Obstacle& o = world.obstacles()[static_cast<std::size_t>(index)];
   CullShape s;
   s.obstacle = index;
-  s.shape = o.shape;
+  // A ramp lies inside its box, which is culled in its place.
+  s.shape = o.shape == Obstacle::Shape::kRamp ? Obstacle::Shape::kBox : o.shape;
   s.a = o.a - origin;
   s.b = o.b - origin;
   s.radius = o.radius_m;
   const auto [lo, hi] = obstacle_bounds(o);
   const Eigen::Vector3d gap = (lo - origin).cwiseMax(origin - hi).cwiseMax(0.0);
   s.min_distance = gap.norm();
-  if (o.shape == Obstacle::Shape::kBox) {
+  if (s.shape == Obstacle::Shape::kBox) {
     const double ca = std::cos(o.yaw_rad), sa = std::sin(o.yaw_rad);
     s.ex = Eigen::Vector3d(ca, sa, 0.0) * o.b.x();
     s.ey = Eigen::Vector3d(-sa, ca, 0.0) * o.b.y();
@@ -104,6 +105,8 @@ bool reaches(const CullShape& s, const Eigen::Vector3d& n) {
       return n.dot(s.a) + std::abs(n.dot(s.ex)) + std::abs(n.dot(s.ey)) +
                  std::abs(n.z()) * s.radius >=
              0.0;
+    case Obstacle::Shape::kRamp:
+      return true;  // culled as its box
   }
   return true;
 }

@@ -173,11 +173,34 @@ Leg straight_leg(const Eigen::Vector2d& from, const Eigen::Vector2d& to) {
   return leg;
 }
 
+// The feasibility course's legs: along +x through the junction to the dead end, and
+// from the junction centre along the route's second direction.
+std::vector<Leg> course_legs(const detail::CourseLayout& course, double half_width) {
+  const double zone = half_width + 0.4, xj = course.junction_s_m;
+  Leg first;
+  first.vertices = {Eigen::Vector2d::Zero(), Eigen::Vector2d(xj - zone, 0.0),
+                    Eigen::Vector2d(xj + zone, 0.0), Eigen::Vector2d(xj + course.dead_end_m, 0.0)};
+  first.segments = {Segment{}, Segment{false, true}, Segment{}};
+  Leg second;
+  const Eigen::Vector2d j = course.junction_xy(), axis = course.second_axis();
+  second.vertices = {j, j + zone * axis, j + (course.length_m - xj) * axis};
+  second.segments = {Segment{false, true}, Segment{}};
+  return {first, second};
+}
+
 // Places pipes, cables and rails along a leg, and obstacles at slots along it.
 class Furnisher {
  public:
-  Furnisher(const CrossSection& section, const RibProfile& ribs, Rng& rng)
-      : section_(section), shape_(detail::section_shape(section)), ribs_(ribs), rng_(rng) {}
+  struct Options {
+    bool rails = true;
+    bool obstacle_slots = true;  // rock piles, equipment, thin obstacles
+  };
+  Furnisher(const CrossSection& section, const RibProfile& ribs, Rng& rng, Options options)
+      : section_(section),
+        shape_(detail::section_shape(section)),
+        ribs_(ribs),
+        rng_(rng),
+        options_(options) {}
 
   void furnish(const Leg& leg, std::vector<Obstacle>& obstacles, std::vector<Lamp>& lamps,
                RoadwaySummary& summary) {
@@ -199,7 +222,9 @@ class Furnisher {
         const double x = next_slot - s;
         const bool usable = !leg.segments[i].curve && !leg.segments[i].junction && x > 3.0 &&
                             x < length - 3.0 && next_slot > 6.0 && next_slot < total - 6.0;
-        if (usable && rng_.chance(0.8)) place_obstacle(frame, x, obstacles, summary);
+        if (usable && options_.obstacle_slots && rng_.chance(0.8)) {
+          place_obstacle(frame, x, obstacles, summary);
+        }
       }
       s += length;
     }
@@ -237,6 +262,7 @@ class Furnisher {
                        f.at(x1, cable_y, 1.7), 0.03, 0.0});
       }
       for (const double y : {-0.5, 0.5}) {
+        if (!options_.rails) break;
         out.push_back({Obstacle::Shape::kBox, Material::kSteel, f.at(0.5 * (x0 + x1), y, 0.07),
                        Eigen::Vector3d(0.5 * (x1 - x0), 0.035, 0.07), 0.0, f.yaw()});
       }
@@ -281,6 +307,7 @@ class Furnisher {
   detail::SectionShape shape_;
   RibProfile ribs_;
   Rng& rng_;
+  Options options_;
 };
 
 CrossSection make_section(const RoadwayConfig& config, Rng& rng) {
@@ -318,6 +345,24 @@ double leg_length(const Leg& leg) {
   return total;
 }
 
+// The main roadway, then the dead-end branches of its junctions.
+std::vector<Leg> random_legs(const RoadwayConfig& config, double half_width, Rng& rng,
+                             RoadwaySummary& summary) {
+  std::vector<Junction> junctions;
+  std::vector<Leg> legs = {main_leg(config, half_width, rng, summary, junctions)};
+  for (const Junction& j : junctions) {
+    const Eigen::Vector2d perp = detail::perpendicular(j.axis);
+    for (const int side : {1, 2}) {
+      if (!(j.sides & side)) continue;
+      Leg branch = straight_leg(
+          j.center, j.center + (side == 1 ? 1.0 : -1.0) * rng.uniform(8.0, 14.0) * perp);
+      branch.start_clearance_m = half_width + kRibClearance_m;
+      legs.push_back(std::move(branch));
+    }
+  }
+  return legs;
+}
+
 }  // namespace
 
 Roadway generate_roadway(const RoadwayConfig& config) {
@@ -329,6 +374,7 @@ Roadway generate_roadway(const RoadwayConfig& config) {
   Roadway roadway;
   roadway.summary.section = section.arched() ? "arched" : "rectangular";
   std::vector<Leg> legs, furnished;
+  detail::CourseLayout course;
   if (config.layout == LayoutKind::kLoop) {
     legs = loop_legs(config, half_width);
     furnished = {legs[0], legs[2]};
@@ -336,21 +382,17 @@ Roadway generate_roadway(const RoadwayConfig& config) {
                         legs[2].vertices.front(), legs[3].vertices.front(),
                         legs[0].vertices.front()};
     roadway.closed_route = true;
+  } else if (config.feasibility_course) {
+    course.length_m = config.length_m;
+    course.turn = rng.chance(0.5) ? 1.0 : -1.0;
+    legs = course_legs(course, half_width);
+    furnished = legs;
+    roadway.route_xy = course.route();
+    ++roadway.summary.t_junctions;
   } else {
-    std::vector<Junction> junctions;
-    legs.push_back(main_leg(config, half_width, rng, roadway.summary, junctions));
+    legs = random_legs(config, half_width, rng, roadway.summary);
     furnished = {legs[0]};
     roadway.route_xy = legs[0].vertices;
-    for (const Junction& j : junctions) {
-      const Eigen::Vector2d perp = detail::perpendicular(j.axis);
-      for (const int side : {1, 2}) {
-        if (!(j.sides & side)) continue;
-        Leg branch = straight_leg(
-            j.center, j.center + (side == 1 ? 1.0 : -1.0) * rng.uniform(8.0, 14.0) * perp);
-        branch.start_clearance_m = half_width + kRibClearance_m;
-        legs.push_back(std::move(branch));
-      }
-    }
   }
   std::vector<Cell> cells;
   for (const Leg& leg : legs) {
@@ -359,7 +401,9 @@ Roadway generate_roadway(const RoadwayConfig& config) {
   }
   std::vector<Obstacle> obstacles;
   std::vector<Lamp> lamps;
-  Furnisher furnisher(section, ribs, rng);
+  Furnisher::Options furnish_options;
+  furnish_options.rails = furnish_options.obstacle_slots = !config.feasibility_course;
+  Furnisher furnisher(section, ribs, rng, furnish_options);
   for (const Leg& leg : furnished) {
     if (config.furniture) {
       furnisher.furnish(leg, obstacles, lamps, roadway.summary);
@@ -367,6 +411,14 @@ Roadway generate_roadway(const RoadwayConfig& config) {
       std::vector<Obstacle> ignored;
       RoadwaySummary unused;
       furnisher.furnish(leg, ignored, lamps, unused);
+    }
+  }
+  if (config.feasibility_course) {
+    detail::place_course(course, section, ribs, config.seed, obstacles, roadway.features);
+    for (const CourseFeature& f : roadway.features) {
+      const bool thin =
+          f.kind == CourseFeatureKind::kCrossPipe || f.kind == CourseFeatureKind::kHangingCable;
+      if (thin) ++roadway.summary.thin_obstacles;
     }
   }
   roadway.summary.cells = static_cast<int>(cells.size());
@@ -399,6 +451,13 @@ void RoadwayConfig::validate() const {
           "loop spacing " + num(loop_spacing_m) + " m below width + 5 m");
   require(rib_spacing_m == 0.0 || (rib_spacing_m >= 0.5 && rib_spacing_m <= 5.0),
           "rib spacing " + num(rib_spacing_m) + " m: 0 or within [0.5, 5]");
+  if (!feasibility_course) return;
+  require(layout == LayoutKind::kRoadway, "the feasibility course needs the roadway layout");
+  require(length_m >= detail::CourseLayout::kMinLength_m,
+          "length " + num(length_m) + " m below the feasibility course's " +
+              num(detail::CourseLayout::kMinLength_m));
+  require(width_m >= 3.5, "width " + num(width_m) + " m below the feasibility course's 3.5");
+  require(height_m >= 3.0, "height " + num(height_m) + " m below the feasibility course's 3");
 }
 
 }  // namespace minemap::sim

@@ -1,13 +1,15 @@
 #pragma once
 // Procedural coal-mine roadways from a seed: straight and curved pieces, T and
 // cross junctions with dead-end branches, a loop variant through two cross-cuts,
-// support ribs, pipes, cables, rails, rock piles, equipment and thin obstacles.
+// support ribs, pipes, cables, rails, rock piles, equipment and thin obstacles;
+// or the feasibility course (course.hpp) with its features at known places.
 
 #include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "minemap/sim/course.hpp"
 #include "minemap/sim/world.hpp"
 
 namespace minemap::sim {
@@ -27,6 +29,12 @@ struct RoadwayConfig {
   double loop_spacing_m = 24.0;      // distance between the loop's parallel roadways
   double rib_spacing_m = 1.0;        // 0: no ribs
   bool furniture = true;             // pipes, cables, rails, piles, equipment, thin obstacles
+  // The feasibility course instead of the random layout: a straight roadway with a
+  // thin pipe, a narrow section, a hanging cable and a low roof, then a T junction
+  // whose dead-end branch a rock pile blocks while the route turns into the other
+  // leg, over a ramp and a step (course.hpp); no rails, no random obstacles. Needs
+  // length_m >= 54 (the route's length), width_m >= 3.5 and height_m >= 3.
+  bool feasibility_course = false;
   // Throws InputError naming the value at fault.
   void validate() const;
 };
@@ -48,6 +56,7 @@ struct Roadway {
   std::vector<Eigen::Vector2d> route_xy;  // centre line the rig follows, floor level
   bool closed_route = false;              // the loop returns to its start
   RoadwaySummary summary;
+  std::vector<CourseFeature> features;  // the feasibility course's; empty without it
 };
 
 [[nodiscard]] Roadway generate_roadway(const RoadwayConfig& config);

@@ -123,6 +123,77 @@ void hit_box(const Obstacle& box, double ca, double sa, const Eigen::Vector3d& o
   hit.material = box.material;
 }
 
+// A ramp's faces in its local frame, n . p <= d with n unit: -y, +y, bottom, top,
+// then the slopes at -x and +x.
+struct RampPlanes {
+  std::array<Eigen::Vector3d, 6> n;
+  std::array<double, 6> d;
+};
+
+RampPlanes ramp_planes(const Obstacle& ramp) {
+  const Eigen::Vector3d& e = ramp.b;
+  const double run = e.x() - ramp.top_half_length_m, rise = 2.0 * e.z();
+  const double length = std::hypot(run, rise);
+  // The slope through (e.x, -e.z) and (top_half_length, e.z), facing outwards.
+  const double nx = rise / length, nz = run / length, d = nx * e.x() - nz * e.z();
+  return {{Eigen::Vector3d(0, -1, 0), Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(0, 0, -1),
+           Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(-nx, 0, nz), Eigen::Vector3d(nx, 0, nz)},
+          {e.y(), e.y(), e.z(), e.z(), d, d}};
+}
+
+void hit_ramp(const Obstacle& ramp, double ca, double sa, const Eigen::Vector3d& o,
+              const Eigen::Vector3d& d, Hit& hit) {
+  const Eigen::Vector3d p = rotate_z(o - ramp.a, ca, -sa);
+  const Eigen::Vector3d dir = rotate_z(d, ca, -sa);
+  const RampPlanes planes = ramp_planes(ramp);
+  double t_near = -kInf, t_far = kInf;
+  std::size_t face = 0;
+  for (std::size_t i = 0; i < 6; ++i) {
+    const double gap = planes.d[i] - planes.n[i].dot(p), rate = planes.n[i].dot(dir);
+    if (std::abs(rate) < 1e-15) {
+      if (gap < 0.0) return;
+      continue;
+    }
+    const double t = gap / rate;
+    if (rate < 0.0) {
+      if (t > t_near) {
+        t_near = t;
+        face = i;
+      }
+    } else {
+      t_far = std::min(t_far, t);
+    }
+  }
+  if (t_near > t_far || t_near <= 1e-9 || t_near >= hit.t) return;
+  hit.t = t_near;
+  hit.normal = rotate_z(planes.n[face], ca, sa);
+  hit.material = ramp.material;
+}
+
+double segment_distance(const Eigen::Vector2d& q, const Eigen::Vector2d& a,
+                        const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double h = std::clamp((q - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+  return (q - a - h * ab).norm();
+}
+
+// Exact: the trapezoid's 2D signed distance in (|x|, z), extruded along y.
+double ramp_distance(const Obstacle& ramp, const Eigen::Vector3d& point) {
+  const Eigen::Vector3d p =
+      rotate_z(point - ramp.a, std::cos(ramp.yaw_rad), -std::sin(ramp.yaw_rad));
+  const Eigen::Vector2d q(std::abs(p.x()), p.z());
+  const double hz = ramp.b.z(), top = ramp.top_half_length_m;
+  const Eigen::Vector2d bottom_end(ramp.b.x(), -hz), top_end(top, hz);
+  double d =
+      std::min({segment_distance(q, {0.0, -hz}, bottom_end),
+                segment_distance(q, bottom_end, top_end), segment_distance(q, top_end, {0.0, hz})});
+  const RampPlanes planes = ramp_planes(ramp);
+  const Eigen::Vector3d slope = planes.n[5];
+  if (std::abs(q.y()) <= hz && slope.x() * q.x() + slope.z() * q.y() <= planes.d[5]) d = -d;
+  const Eigen::Vector2d w(d, std::abs(p.y()) - ramp.b.y());
+  return std::min(std::max(w.x(), w.y()), 0.0) + w.cwiseMax(0.0).norm();
+}
+
 }  // namespace
 
 std::pair<Eigen::Vector3d, Eigen::Vector3d> obstacle_bounds(const Obstacle& o) {
@@ -131,7 +202,8 @@ std::pair<Eigen::Vector3d, Eigen::Vector3d> obstacle_bounds(const Obstacle& o) {
       return {o.a.array() - o.radius_m, o.a.array() + o.radius_m};
     case Obstacle::Shape::kCapsule:
       return {o.a.cwiseMin(o.b).array() - o.radius_m, o.a.cwiseMax(o.b).array() + o.radius_m};
-    case Obstacle::Shape::kBox: {
+    case Obstacle::Shape::kBox:
+    case Obstacle::Shape::kRamp: {
       const double ca = std::abs(std::cos(o.yaw_rad)), sa = std::abs(std::sin(o.yaw_rad));
       const Eigen::Vector3d e(ca * o.b.x() + sa * o.b.y(), sa * o.b.x() + ca * o.b.y(), o.b.z());
       return {o.a - e, o.a + e};
@@ -155,6 +227,8 @@ double obstacle_distance(const Obstacle& o, const Eigen::Vector3d& point) {
       const Eigen::Vector3d q = p - o.b;
       return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
     }
+    case Obstacle::Shape::kRamp:
+      return ramp_distance(o, point);
   }
   return kInf;
 }
@@ -349,6 +423,10 @@ void World::cast_obstacle(int index, const Eigen::Vector3d& origin,
       hit_box(o, obstacle_yaw_[static_cast<std::size_t>(index)].x(),
               obstacle_yaw_[static_cast<std::size_t>(index)].y(), origin, direction, hit);
       break;
+    case Obstacle::Shape::kRamp:
+      hit_ramp(o, obstacle_yaw_[static_cast<std::size_t>(index)].x(),
+               obstacle_yaw_[static_cast<std::size_t>(index)].y(), origin, direction, hit);
+      break;
   }
 }
 
@@ -421,6 +499,19 @@ VoxelState World::classify(const Eigen::Vector3d& center, double half_extent_m) 
   if (road < -half_extent_m) return VoxelState::kOutside;
   if (road <= half_extent_m) return VoxelState::kOccupied;
   return solid_distance(center, *range) > half_extent_m ? VoxelState::kFree : VoxelState::kOccupied;
+}
+
+std::optional<double> World::floor_height(const Eigen::Vector2d& xy) const {
+  const Eigen::Vector3d probe(xy.x(), xy.y(), kFloorProbe_m);
+  const std::vector<int> start = cells_containing(probe);
+  if (start.empty() || distance(probe) <= 0.0) return std::nullopt;
+  const Eigen::Vector3d down(0.0, 0.0, -1.0);
+  Hit hit = cast_roadway(probe, down, start);
+  if (!hit.valid()) return std::nullopt;
+  for (const int i : obstacles_near(probe, kFloorProbe_m + 0.01)) {
+    cast_obstacle(i, probe, down, hit);
+  }
+  return kFloorProbe_m - hit.t;
 }
 
 }  // namespace minemap::sim

@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <span>
 #include <unordered_map>
 #include <vector>
@@ -76,14 +77,18 @@ struct Cell {
   double rib_last_m = -1.0;
 };
 
+// kRamp: a box whose two ends along its local x slope, a trapezoid in (x, z)
+// extruded along y. The bottom spans |x| <= b.x, the flat top |x| <= top_half_length_m;
+// with top_half_length_m = b.x it is a box.
 struct Obstacle {
-  enum class Shape : std::uint8_t { kBox, kCapsule, kSphere };
+  enum class Shape : std::uint8_t { kBox, kCapsule, kSphere, kRamp };
   Shape shape = Shape::kSphere;
   Material material = Material::kRockPile;
-  Eigen::Vector3d a = Eigen::Vector3d::Zero();  // box centre, capsule end, sphere centre
-  Eigen::Vector3d b = Eigen::Vector3d::Zero();  // box half extents, capsule other end
+  Eigen::Vector3d a = Eigen::Vector3d::Zero();  // box / ramp centre, capsule end, sphere centre
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();  // box / ramp half extents, capsule other end
   double radius_m = 0.0;                        // capsule and sphere
-  double yaw_rad = 0.0;                         // box rotation about z
+  double yaw_rad = 0.0;                         // box and ramp rotation about z
+  double top_half_length_m = 0.0;               // ramp
 };
 
 // A lamp on the roof (the `lit` lighting preset).
@@ -137,7 +142,17 @@ class World {
   // an obstacle within), or outside (in the rock beyond the roadway).
   [[nodiscard]] VoxelState classify(const Eigen::Vector3d& center, double half_extent_m) const;
 
+  // Height of the walkable surface under xy: the first surface straight below the
+  // probe point kFloorProbe_m above the roadway floor (z = 0), i.e. the floor or the
+  // top of a ramp, step, rail or low rock pile. Nothing when xy is outside the
+  // roadway or the probe point is inside a solid (equipment, a rib, a rock pile
+  // core, a hanging cable's end): no vehicle stands there.
+  [[nodiscard]] std::optional<double> floor_height(const Eigen::Vector2d& xy) const;
+
   static constexpr double kDistanceCap_m = 2.0;
+  // Above every walkable surface (ramps 0.4 m, steps 0.25 m, rock piles 0.5 m) and
+  // below every overhead obstacle (hanging cables end at 1 m, the course's low roof 1.9 m).
+  static constexpr double kFloorProbe_m = 0.9;
 
  private:
   struct CellRange {
