@@ -214,9 +214,8 @@ TEST(SimCourse, RenderedDepthOverTheRampLiesOnTheSurface) {
                                                        (v - camera.cy) / camera.fy * z, z);
       worst = std::max(worst, std::abs(world.distance(p)));
       const Eigen::Vector3d q = local(ramp, p);
-      const bool over_ramp =
-          p.z() > 0.005 && p.z() < 0.41 && std::abs(q.x()) < ramp.half_extents.x() &&
-          std::abs(q.y()) < 1.9;
+      const bool over_ramp = p.z() > 0.005 && p.z() < 0.41 &&
+                             std::abs(q.x()) < ramp.half_extents.x() && std::abs(q.y()) < 1.9;
       if (!over_ramp) continue;
       ++on_ramp;
       const std::optional<double> h = world.floor_height(p.head<2>());
@@ -226,8 +225,8 @@ TEST(SimCourse, RenderedDepthOverTheRampLiesOnTheSurface) {
     }
   }
   EXPECT_LT(worst, 1e-3);
-  EXPECT_GT(on_ramp, 5000);
-  EXPECT_GT(sensor_on_ramp, on_ramp / 3);  // the sensor sees it too, within its 9 m
+  EXPECT_GT(on_ramp, 20000);
+  EXPECT_GT(sensor_on_ramp, on_ramp * 9 / 10);  // the sensor sees it too
 }
 
 // Flood fill of the points with more than 0.3 m of clearance on a 0.1 m grid over
@@ -326,7 +325,7 @@ TEST(SimCourse, CameraRouteClearsAndSeesEveryFeature) {
     const char* name = course_feature_name(roadway.features[f].kind);
     const bool thin = roadway.features[f].kind == CourseFeatureKind::kCrossPipe ||
                       roadway.features[f].kind == CourseFeatureKind::kHangingCable;
-    EXPECT_GT(hits[f], thin ? 5 : 200) << name;
+    EXPECT_GT(hits[f], thin ? 100 : 5000) << name;
     EXPECT_LT(nearest[f], 5.0) << name;
   }
 }

@@ -37,6 +37,24 @@ TEST(SimCli, HandheldUnevenDustyWithOccupancy) {
   EXPECT_EQ(io::TumDataset::open(dir).size(), 6u);
 }
 
+TEST(SimCli, FeasiblePresetListsTheCourseInTheMetadata) {
+  const auto dir = scratch_dir();
+  const CliResult r = run_cli("-q sim roadway --preset feasible --frames 3 --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json meta = nlohmann::json::parse(std::ifstream(dir / "metadata.json"));
+  EXPECT_EQ(meta["world"]["length_m"], 55.0);
+  EXPECT_TRUE(meta["world"]["feasibility_course"].get<bool>());
+  ASSERT_EQ(meta["course"]["features"].size(), 8u);
+  EXPECT_EQ(meta["course"]["features"][4]["kind"], "rock_pile");
+  EXPECT_FALSE(meta["course"]["features"][4]["on_route"].get<bool>());
+  const auto other = scratch_dir() / "course";
+  ASSERT_EQ(
+      run_cli("-q sim roadway --course --length 60 --frames 2 --out " + other.string()).exit_code,
+      0);
+  const nlohmann::json course = nlohmann::json::parse(std::ifstream(other / "metadata.json"));
+  EXPECT_EQ(course["course"]["features"].size(), 8u);
+}
+
 void expect_one_line_error(const std::string& args, const std::string& needle) {
   const CliResult r = run_cli(args);
   EXPECT_EQ(r.exit_code, 1) << args << ": " << r.output;
@@ -51,6 +69,10 @@ TEST(SimCli, BadArgumentsGiveOneLineErrors) {
   expect_one_line_error("-q sim roadway --dust 1.5" + out, "dust density 1.5");
   expect_one_line_error("-q sim roadway --texture-contrast 2" + out, "texture contrast 2");
   expect_one_line_error("-q sim roadway --speed 0" + out, "speed 0");
+  expect_one_line_error("-q sim roadway --course --length 30" + out,
+                        "length 30 m below the feasibility course's 54");
+  expect_one_line_error("-q sim roadway --preset loop --course" + out,
+                        "the feasibility course needs the roadway layout");
   std::ofstream(dir / "keep.txt") << "x";
   expect_one_line_error("-q sim roadway --length 10 --out " + dir.string(),
                         "not empty (use --force)");
