@@ -145,8 +145,8 @@ class World {
   // Height of the walkable surface under xy: the first surface straight below the
   // probe point kFloorProbe_m above the roadway floor (z = 0), i.e. the floor or the
   // top of a ramp, step, rail or low rock pile. Nothing when xy is outside the
-  // roadway or the probe point is inside a solid (equipment, a rib, a rock pile
-  // core, a hanging cable's end): no vehicle stands there.
+  // roadway or the probe point is inside a solid (equipment, a rib, the course's
+  // rock pile): no vehicle stands there.
   [[nodiscard]] std::optional<double> floor_height(const Eigen::Vector2d& xy) const;
 
   static constexpr double kDistanceCap_m = 2.0;
