@@ -40,14 +40,20 @@ std::vector<Eigen::Vector2d> CourseLayout::route() const {
 namespace {
 
 // The design of the course, metres along a leg from its start (x), across (y), up (z).
+// Thin obstacles over the route, above the rig's camera (1.5-1.6 m) but below a 2.3 m
+// roof bolter:
 constexpr double kPipeX = 6.0, kPipeBottom = 2.2, kPipeRadius = 0.05;
+constexpr double kCableX = 16.5, kCableBottom = 2.0, kCableRadius = 0.015;
+// 2.2 m wide: a 1.2 m inspection vehicle fits, a 3.0-3.3 m shuttle car does not.
 constexpr double kNarrowX = 11.5, kNarrowHalfLength = 2.0, kNarrowHalfWidth = 1.1;
 constexpr double kNarrowLeftHeight = 1.8, kNarrowRightHeight = 1.5;
-constexpr double kCableX = 16.5, kCableBottom = 2.0, kCableRadius = 0.015;
+// 1.9 m headroom: a 1.5 m vehicle passes under, a 2.3 m roof bolter does not.
 constexpr double kLowRoofX = 21.5, kLowRoofHalfLength = 1.5, kLowRoofBottom = 1.9;
+// Far enough into the branch that its boulders stay out of the main roadway.
 constexpr double kPileGap = 2.0;  // from the branch's mouth (the main roadway's wall) to the pile
 constexpr double kPileHalfThickness = 0.6;
-// On the second leg, from the junction centre:
+// On the second leg, from the junction centre. A 10 % grade (5.7 degrees) that vehicles
+// climb; a 0.25 m step, above the usual 0.15-0.2 m a vehicle may climb.
 constexpr double kRampX = 11.0, kRampRise = 0.4, kRampGrade = 0.1, kRampTop = 2.0;
 constexpr double kStepX = 20.0, kStepRise = 0.25, kStepLength = 2.0;
 constexpr double kIntoRock = 0.2;  // solids reach this far into walls, roof and floor
