@@ -58,11 +58,11 @@ io::VehicleConfig demo_vehicle() {
   v.name = "inspection-robot";
   v.length_m = 1.8;
   v.width_m = 1.2;
-  v.height_m = 1.5;
+  v.height_m = 1.4;
   v.margin_m = 0.15;
   v.ground_clearance_m = 0.25;
   v.max_slope_deg = 20.0;
-  v.max_step_m = 0.2;
+  v.max_step_m = 0.25;
   v.min_turning_radius_m = 0.0;
   return v;
 }

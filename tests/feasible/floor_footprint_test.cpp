@@ -106,10 +106,9 @@ TEST(Footprint, TheNarrowSectionPassesTheSmallVehicleAndStopsTheWideOne) {
   EXPECT_TRUE(mask & (1u << 4));
   EXPECT_FALSE(mask & (1u << 2));
   EXPECT_GT(small.headings().cells_with_any_heading(), wide.headings().cells_with_any_heading());
-  // The clearance of a centred small vehicle in the 2 m gap: (2 - 0.8) / 2 = 0.6 m, as a lower bound.
-  const double clearance = small.checker().clearance({5.0, 0.0, 0.0});
-  EXPECT_LE(clearance, 0.6 + 1e-9);
-  EXPECT_GT(clearance, 0.45);
+  // A centred small vehicle in the 2 m gap: from its side (y = 0.4) to the centre of the
+  // first rock cell (y = 1.025).
+  EXPECT_NEAR(small.checker().clearance({5.0, 0.0, 0.0}), 0.625, 1e-9);
 }
 
 }  // namespace

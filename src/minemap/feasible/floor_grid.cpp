@@ -163,7 +163,7 @@ float plane_slope_deg(const FloorGrid& grid, int ix, int iy, int radius, double 
   return static_cast<float>(std::atan(std::hypot(p.x(), p.y())) * 180.0 / M_PI);
 }
 
-// The local ground level: the lowest floor within a square of half-size radius cells
+// The local ground level: the lowest (median-filtered) floor within a square of half-size radius cells
 // (two separable running minima). Rails and stones rise above it; a ramp's lower side
 // sets it, which makes the headroom and bump tests conservative on slopes.
 std::vector<float> ground_level(const FloorGrid& grid, int radius) {
@@ -172,12 +172,27 @@ std::vector<float> ground_level(const FloorGrid& grid, int radius) {
   const auto idx = [&](int ix, int iy) {
     return static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx) + static_cast<std::size_t>(ix);
   };
+  // An isolated low cell (a noisy floor voxel) supports nothing: the median of each
+  // cell's 3 x 3 floors is the height a wheel meets.
+  std::vector<float> median(grid.cells.size(), none);
+  tbb::parallel_for(0, grid.ny, [&](int iy) {
+    std::array<float, 9> h{};
+    for (int ix = 0; ix < grid.nx; ++ix) {
+      if (!grid.at(ix, iy).has_floor()) continue;
+      std::size_t n = 0;
+      for (int d = 0; d < 9; ++d) {
+        const int x = ix + d % 3 - 1, y = iy + d / 3 - 1;
+        if (grid.contains(x, y) && grid.at(x, y).has_floor()) h[n++] = grid.at(x, y).floor_z;
+      }
+      std::nth_element(h.begin(), h.begin() + static_cast<std::ptrdiff_t>(n / 2), h.begin() + static_cast<std::ptrdiff_t>(n));
+      median[idx(ix, iy)] = h[n / 2];
+    }
+  });
   tbb::parallel_for(0, grid.ny, [&](int iy) {
     for (int ix = 0; ix < grid.nx; ++ix) {
       float m = none;
       for (int d = std::max(0, ix - radius); d <= std::min(grid.nx - 1, ix + radius); ++d) {
-        const FloorCell& c = grid.at(d, iy);
-        if (c.has_floor()) m = std::min(m, c.floor_z);
+        m = std::min(m, median[idx(d, iy)]);
       }
       rows[idx(ix, iy)] = m;
     }

@@ -69,7 +69,6 @@ FootprintChecker::FootprintChecker(const FloorGrid& grid, const io::VehicleConfi
   const double half_spacing = std::sqrt(std::pow(half_width_ + slack, 2) - half_width_ * half_width_);
   discs_ = std::max(1, static_cast<int>(std::ceil(half_length_ / half_spacing)));
   disc_radius_ = std::hypot(half_width_, half_length_ / discs_);
-  body_disc_radius_ = std::hypot(0.5 * vehicle.width_m, 0.5 * vehicle.length_m / discs_);
   const auto cap = static_cast<std::int32_t>(std::ceil((circumradius_ + 1.0) / grid.resolution_m));
   distance_ = infeasible_distance(grid, cap);
 
@@ -160,15 +159,30 @@ std::optional<Eigen::Vector2i> FootprintChecker::blocking_cell(const Pose2& pose
 }
 
 double FootprintChecker::clearance(const Pose2& pose) const {
-  const Eigen::Vector2d centre(pose.x, pose.y);
+  // Exact against the infeasible cells bordering feasible ones (the nearest infeasible
+  // cell to a body standing on feasible cells is one of them), searched to 2 m.
+  constexpr double kReach = 2.0;
   const Eigen::Vector2d axis(std::cos(pose.heading_rad), std::sin(pose.heading_rad));
-  const double half = 0.5 * vehicle_.length_m;
-  double best = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < discs_; ++i) {
-    const double s = -half + (2 * i + 1) * half / discs_;
-    best = std::min(best, lower_bound(centre + s * axis) - body_disc_radius_);
+  const Eigen::Vector2d centre(pose.x, pose.y);
+  const double hl = 0.5 * vehicle_.length_m, hw = 0.5 * vehicle_.width_m;
+  const double reach = std::hypot(hl, hw) + kReach;
+  const auto bucket = [](int cell, int cells) { return std::clamp(cell, 0, cells - 1) / kBucketEdge; };
+  const Eigen::Vector2i lo = grid_.cell_of(centre - Eigen::Vector2d::Constant(reach));
+  const Eigen::Vector2i hi = grid_.cell_of(centre + Eigen::Vector2d::Constant(reach));
+  double best = kReach;
+  for (int by = bucket(lo.y(), grid_.ny); by <= bucket(hi.y(), grid_.ny); ++by) {
+    for (int bx = bucket(lo.x(), grid_.nx); bx <= bucket(hi.x(), grid_.nx); ++bx) {
+      for (const Eigen::Vector2i& cell :
+           border_[static_cast<std::size_t>(by) * static_cast<std::size_t>(buckets_x_) +
+                   static_cast<std::size_t>(bx)]) {
+        const Eigen::Vector2d d = grid_.center(cell.x(), cell.y()) - centre;
+        const double along = std::max(0.0, std::abs(d.dot(axis)) - hl);
+        const double across = std::max(0.0, std::abs(axis.x() * d.y() - axis.y() * d.x()) - hw);
+        best = std::min(best, std::hypot(along, across));
+      }
+    }
   }
-  return std::max(0.0, best);
+  return best;
 }
 
 int HeadingGrid::bin_of(double heading_rad) const {

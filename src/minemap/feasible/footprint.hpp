@@ -36,8 +36,8 @@ class FootprintChecker {
   [[nodiscard]] bool fits(const Pose2& pose) const { return check(pose).fits; }
   // An infeasible cell of the footprint (exact search), for messages; nullopt if it fits.
   [[nodiscard]] std::optional<Eigen::Vector2i> blocking_cell(const Pose2& pose) const;
-  // A lower bound on the distance from the vehicle's body (without margin) to the centre
-  // of the nearest infeasible cell; 0 when it touches one.
+  // Distance from the vehicle's body (without margin) to the centre of the nearest
+  // infeasible cell, up to 2 m.
   [[nodiscard]] double clearance(const Pose2& pose) const;
   // Metres from a cell's centre to the nearest infeasible cell's centre (capped).
   [[nodiscard]] float cell_distance(int ix, int iy) const {
@@ -62,7 +62,6 @@ class FootprintChecker {
   double circumradius_ = 0.0;
   int discs_ = 1;
   double disc_radius_ = 0.0;       // covering discs of the footprint
-  double body_disc_radius_ = 0.0;  // covering discs of the body
   std::vector<float> distance_;
   static constexpr int kBucketEdge = 32;  // cells
   int buckets_x_ = 0, buckets_y_ = 0;
