@@ -190,9 +190,9 @@ void run_demo(const DemoOptions& o) {
   nlohmann::json slam_report;
   const Trajectory estimate = run_slam(out / "sim", groundtruth, out, slam_report);
   const nlohmann::json mapping = map_recording(out / "sim", estimate, roadway.world, out);
-  const nlohmann::json feasible = pipeline::run_feasible_stage(
-      occupancy::load_map(out / "map.mmap"), roadway.world, groundtruth,
-      {demo_vehicle(), {}, 2}, out / "feasible");
+  const nlohmann::json feasible =
+      pipeline::run_feasible_stage(occupancy::load_map(out / "map.mmap"), roadway.world,
+                                   groundtruth, {demo_vehicle(), {}, 2}, out / "feasible");
 
   const nlohmann::json report = {
       {"stages_run", {"sim", "slam", "eval", "depth filters", "cloud", "occupancy", "feasible"}},

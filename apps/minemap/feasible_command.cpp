@@ -32,7 +32,8 @@ struct DomainOptions {
 
 void add_domain_options(CLI::App* s, DomainOptions& o) {
   s->add_option("--map", o.map, "Occupancy map (.mmap, or OctoMap .bt / .ot)")->required();
-  s->add_option("--vehicle", o.vehicle, "Vehicle file (YAML or JSON, docs/feasible.md)")->required();
+  s->add_option("--vehicle", o.vehicle, "Vehicle file (YAML or JSON, docs/feasible.md)")
+      ->required();
   s->add_flag("--unknown-is-free", o.unknown_is_free,
               "Count unknown space above the floor as free (unsafe; off by default)");
   s->add_option("--headings", o.headings, "Heading bins of the feasibility grid (1..32)")
@@ -83,7 +84,8 @@ void run_grid(const GridOptions& o) {
     summary["reachable_cells"] = reachable->reachable_cells;
     summary["reachable_area_m2"] =
         reachable->reachable_cells * d.floor().resolution_m * d.floor().resolution_m;
-    if (reachable->reachable_cells == 0) summary["reachable_reason"] = describe_misfit(d.checker(), start);
+    if (reachable->reachable_cells == 0)
+      summary["reachable_reason"] = describe_misfit(d.checker(), start);
   }
   io::write_image(out / "feasible.png",
                   render_top_view(d.floor(), layers, "feasible domain: " + d.vehicle().name));
@@ -92,12 +94,13 @@ void run_grid(const GridOptions& o) {
   if (o.domain.json) {
     print_json(summary);
   } else {
-    spdlog::info("feasible: {} of {} floor cells feasible, vehicle '{}' fits at {} cells ({:.1f} m2); "
-                 "floor {:.3f} s, {} headings {:.3f} s; wrote {}",
-                 summary["floor_cells"]["feasible"].get<std::size_t>(), d.floor().cells.size(),
-                 d.vehicle().name, d.headings().cells_with_any_heading(),
-                 summary["vehicle_feasible_area_m2"].get<double>(), d.floor_seconds(),
-                 d.headings().bins, d.headings_seconds(), out.string());
+    spdlog::info(
+        "feasible: {} of {} floor cells feasible, vehicle '{}' fits at {} cells ({:.1f} m2); "
+        "floor {:.3f} s, {} headings {:.3f} s; wrote {}",
+        summary["floor_cells"]["feasible"].get<std::size_t>(), d.floor().cells.size(),
+        d.vehicle().name, d.headings().cells_with_any_heading(),
+        summary["vehicle_feasible_area_m2"].get<double>(), d.floor_seconds(), d.headings().bins,
+        d.headings_seconds(), out.string());
   }
 }
 
@@ -140,7 +143,8 @@ void run_plan(const PlanOptions& o) {
   DomainOptions options = o.domain;
   options.headings = o.png.empty() ? 1 : options.headings;
   const FeasibleDomain d = build_domain(options);
-  const PlanResult plan = plan_path(d.checker(), parse_pose("--from", o.from), parse_pose("--to", o.to));
+  const PlanResult plan =
+      plan_path(d.checker(), parse_pose("--from", o.from), parse_pose("--to", o.to));
   const nlohmann::json j = to_json(plan);
   io::write_text_atomically(o.out, j.dump(2) + "\n");
   fs::path csv(o.out);
@@ -158,9 +162,11 @@ void run_plan(const PlanOptions& o) {
   }
   if (plan.status != PlanStatus::kFound) throw InputError("no path: " + plan.reason);
   if (!o.domain.json) {
-    spdlog::info("path: {:.2f} m, minimum clearance {:.3f} m, {} poses, {} expansions, {:.3f} s; wrote {} and {}",
-                 plan.length_m, plan.min_clearance_m, plan.path.size(), plan.expansions, plan.seconds,
-                 o.out, csv.string());
+    spdlog::info(
+        "path: {:.2f} m, minimum clearance {:.3f} m, {} poses, {} expansions, {:.3f} s; wrote {} "
+        "and {}",
+        plan.length_m, plan.min_clearance_m, plan.path.size(), plan.expansions, plan.seconds, o.out,
+        csv.string());
   }
 }
 
@@ -175,7 +181,8 @@ void run_esdf(const EsdfOptions& o) {
   const occupancy::OccupancyMap map = occupancy::read_map_file(o.map);
   const auto t0 = std::chrono::steady_clock::now();
   const DistanceField field(map, {o.max_distance, !o.unknown_is_free});
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   save_distance_field(o.out, field);
   if (!o.png.empty()) io::write_image(o.png, render_distance_slice(field, o.slice_z));
   const nlohmann::json j = {{"blocks", field.block_count()},
@@ -194,13 +201,17 @@ void run_esdf(const EsdfOptions& o) {
 }  // namespace
 
 void add_feasible_command(CLI::App& root, Action& action) {
-  CLI::App* f = root.add_subcommand("feasible", "Where a vehicle fits: floor grid, pose check, paths, distance field");
+  CLI::App* f = root.add_subcommand(
+      "feasible", "Where a vehicle fits: floor grid, pose check, paths, distance field");
   f->require_subcommand(1);
 
   auto grid = std::make_shared<GridOptions>();
-  CLI::App* g = f->add_subcommand("grid", "Floor grid, per-heading feasibility and reasons: DIR/feasible.png, .json, .pgm + .yaml (ROS map_server)");
+  CLI::App* g = f->add_subcommand("grid",
+                                  "Floor grid, per-heading feasibility and reasons: "
+                                  "DIR/feasible.png, .json, .pgm + .yaml (ROS map_server)");
   add_domain_options(g, grid->domain);
-  g->add_option("--out", grid->out, "Output folder (only the four feasible.* files are written)")->required();
+  g->add_option("--out", grid->out, "Output folder (only the four feasible.* files are written)")
+      ->required();
   g->add_option("--from", grid->from, "Start pose x,y,heading_deg: also the reachable region");
   g->callback([grid, &action] { action = [grid] { run_grid(*grid); }; });
 
@@ -211,7 +222,9 @@ void add_feasible_command(CLI::App& root, Action& action) {
   c->callback([check, &action] { action = [check] { run_check(*check); }; });
 
   auto plan = std::make_shared<PlanOptions>();
-  CLI::App* p = f->add_subcommand("plan", "A path from pose A to pose B over the feasible set (hybrid A*); exit 1 when there is none");
+  CLI::App* p = f->add_subcommand(
+      "plan",
+      "A path from pose A to pose B over the feasible set (hybrid A*); exit 1 when there is none");
   add_domain_options(p, plan->domain);
   p->add_option("--from", plan->from, "Start x,y,heading_deg")->required();
   p->add_option("--to", plan->to, "Goal x,y,heading_deg")->required();

@@ -26,7 +26,7 @@ TEST(FloorGrid, FloorHeightsHeadroomAndReasons) {
   EXPECT_NEAR(cell_at(g, 1.0, 0.0).headroom_m, 2.5f, 1e-5);
   EXPECT_EQ(cell_at(g, 1.0, 0.0).status, CellStatus::kFeasible);
   EXPECT_NEAR(cell_at(g, 11.0, 0.0).floor_z, 0.25f, 1e-5);
-  EXPECT_EQ(cell_at(g, 11.0, 0.0).status, CellStatus::kFeasible);  // on top of the step
+  EXPECT_EQ(cell_at(g, 11.0, 0.0).status, CellStatus::kFeasible);   // on top of the step
   EXPECT_EQ(cell_at(g, 10.01, 0.0).status, CellStatus::kObstacle);  // its upper edge
   EXPECT_EQ(cell_at(g, 9.99, 0.0).status, CellStatus::kStep);       // its foot
   EXPECT_NEAR(cell_at(g, 8.5, 0.0).headroom_m, 1.8f, 1e-5);
@@ -53,7 +53,7 @@ TEST(FloorGrid, UnobservedFloorIsUnknownNeverFeasible) {
 
 // Every cell whose centre lies in the grown footprint, by enumeration.
 bool brute_force_fits(const FloorGrid& g, const io::VehicleConfig& v, const Pose2& p) {
-  const double grow = g.resolution_m * std::sqrt(0.5);
+  const double grow = g.resolution_m * (std::sqrt(0.5) + 0.5);
   const double hl = 0.5 * v.length_m + v.margin_m + grow, hw = 0.5 * v.width_m + v.margin_m + grow;
   const Eigen::Vector2d axis(std::cos(p.heading_rad), std::sin(p.heading_rad));
   const Eigen::Vector2i lo = g.cell_of({p.x - 6, p.y - 6}), hi = g.cell_of({p.x + 6, p.y + 6});
@@ -61,7 +61,8 @@ bool brute_force_fits(const FloorGrid& g, const io::VehicleConfig& v, const Pose
     for (int ix = lo.x(); ix <= hi.x(); ++ix) {
       const Eigen::Vector2d d = g.center(ix, iy) - Eigen::Vector2d(p.x, p.y);
       const double along = d.dot(axis), across = axis.x() * d.y() - axis.y() * d.x();
-      if (std::abs(along) <= hl && std::abs(across) <= hw && g.status(ix, iy) != CellStatus::kFeasible) {
+      if (std::abs(along) <= hl && std::abs(across) <= hw &&
+          g.status(ix, iy) != CellStatus::kFeasible) {
         return false;
       }
     }
@@ -80,7 +81,8 @@ TEST(Footprint, EqualsBruteForceOnRandomPoses) {
     for (int i = 0; i < 4000; ++i) {
       const Pose2 p{x(rng), y(rng), h(rng)};
       const bool expected = brute_force_fits(g, v, p);
-      ASSERT_EQ(checker.fits(p), expected) << v.name << " at " << p.x << "," << p.y << "," << p.heading_rad;
+      ASSERT_EQ(checker.fits(p), expected)
+          << v.name << " at " << p.x << "," << p.y << "," << p.heading_rad;
       fits += expected;
     }
     EXPECT_GT(fits, 3) << v.name;
@@ -95,7 +97,7 @@ TEST(Footprint, TheNarrowSectionPassesTheSmallVehicleAndStopsTheWideOne) {
   EXPECT_FALSE(wide.checker().fits({5.0, 0.0, 0.0}));
   EXPECT_FALSE(wide.checker().fits({5.0, 0.0, M_PI / 2}));
   EXPECT_TRUE(wide.checker().fits({2.0, 0.0, 0.0}));
-  EXPECT_TRUE(wide.checker().fits({2.0, 0.0, M_PI / 2}));  // 3.4 m + margins across 4 m
+  EXPECT_TRUE(wide.checker().fits({2.0, 0.0, M_PI / 2}));   // 3.4 m + margins across 4 m
   EXPECT_FALSE(wide.checker().fits({2.0, 0.0, M_PI / 4}));  // its corners hit the walls
   // Heading grid agrees with the checker and with the symmetry of the box.
   const HeadingGrid& hg = wide.headings();

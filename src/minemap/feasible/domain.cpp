@@ -11,8 +11,8 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 }
 }  // namespace
 
-FeasibleDomain::FeasibleDomain(const occupancy::OccupancyMap& map,
-                               const io::VehicleConfig& vehicle, DomainConfig config)
+FeasibleDomain::FeasibleDomain(const occupancy::OccupancyMap& map, const io::VehicleConfig& vehicle,
+                               DomainConfig config)
     : config_(config) {
   const auto t0 = std::chrono::steady_clock::now();
   floor_ = std::make_unique<FloorGrid>(build_floor_grid(map, vehicle, config.floor));

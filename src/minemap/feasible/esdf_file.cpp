@@ -45,7 +45,8 @@ DistanceField load_distance_field(const std::filesystem::path& file) {
   if (io::fnv1a(bytes.data(), checked) != checksum) {
     throw InputError(at_file(file, "checksum mismatch (truncated or corrupt)"));
   }
-  const std::vector<unsigned char> body(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(checked));
+  const std::vector<unsigned char> body(bytes.begin(),
+                                        bytes.begin() + static_cast<std::ptrdiff_t>(checked));
   io::ByteCursor cursor(body, 8, file);
   const auto version = io::get<std::uint32_t>(cursor, "version");
   if (version != kEsdfFileVersion) {

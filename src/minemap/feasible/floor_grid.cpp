@@ -37,6 +37,10 @@ const char* to_string(CellStatus status) {
 }
 
 void FloorConfig::validate() const {
+  if (!(free_probability > 0.0 && free_probability <= 0.5)) {
+    throw InputError("floor: free probability " + std::to_string(free_probability) +
+                     " must be in (0, 0.5]");
+  }
   if (!std::isfinite(slope_radius_m) || slope_radius_m <= 0.0 || slope_radius_m > 5.0) {
     throw InputError("floor: slope radius " + std::to_string(slope_radius_m) +
                      " m must be in (0, 5]");
@@ -105,20 +109,32 @@ void scan_column(const Column& col, double resolution, int max_gap, bool unknown
 }
 
 // Fills floor heights and headroom column by column, one block column (8 x 8) per task.
-void scan_columns(const OccupancyMap& map, int max_gap, bool unknown_is_free, FloorGrid& grid) {
+void scan_columns(const OccupancyMap& map, int max_gap, const FloorConfig& config,
+                  FloorGrid& grid) {
+  const bool unknown_is_free = config.unknown_is_free;
+  // Free for the vehicle only when confidently free: a voxel whose evidence is mixed (a thin
+  // cable hit in some frames and passed by most rays) counts as unknown.
+  const float free_below =
+      std::min(map.model().free_below, occupancy::log_odds(config.free_probability));
+  const auto classify = [&](float value) {
+    const VoxelState s = map.model().classify(value);
+    return s == VoxelState::kFree && value >= free_below ? VoxelState::kUnknown : s;
+  };
   std::map<std::pair<int, int>, std::vector<int>> block_columns;
   for (std::size_t i = 0; i < map.block_count(); ++i) {
     const VoxelKey b = map.block(i).block;
     block_columns[{b.x, b.y}].push_back(b.z);
   }
   std::vector<std::pair<std::pair<int, int>, std::vector<int>>> list(block_columns.begin(),
-                                                                      block_columns.end());
+                                                                     block_columns.end());
   tbb::parallel_for(std::size_t{0}, list.size(), [&](std::size_t i) {
     const auto [bx, by] = list[i].first;
     const auto [lo, hi] = std::minmax_element(list[i].second.begin(), list[i].second.end());
     const int nz = (*hi - *lo + 1) * occupancy::kBlockEdge;
     std::vector<Column> columns(64);
-    for (Column& c : columns) c = {*lo * occupancy::kBlockEdge, std::vector<VoxelState>(static_cast<std::size_t>(nz), VoxelState::kUnknown)};
+    for (Column& c : columns)
+      c = {*lo * occupancy::kBlockEdge,
+           std::vector<VoxelState>(static_cast<std::size_t>(nz), VoxelState::kUnknown)};
     for (int bz : list[i].second) {
       const occupancy::BlockData data = *map.find_block_data({bx, by, bz});
       for (int c = 0; c < occupancy::kBlockChildren; ++c) {
@@ -126,14 +142,14 @@ void scan_columns(const OccupancyMap& map, int max_gap, bool unknown_is_free, Fl
           const VoxelKey k = occupancy::voxel_in_child(data.block, c, v);
           const float value = data.dense[c] ? data.dense[c][v] : data.uniform[c];
           columns[static_cast<std::size_t>((k.y & 7) * 8 + (k.x & 7))]
-              .states[static_cast<std::size_t>(k.z - columns[0].z0)] = map.model().classify(value);
+              .states[static_cast<std::size_t>(k.z - columns[0].z0)] = classify(value);
         }
       }
     }
     for (int j = 0; j < 64; ++j) {
       const int ix = bx * 8 + (j & 7) - grid.x0, iy = by * 8 + (j >> 3) - grid.y0;
-      scan_column(columns[static_cast<std::size_t>(j)], grid.resolution_m, max_gap,
-                  unknown_is_free, grid.at(ix, iy));
+      scan_column(columns[static_cast<std::size_t>(j)], grid.resolution_m, max_gap, unknown_is_free,
+                  grid.at(ix, iy));
     }
   });
 }
@@ -163,14 +179,15 @@ float plane_slope_deg(const FloorGrid& grid, int ix, int iy, int radius, double 
   return static_cast<float>(std::atan(std::hypot(p.x(), p.y())) * 180.0 / M_PI);
 }
 
-// The local ground level: the lowest (median-filtered) floor within a square of half-size radius cells
-// (two separable running minima). Rails and stones rise above it; a ramp's lower side
-// sets it, which makes the headroom and bump tests conservative on slopes.
+// The local ground level: the lowest (median-filtered) floor within a square of half-size radius
+// cells (two separable running minima). Rails and stones rise above it; a ramp's lower side sets
+// it, which makes the headroom and bump tests conservative on slopes.
 std::vector<float> ground_level(const FloorGrid& grid, int radius) {
   const float none = std::numeric_limits<float>::infinity();
   std::vector<float> rows(grid.cells.size(), none), out(grid.cells.size(), none);
   const auto idx = [&](int ix, int iy) {
-    return static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx) + static_cast<std::size_t>(ix);
+    return static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx) +
+           static_cast<std::size_t>(ix);
   };
   // An isolated low cell (a noisy floor voxel) supports nothing: the median of each
   // cell's 3 x 3 floors is the height a wheel meets.
@@ -184,7 +201,8 @@ std::vector<float> ground_level(const FloorGrid& grid, int radius) {
         const int x = ix + d % 3 - 1, y = iy + d / 3 - 1;
         if (grid.contains(x, y) && grid.at(x, y).has_floor()) h[n++] = grid.at(x, y).floor_z;
       }
-      std::nth_element(h.begin(), h.begin() + static_cast<std::ptrdiff_t>(n / 2), h.begin() + static_cast<std::ptrdiff_t>(n));
+      std::nth_element(h.begin(), h.begin() + static_cast<std::ptrdiff_t>(n / 2),
+                       h.begin() + static_cast<std::ptrdiff_t>(n));
       median[idx(ix, iy)] = h[n / 2];
     }
   });
@@ -213,8 +231,7 @@ std::vector<float> ground_level(const FloorGrid& grid, int radius) {
 // a cell is feasible when its floor stays below the body (no obstacle), the wheels can
 // climb to every neighbour (no step), the floor is not too steep and the free space
 // above it reaches the top of the box.
-void classify_cells(const io::VehicleConfig& vehicle, const FloorConfig& config,
-                    FloorGrid& grid) {
+void classify_cells(const io::VehicleConfig& vehicle, const FloorConfig& config, FloorGrid& grid) {
   constexpr float kTolerance = 1e-3f;  // float heights of whole voxels
   // The slope the vehicle feels: over half its width at least.
   const double slope_radius = std::max(config.slope_radius_m, 0.5 * vehicle.width_m);
@@ -235,7 +252,8 @@ void classify_cells(const io::VehicleConfig& vehicle, const FloorConfig& config,
       }
       cell.step_m = step;
       cell.slope_deg = plane_slope_deg(grid, ix, iy, radius, vehicle.max_step_m);
-      const float g = ground[static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx) + static_cast<std::size_t>(ix)];
+      const float g = ground[static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx) +
+                             static_cast<std::size_t>(ix)];
       if (cell.floor_z - g > vehicle.ground_clearance_m + kTolerance) {
         cell.status = CellStatus::kObstacle;
       } else if (step > vehicle.max_step_m + kTolerance) {
@@ -270,7 +288,7 @@ FloorGrid build_floor_grid(const OccupancyMap& map, const io::VehicleConfig& veh
   grid.ny = (hi.y - lo.y + 1) * 8;
   grid.cells.assign(static_cast<std::size_t>(grid.nx) * static_cast<std::size_t>(grid.ny), {});
   const int max_gap = static_cast<int>(std::floor(vehicle.ground_clearance_m / grid.resolution_m));
-  scan_columns(map, max_gap, config.unknown_is_free, grid);
+  scan_columns(map, max_gap, config, grid);
   classify_cells(vehicle, config, grid);
   return grid;
 }

@@ -30,14 +30,17 @@ inline constexpr int kCellStatusCount = 7;
 
 struct FloorConfig {
   bool unknown_is_free = false;  // unknown voxels above the floor count as free (unsafe)
-  double slope_radius_m = 0.3;   // the slope is fitted over this radius or half the width
+  // A free voxel counts as free for the vehicle only below this occupancy probability
+  // (mixed evidence, as on thin cables, is unknown); 0.5: the map's own free threshold.
+  double free_probability = 0.5;
+  double slope_radius_m = 0.3;  // the slope is fitted over this radius or half the width
   // Throws InputError naming the value.
   void validate() const;
 };
 
 struct FloorCell {
   float floor_z = std::numeric_limits<float>::quiet_NaN();  // top of the floor voxel
-  float headroom_m = 0.0f;  // free height above the floor
+  float headroom_m = 0.0f;                                  // free height above the floor
   float slope_deg = 0.0f;
   float step_m = 0.0f;  // largest height difference to an 8-neighbour with a floor
   // headroom_m counts from the floor; the feasibility test from the local ground (the

@@ -30,13 +30,15 @@ std::vector<float> infeasible_distance(const FloorGrid& grid, std::int32_t cap_c
   const std::int32_t cap = cap_cells * cap_cells;
   tbb::parallel_for(0, ny, [&](int y) {
     EnvelopeScratch s;
-    squared_distance_1d(f.data() + static_cast<std::ptrdiff_t>(y) * nx, static_cast<std::size_t>(nx), 1, cap, s);
+    squared_distance_1d(f.data() + static_cast<std::ptrdiff_t>(y) * nx,
+                        static_cast<std::size_t>(nx), 1, cap, s);
   });
   tbb::parallel_for(0, nx, [&](int x) {
     EnvelopeScratch s;
     squared_distance_1d(f.data() + x, static_cast<std::size_t>(ny), nx, cap, s);
   });
-  std::vector<float> distance(static_cast<std::size_t>(grid.nx) * static_cast<std::size_t>(grid.ny));
+  std::vector<float> distance(static_cast<std::size_t>(grid.nx) *
+                              static_cast<std::size_t>(grid.ny));
   for (int iy = 0; iy < grid.ny; ++iy) {
     for (int ix = 0; ix < grid.nx; ++ix) {
       const std::int32_t v = f[static_cast<std::size_t>(iy + 1) * static_cast<std::size_t>(nx) +
@@ -55,18 +57,19 @@ std::vector<float> infeasible_distance(const FloorGrid& grid, std::int32_t cap_c
 FootprintChecker::FootprintChecker(const FloorGrid& grid, const io::VehicleConfig& vehicle)
     : grid_(grid), vehicle_(vehicle) {
   vehicle_.validate();
-  const double grow = grid.resolution_m * std::sqrt(0.5);
+  const double grow = grid.resolution_m * (std::sqrt(0.5) + kMapErrorCells);
   half_length_ = 0.5 * std::max(vehicle.length_m, vehicle.width_m) + vehicle.margin_m + grow;
   half_width_ = 0.5 * std::min(vehicle.length_m, vehicle.width_m) + vehicle.margin_m + grow;
   if (vehicle.width_m > vehicle.length_m) {
-    throw InputError("vehicle: width " + std::to_string(vehicle.width_m) +
-                     " m exceeds length " + std::to_string(vehicle.length_m) +
+    throw InputError("vehicle: width " + std::to_string(vehicle.width_m) + " m exceeds length " +
+                     std::to_string(vehicle.length_m) +
                      " m; give the length along the direction of travel");
   }
   circumradius_ = std::hypot(half_length_, half_width_);
   // Covering discs no more than one cell wider than the footprint.
   const double slack = grid.resolution_m;
-  const double half_spacing = std::sqrt(std::pow(half_width_ + slack, 2) - half_width_ * half_width_);
+  const double half_spacing =
+      std::sqrt(std::pow(half_width_ + slack, 2) - half_width_ * half_width_);
   discs_ = std::max(1, static_cast<int>(std::ceil(half_length_ / half_spacing)));
   disc_radius_ = std::hypot(half_width_, half_length_ / discs_);
   const auto cap = static_cast<std::int32_t>(std::ceil((circumradius_ + 1.0) / grid.resolution_m));
@@ -112,7 +115,9 @@ std::optional<Eigen::Vector2i> FootprintChecker::exact_blocking(const Pose2& pos
   const Eigen::Vector2d centre(pose.x, pose.y);
   const Eigen::Vector2i lo = grid_.cell_of(centre - Eigen::Vector2d::Constant(circumradius_));
   const Eigen::Vector2i hi = grid_.cell_of(centre + Eigen::Vector2d::Constant(circumradius_));
-  const auto bucket = [](int cell, int cells) { return std::clamp(cell, 0, cells - 1) / kBucketEdge; };
+  const auto bucket = [](int cell, int cells) {
+    return std::clamp(cell, 0, cells - 1) / kBucketEdge;
+  };
   const int bx0 = bucket(lo.x(), grid_.nx), by0 = bucket(lo.y(), grid_.ny);
   const int bx1 = bucket(hi.x(), grid_.nx), by1 = bucket(hi.y(), grid_.ny);
   for (int by = by0; by <= by1; ++by) {
@@ -166,7 +171,9 @@ double FootprintChecker::clearance(const Pose2& pose) const {
   const Eigen::Vector2d centre(pose.x, pose.y);
   const double hl = 0.5 * vehicle_.length_m, hw = 0.5 * vehicle_.width_m;
   const double reach = std::hypot(hl, hw) + kReach;
-  const auto bucket = [](int cell, int cells) { return std::clamp(cell, 0, cells - 1) / kBucketEdge; };
+  const auto bucket = [](int cell, int cells) {
+    return std::clamp(cell, 0, cells - 1) / kBucketEdge;
+  };
   const Eigen::Vector2i lo = grid_.cell_of(centre - Eigen::Vector2d::Constant(reach));
   const Eigen::Vector2i hi = grid_.cell_of(centre + Eigen::Vector2d::Constant(reach));
   double best = kReach;
@@ -200,7 +207,8 @@ std::vector<std::size_t> HeadingGrid::cells_per_heading() const {
 }
 
 std::size_t HeadingGrid::cells_with_any_heading() const {
-  return static_cast<std::size_t>(std::count_if(masks.begin(), masks.end(), [](std::uint32_t m) { return m != 0; }));
+  return static_cast<std::size_t>(
+      std::count_if(masks.begin(), masks.end(), [](std::uint32_t m) { return m != 0; }));
 }
 
 HeadingGrid compute_heading_grid(const FootprintChecker& checker, int bins) {

@@ -1,9 +1,9 @@
 #pragma once
 // Does the vehicle fit at a pose? Its footprint is the rectangle of its length and width
 // plus the margin on every side, grown by half a cell's diagonal so that every cell the
-// rectangle touches counts; the vehicle fits when every cell of the footprint is a
-// feasible floor cell (supported, no step, slope or missing headroom: the body's box plus
-// margin is then free above each cell's floor).
+// rectangle touches counts, and by half a cell for the map's error; the vehicle fits when every
+// cell of the footprint is a feasible floor cell (supported, no step, slope or missing headroom:
+// the body's box plus margin is then free above each cell's floor).
 //
 // Speed: a 2-D Euclidean distance field of the infeasible cells accepts a pose when a row
 // of discs covering the footprint is clear, and rejects it when a disc inscribed in the
@@ -18,6 +18,11 @@
 #include "minemap/feasible/floor_grid.hpp"
 
 namespace minemap::feasible {
+
+// The footprint grows by half a cell's diagonal (every cell it touches) and by this share of
+// a cell more: a surface can lie anywhere in its voxel, and a thin one (a cable along the
+// wall) is sometimes carved free in the voxel next to the one that holds it.
+inline constexpr double kMapErrorCells = 0.5;
 
 struct Pose2 {
   double x = 0.0, y = 0.0, heading_rad = 0.0;  // heading: the vehicle's forward axis from +x
@@ -61,7 +66,7 @@ class FootprintChecker {
   double half_length_ = 0.0, half_width_ = 0.0;  // the footprint's, grown
   double circumradius_ = 0.0;
   int discs_ = 1;
-  double disc_radius_ = 0.0;       // covering discs of the footprint
+  double disc_radius_ = 0.0;  // covering discs of the footprint
   std::vector<float> distance_;
   static constexpr int kBucketEdge = 32;  // cells
   int buckets_x_ = 0, buckets_y_ = 0;

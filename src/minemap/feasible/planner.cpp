@@ -37,13 +37,16 @@ Pose2 advance(const Pose2& p, double curvature, double s) {
 class Heuristic {
  public:
   Heuristic(const FloorGrid& grid, const Pose2& goal, double key_res)
-      : grid_(grid), scale_(std::max(1, static_cast<int>(std::lround(key_res / grid.resolution_m)))) {
+      : grid_(grid),
+        scale_(std::max(1, static_cast<int>(std::lround(key_res / grid.resolution_m)))) {
     nx_ = (grid.nx + scale_ - 1) / scale_;
     ny_ = (grid.ny + scale_ - 1) / scale_;
-    std::vector<std::uint8_t> open(static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_), 0);
+    std::vector<std::uint8_t> open(static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_),
+                                   0);
     for (int iy = 0; iy < grid.ny; ++iy) {
       for (int ix = 0; ix < grid.nx; ++ix) {
-        if (grid.at(ix, iy).status == CellStatus::kFeasible) open[index(ix / scale_, iy / scale_)] = 1;
+        if (grid.at(ix, iy).status == CellStatus::kFeasible)
+          open[index(ix / scale_, iy / scale_)] = 1;
       }
     }
     cost_.assign(open.size(), std::numeric_limits<float>::infinity());
@@ -63,7 +66,8 @@ class Heuristic {
       const int y = static_cast<int>(i / static_cast<std::size_t>(nx_));
       for (int d = 0; d < 9; ++d) {
         const int dx = d % 3 - 1, dy = d / 3 - 1;
-        if ((dx == 0 && dy == 0) || x + dx < 0 || y + dy < 0 || x + dx >= nx_ || y + dy >= ny_) continue;
+        if ((dx == 0 && dy == 0) || x + dx < 0 || y + dy < 0 || x + dx >= nx_ || y + dy >= ny_)
+          continue;
         const std::size_t j = index(x + dx, y + dy);
         if (!open[j]) continue;
         const auto next = static_cast<float>(c + step * (dx != 0 && dy != 0 ? M_SQRT2 : 1.0));
@@ -78,12 +82,14 @@ class Heuristic {
     const Eigen::Vector2i c = grid_.cell_of({p.x, p.y});
     if (!grid_.contains(c.x(), c.y())) return std::numeric_limits<double>::infinity();
     // One key cell of slack keeps it a lower bound within the cell.
-    return std::max(0.0, cost_[index(c.x() / scale_, c.y() / scale_)] - scale_ * grid_.resolution_m * M_SQRT2);
+    return std::max(
+        0.0, cost_[index(c.x() / scale_, c.y() / scale_)] - scale_ * grid_.resolution_m * M_SQRT2);
   }
 
  private:
   [[nodiscard]] std::size_t index(int x, int y) const {
-    return static_cast<std::size_t>(y) * static_cast<std::size_t>(nx_) + static_cast<std::size_t>(x);
+    return static_cast<std::size_t>(y) * static_cast<std::size_t>(nx_) +
+           static_cast<std::size_t>(x);
   }
   const FloorGrid& grid_;
   int scale_ = 1, nx_ = 0, ny_ = 0;
@@ -124,11 +130,14 @@ class Search {
     return true;
   }
   [[nodiscard]] std::uint64_t key(const Pose2& p) const {
-    const auto kx = static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(p.x / config_.key_resolution_m)) + (1 << 20));
-    const auto ky = static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(p.y / config_.key_resolution_m)) + (1 << 20));
+    const auto kx = static_cast<std::uint64_t>(
+        static_cast<std::int64_t>(std::floor(p.x / config_.key_resolution_m)) + (1 << 20));
+    const auto ky = static_cast<std::uint64_t>(
+        static_cast<std::int64_t>(std::floor(p.y / config_.key_resolution_m)) + (1 << 20));
     const double turns = p.heading_rad / (2.0 * M_PI);
-    const auto kh = static_cast<std::uint64_t>(std::floor((turns - std::floor(turns)) * config_.heading_keys)) %
-                    static_cast<std::uint64_t>(config_.heading_keys);
+    const auto kh =
+        static_cast<std::uint64_t>(std::floor((turns - std::floor(turns)) * config_.heading_keys)) %
+        static_cast<std::uint64_t>(config_.heading_keys);
     return (kx << 40) | (ky << 16) | kh;
   }
   [[nodiscard]] double edge_cost(const Node& from, const Motion& m) const {
@@ -147,7 +156,8 @@ class Search {
 std::vector<PathPose> sample_path(const FootprintChecker& checker, const std::vector<Node>& nodes,
                                   std::int32_t last, const Pose2& goal, bool append_goal) {
   std::vector<std::int32_t> chain;
-  for (std::int32_t i = last; i >= 0; i = nodes[static_cast<std::size_t>(i)].parent) chain.push_back(i);
+  for (std::int32_t i = last; i >= 0; i = nodes[static_cast<std::size_t>(i)].parent)
+    chain.push_back(i);
   std::reverse(chain.begin(), chain.end());
   const FloorGrid& grid = checker.grid();
   std::vector<PathPose> out;
@@ -160,7 +170,8 @@ std::vector<PathPose> sample_path(const FootprintChecker& checker, const std::ve
   for (std::size_t j = 1; j < chain.size(); ++j) {
     const Node& parent = nodes[static_cast<std::size_t>(chain[j - 1])];
     const Node& node = nodes[static_cast<std::size_t>(chain[j])];
-    const int samples = std::max(1, static_cast<int>(std::ceil(std::abs(node.step) / grid.resolution_m)));
+    const int samples =
+        std::max(1, static_cast<int>(std::ceil(std::abs(node.step) / grid.resolution_m)));
     for (int i = 1; i <= samples; ++i) {
       emit(advance(parent.pose, node.curvature, node.step * i / samples), node.step < 0.0);
     }
@@ -175,7 +186,9 @@ void PlannerConfig::validate() const {
   if (!(key_resolution_m > 0.0) || heading_keys < 4 || heading_keys > 360 || !(min_step_m > 0.0) ||
       max_step_m < min_step_m || reverse_cost < 1.0 || switch_cost_m < 0.0 ||
       !(goal_tolerance_m > 0.0) || !(goal_heading_tolerance_deg > 0.0)) {
-    throw InputError("planner: invalid configuration (key resolution, heading keys 4..360, steps, costs >= 1, tolerances > 0)");
+    throw InputError(
+        "planner: invalid configuration (key resolution, heading keys 4..360, steps, costs >= 1, "
+        "tolerances > 0)");
   }
 }
 
@@ -203,15 +216,18 @@ std::string describe_misfit(const FootprintChecker& checker, const Pose2& pose) 
   const Eigen::Vector2d xy = grid.center(cell.x(), cell.y());
   char text[200];
   if (!grid.contains(cell.x(), cell.y())) {
-    std::snprintf(text, sizeof text, "footprint leaves the map near (%.2f, %.2f) m", xy.x(), xy.y());
+    std::snprintf(text, sizeof text, "footprint leaves the map near (%.2f, %.2f) m", xy.x(),
+                  xy.y());
     return text;
   }
   const FloorCell& c = grid.at(cell.x(), cell.y());
-  std::snprintf(text, sizeof text, "%s at (%.2f, %.2f) m (floor %.2f m, step %.2f m, slope %.1f deg, headroom %.2f m)",
+  std::snprintf(text, sizeof text,
+                "%s at (%.2f, %.2f) m (floor %.2f m, step %.2f m, slope %.1f deg, headroom %.2f m)",
                 to_string(c.status), xy.x(), xy.y(), c.has_floor() ? c.floor_z : 0.0f, c.step_m,
                 c.slope_deg, c.headroom_m);
   std::string out = text;
-  if (c.status == CellStatus::kFeasible) out = "the footprint touches an infeasible cell (" + out + ")";
+  if (c.status == CellStatus::kFeasible)
+    out = "the footprint touches an infeasible cell (" + out + ")";
   return out;
 }
 
@@ -248,8 +264,10 @@ PlanResult plan_path(const FootprintChecker& checker, const Pose2& start, const 
     const Node node = nodes[static_cast<std::size_t>(index)];
     if (node.g > best[search.key(node.pose)] + 1e-9) continue;
     ++result.expansions;
-    const bool near_goal = std::hypot(node.pose.x - goal.x, node.pose.y - goal.y) <= config.goal_tolerance_m;
-    if (near_goal && std::abs(wrap(node.pose.heading_rad - goal.heading_rad)) <= heading_tolerance) {
+    const bool near_goal =
+        std::hypot(node.pose.x - goal.x, node.pose.y - goal.y) <= config.goal_tolerance_m;
+    if (near_goal &&
+        std::abs(wrap(node.pose.heading_rad - goal.heading_rad)) <= heading_tolerance) {
       result.status = PlanStatus::kFound;
       result.path = sample_path(checker, nodes, index, goal, true);
       break;
@@ -270,17 +288,19 @@ PlanResult plan_path(const FootprintChecker& checker, const Pose2& start, const 
   }
   if (result.status != PlanStatus::kFound) {
     result.status = PlanStatus::kNoPath;
-    result.reason = result.expansions >= config.max_expansions
-                        ? "search stopped after " + std::to_string(result.expansions) + " expansions"
-                        : "the goal is not connected to the start over the feasible set (" +
-                              std::to_string(result.expansions) + " states explored)";
+    result.reason =
+        result.expansions >= config.max_expansions
+            ? "search stopped after " + std::to_string(result.expansions) + " expansions"
+            : "the goal is not connected to the start over the feasible set (" +
+                  std::to_string(result.expansions) + " states explored)";
     return finish();
   }
   result.min_clearance_m = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < result.path.size(); ++i) {
     const PathPose& p = result.path[i];
     result.min_clearance_m = std::min(result.min_clearance_m, p.clearance_m);
-    if (i > 0) result.length_m += std::hypot(p.x - result.path[i - 1].x, p.y - result.path[i - 1].y);
+    if (i > 0)
+      result.length_m += std::hypot(p.x - result.path[i - 1].x, p.y - result.path[i - 1].y);
   }
   return finish();
 }
@@ -296,7 +316,9 @@ ReachableRegion reachable_region(const FootprintChecker& checker, const Pose2& s
   const auto mark = [&](const Pose2& p) {
     const Eigen::Vector2i c = grid.cell_of({p.x, p.y});
     if (!grid.contains(c.x(), c.y())) return;
-    std::uint8_t& cell = region.cells[static_cast<std::size_t>(c.y()) * static_cast<std::size_t>(grid.nx) + static_cast<std::size_t>(c.x())];
+    std::uint8_t& cell =
+        region.cells[static_cast<std::size_t>(c.y()) * static_cast<std::size_t>(grid.nx) +
+                     static_cast<std::size_t>(c.x())];
     region.reachable_cells += cell == 0;
     cell = 1;
   };

@@ -60,8 +60,8 @@ struct ReachableRegion {
   std::size_t reachable_cells = 0;
   std::size_t expansions = 0;
 };
-[[nodiscard]] ReachableRegion reachable_region(const FootprintChecker& checker,
-                                               const Pose2& start, PlannerConfig config = {});
+[[nodiscard]] ReachableRegion reachable_region(const FootprintChecker& checker, const Pose2& start,
+                                               PlannerConfig config = {});
 
 // Why the vehicle does not fit at a pose, in words ("cell (x, y) m: step 0.25 m"), or "".
 [[nodiscard]] std::string describe_misfit(const FootprintChecker& checker, const Pose2& pose);

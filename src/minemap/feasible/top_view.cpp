@@ -60,22 +60,26 @@ void draw_scale_bar(cv::Mat& image, int pixels_per_m_x, double metres_per_pixel)
 void draw_legend(cv::Mat& image, const std::vector<std::pair<std::string, cv::Vec3b>>& items) {
   int y = 34;
   for (const auto& [label, color] : items) {
-    cv::rectangle(image, {8, y - 10}, {20, y}, cv::Scalar(color[0], color[1], color[2]), cv::FILLED);
+    cv::rectangle(image, {8, y - 10}, {20, y}, cv::Scalar(color[0], color[1], color[2]),
+                  cv::FILLED);
     cv::rectangle(image, {8, y - 10}, {20, y}, cv::Scalar(0, 0, 0), 1);
-    cv::putText(image, label, {26, y}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    cv::putText(image, label, {26, y}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1,
+                cv::LINE_AA);
     y += 15;
   }
 }
 
 }  // namespace
 
-cv::Mat render_top_view(const FloorGrid& grid, const TopViewLayers& layers, const std::string& title) {
+cv::Mat render_top_view(const FloorGrid& grid, const TopViewLayers& layers,
+                        const std::string& title) {
   const int scale = std::max(1, std::min(4, 1200 / std::max(1, std::max(grid.nx, grid.ny))));
   const int legend = 130;
   cv::Mat cells(grid.ny, grid.nx, CV_8UC3);
   for (int iy = 0; iy < grid.ny; ++iy) {
     for (int ix = 0; ix < grid.nx; ++ix) {
-      const std::size_t i = static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx) + static_cast<std::size_t>(ix);
+      const std::size_t i = static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx) +
+                            static_cast<std::size_t>(ix);
       cv::Vec3b c = status_color(grid.at(ix, iy).status);
       if (layers.headings && layers.headings->masks[i] != 0) c = kVehicle;
       if (layers.reachable && (*layers.reachable)[i]) c = kReachable;
@@ -102,13 +106,19 @@ cv::Mat render_top_view(const FloorGrid& grid, const TopViewLayers& layers, cons
     const cv::Point tip = p + cv::Point(static_cast<int>(12 * std::cos(pose->heading_rad)),
                                         static_cast<int>(-12 * std::sin(pose->heading_rad)));
     cv::arrowedLine(image, p, tip, cv::Scalar(0, 0, 0), 2, cv::LINE_AA, 0, 0.4);
-    cv::putText(image, label, p + cv::Point(4, -6), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    cv::putText(image, label, p + cv::Point(4, -6), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   }
-  cv::putText(image, title, {8, 14}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  cv::putText(image, title, {8, 14}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1,
+              cv::LINE_AA);
   std::vector<std::pair<std::string, cv::Vec3b>> items{
-      {"rock", kRock}, {"unknown", kUnknown}, {"floor", kFeasibleFloor},
-      {"obstacle", status_color(CellStatus::kObstacle)}, {"step", status_color(CellStatus::kStep)},
-      {"slope", status_color(CellStatus::kSlope)}, {"headroom", status_color(CellStatus::kHeadroom)}};
+      {"rock", kRock},
+      {"unknown", kUnknown},
+      {"floor", kFeasibleFloor},
+      {"obstacle", status_color(CellStatus::kObstacle)},
+      {"step", status_color(CellStatus::kStep)},
+      {"slope", status_color(CellStatus::kSlope)},
+      {"headroom", status_color(CellStatus::kHeadroom)}};
   if (layers.headings) items.push_back({"vehicle fits", kVehicle});
   if (layers.reachable) items.push_back({"reachable", kReachable});
   if (layers.path) items.push_back({"path", kPath});
@@ -123,14 +133,16 @@ void write_map_server(const std::filesystem::path& pgm, const std::filesystem::p
   for (int iy = 0; iy < grid.ny; ++iy) {
     for (int ix = 0; ix < grid.nx; ++ix) {
       const CellStatus s = grid.at(ix, iy).status;
-      image.at<std::uint8_t>(grid.ny - 1 - iy, ix) =
-          s == CellStatus::kFeasible ? 254 : s == CellStatus::kUnknown ? 205 : 0;
+      image.at<std::uint8_t>(grid.ny - 1 - iy, ix) = s == CellStatus::kFeasible  ? 254
+                                                     : s == CellStatus::kUnknown ? 205
+                                                                                 : 0;
     }
   }
   std::vector<unsigned char> bytes;
   cv::imencode(".pgm", image, bytes);
   io::write_atomically(pgm, [&](std::ostream& out) {
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    out.write(reinterpret_cast<const char*>(bytes.data()),
+              static_cast<std::streamsize>(bytes.size()));
   });
   std::ostringstream text;
   text << "image: " << pgm.filename().string() << "\nresolution: " << grid.resolution_m

@@ -4,8 +4,8 @@
 // scale bar and a legend), the ROS map_server pair (.pgm + .yaml), and a distance slice.
 
 #include <filesystem>
-#include <optional>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <vector>
 
 #include "minemap/feasible/distance_field.hpp"
@@ -15,7 +15,7 @@
 namespace minemap::feasible {
 
 struct TopViewLayers {
-  const HeadingGrid* headings = nullptr;             // feasible for the vehicle (any heading)
+  const HeadingGrid* headings = nullptr;                 // feasible for the vehicle (any heading)
   const std::vector<std::uint8_t>* reachable = nullptr;  // per floor cell
   const std::vector<PathPose>* path = nullptr;
   std::optional<Pose2> start, goal;

@@ -22,7 +22,8 @@ TruthColumns sample_truth_columns(const WorldProbe& world, const Eigen::AlignedB
   t.ceiling.assign(t.floor.size(), nan);
   tbb::parallel_for(0, t.ny, [&](int iy) {
     for (int ix = 0; ix < t.nx; ++ix) {
-      const Eigen::Vector3d probe(t.origin.x() + ix * resolution_m, t.origin.y() + iy * resolution_m, probe_z);
+      const Eigen::Vector3d probe(t.origin.x() + ix * resolution_m,
+                                  t.origin.y() + iy * resolution_m, probe_z);
       if (world.distance(probe) <= 0.0) continue;
       const double down = world.cast(probe, -Eigen::Vector3d::UnitZ());
       if (!std::isfinite(down)) continue;
@@ -35,7 +36,7 @@ TruthColumns sample_truth_columns(const WorldProbe& world, const Eigen::AlignedB
   return t;
 }
 
-bool truth_fits(const TruthColumns& t, const io::VehicleConfig& v, const Pose2& pose) {
+const char* truth_misfit(const TruthColumns& t, const io::VehicleConfig& v, const Pose2& pose) {
   const double hl = 0.5 * v.length_m + v.margin_m, hw = 0.5 * v.width_m + v.margin_m;
   const Eigen::Vector2d axis(std::cos(pose.heading_rad), std::sin(pose.heading_rad));
   const double r = std::hypot(hl, hw);
@@ -43,7 +44,7 @@ bool truth_fits(const TruthColumns& t, const io::VehicleConfig& v, const Pose2& 
   const int y0 = static_cast<int>(std::floor((pose.y - r - t.origin.y()) / t.resolution_m));
   const int x1 = static_cast<int>(std::ceil((pose.x + r - t.origin.x()) / t.resolution_m));
   const int y1 = static_cast<int>(std::ceil((pose.y + r - t.origin.y()) / t.resolution_m));
-  if (x0 < 0 || y0 < 0 || x1 >= t.nx || y1 >= t.ny) return false;  // beyond the known world
+
   struct Column {
     double dx, dy;
     float floor, ceiling;
@@ -54,30 +55,37 @@ bool truth_fits(const TruthColumns& t, const io::VehicleConfig& v, const Pose2& 
   Eigen::Vector3d atb = Eigen::Vector3d::Zero();
   for (int iy = y0; iy <= y1; ++iy) {
     for (int ix = x0; ix <= x1; ++ix) {
-      const Eigen::Vector2d d = t.origin + t.resolution_m * Eigen::Vector2d(ix, iy) - Eigen::Vector2d(pose.x, pose.y);
-      if (std::abs(d.dot(axis)) > hl || std::abs(axis.x() * d.y() - axis.y() * d.x()) > hw) continue;
+      const Eigen::Vector2d d =
+          t.origin + t.resolution_m * Eigen::Vector2d(ix, iy) - Eigen::Vector2d(pose.x, pose.y);
+      if (std::abs(d.dot(axis)) > hl || std::abs(axis.x() * d.y() - axis.y() * d.x()) > hw)
+        continue;
+      if (ix < 0 || iy < 0 || ix >= t.nx || iy >= t.ny) return "outside the sampled world";
       const float f = t.floor[t.index(ix, iy)];
-      if (std::isnan(f)) return false;  // rock, inside an obstacle, or no floor
+      if (std::isnan(f)) return "no floor";  // rock, inside an obstacle, or no floor
       columns.push_back({d.x(), d.y(), f, t.ceiling[t.index(ix, iy)], ix, iy});
       const Eigen::Vector3d a(d.x(), d.y(), 1.0);
       ata += a * a.transpose();
       atb += a * static_cast<double>(f);
     }
   }
-  if (columns.size() < 3) return false;
+  if (columns.size() < 3) return "no floor";
   const Eigen::Vector3d plane = ata.ldlt().solve(atb);
-  if (std::atan(std::hypot(plane.x(), plane.y())) * 180.0 / M_PI > v.max_slope_deg) return false;
+  if (std::atan(std::hypot(plane.x(), plane.y())) * 180.0 / M_PI > v.max_slope_deg) return "slope";
   for (const Column& c : columns) {
     const double base = plane.x() * c.dx + plane.y() * c.dy + plane.z();
-    if (c.floor > base + v.ground_clearance_m) return false;
-    if (c.ceiling < base + v.height_m + v.margin_m) return false;
+    if (c.floor > base + v.ground_clearance_m) return "body hits the floor";
+    if (c.ceiling < base + v.height_m + v.margin_m) return "body hits overhead";
     for (const auto& [ox, oy] : {std::pair{1, 0}, std::pair{0, 1}}) {
-      if (c.ix + ox > x1 || c.iy + oy > y1) continue;
+      if (c.ix + ox > x1 || c.iy + oy > y1 || c.ix + ox >= t.nx || c.iy + oy >= t.ny) continue;
       const float n = t.floor[t.index(c.ix + ox, c.iy + oy)];
-      if (!std::isnan(n) && std::abs(n - c.floor) > v.max_step_m) return false;
+      if (!std::isnan(n) && std::abs(n - c.floor) > v.max_step_m) return "step";
     }
   }
-  return true;
+  return nullptr;
+}
+
+bool truth_fits(const TruthColumns& t, const io::VehicleConfig& v, const Pose2& pose) {
+  return truth_misfit(t, v, pose) == nullptr;
 }
 
 namespace {
@@ -94,7 +102,8 @@ FloorGrid observed_grid(const FloorGrid& grid) {
 
 }  // namespace
 
-FeasibleScore score_feasible(const FeasibleDomain& domain, const TruthColumns& truth, int cell_stride) {
+FeasibleScore score_feasible(const FeasibleDomain& domain, const TruthColumns& truth,
+                             int cell_stride) {
   const FloorGrid& grid = domain.floor();
   const HeadingGrid& headings = domain.headings();
   const FloorGrid observed = observed_grid(grid);
@@ -107,7 +116,9 @@ FeasibleScore score_feasible(const FeasibleDomain& domain, const TruthColumns& t
         for (int row = r.begin(); row < r.end(); ++row) {
           const int iy = row * stride;
           for (int ix = 0; ix < grid.nx; ix += stride) {
-            const std::uint32_t mask = headings.masks[static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx) + static_cast<std::size_t>(ix)];
+            const std::uint32_t mask =
+                headings.masks[static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx) +
+                               static_cast<std::size_t>(ix)];
             if (observed.at(ix, iy).status != CellStatus::kFeasible) continue;
             const Eigen::Vector2d c = grid.center(ix, iy);
             for (int k = 0; k < headings.bins; ++k) {
@@ -119,11 +130,18 @@ FeasibleScore score_feasible(const FeasibleDomain& domain, const TruthColumns& t
               const bool fits = truth_fits(truth, domain.vehicle(), pose);
               s.map_feasible += map_fits;
               s.false_feasible += map_fits && !fits;
+              if (map_fits && !fits && std::getenv("MINEMAP_DEBUG_FALSE")) {
+                std::fprintf(stderr, "false %.3f,%.3f,%.1f %s\n", pose.x, pose.y,
+                             pose.heading_rad * 180 / M_PI,
+                             truth_misfit(truth, domain.vehicle(), pose));
+              }
               if (fits && fully_seen) {
                 ++s.truth_feasible;
                 s.recalled += map_fits;
-                if (!map_fits && std::getenv("MINEMAP_DEBUG_RECALL") && (ix * 7 + iy * 13 + k) % 97 == 0) {
-                  std::fprintf(stderr, "missed %.3f,%.3f,%.1f\n", pose.x, pose.y, pose.heading_rad * 180 / M_PI);
+                if (!map_fits && std::getenv("MINEMAP_DEBUG_RECALL") &&
+                    (ix * 7 + iy * 13 + k) % 97 == 0) {
+                  std::fprintf(stderr, "missed %.3f,%.3f,%.1f\n", pose.x, pose.y,
+                               pose.heading_rad * 180 / M_PI);
                 }
               }
             }

@@ -26,7 +26,8 @@ struct TruthColumns {
   int nx = 0, ny = 0;
   std::vector<float> floor, ceiling;  // NaN floor: no support (rock, inside an obstacle)
   [[nodiscard]] std::size_t index(int ix, int iy) const {
-    return static_cast<std::size_t>(iy) * static_cast<std::size_t>(nx) + static_cast<std::size_t>(ix);
+    return static_cast<std::size_t>(iy) * static_cast<std::size_t>(nx) +
+           static_cast<std::size_t>(ix);
   }
 };
 
@@ -40,20 +41,27 @@ struct TruthColumns {
 // a floor; the plane through them is no steeper than the vehicle's slope; neighbouring
 // columns differ by no more than its step; each column's floor stays below the body
 // (plane + ground clearance) and its free height reaches plane + height + margin.
+// Why the truth rejects the pose ("step", "body hits overhead", ...); nullptr if it fits.
+[[nodiscard]] const char* truth_misfit(const TruthColumns& truth, const io::VehicleConfig& vehicle,
+                                       const Pose2& pose);
 [[nodiscard]] bool truth_fits(const TruthColumns& truth, const io::VehicleConfig& vehicle,
                               const Pose2& pose);
 
 struct FeasibleScore {
-  std::size_t poses = 0;             // poses scored (cells x headings)
-  std::size_t map_feasible = 0;      // of those, called feasible by the map
-  std::size_t false_feasible = 0;    // ... where the truth says the vehicle does not fit
-  std::size_t truth_feasible = 0;    // poses the truth calls feasible, footprint fully observed
-  std::size_t recalled = 0;          // ... and the map too
+  std::size_t poses = 0;           // poses scored (cells x headings)
+  std::size_t map_feasible = 0;    // of those, called feasible by the map
+  std::size_t false_feasible = 0;  // ... where the truth says the vehicle does not fit
+  std::size_t truth_feasible = 0;  // poses the truth calls feasible, footprint fully observed
+  std::size_t recalled = 0;        // ... and the map too
   [[nodiscard]] double false_feasible_rate() const {
-    return map_feasible == 0 ? 0.0 : static_cast<double>(false_feasible) / static_cast<double>(map_feasible);
+    return map_feasible == 0
+               ? 0.0
+               : static_cast<double>(false_feasible) / static_cast<double>(map_feasible);
   }
   [[nodiscard]] double recall() const {
-    return truth_feasible == 0 ? 0.0 : static_cast<double>(recalled) / static_cast<double>(truth_feasible);
+    return truth_feasible == 0
+               ? 0.0
+               : static_cast<double>(recalled) / static_cast<double>(truth_feasible);
   }
 };
 

@@ -15,8 +15,9 @@ namespace fs = std::filesystem;
 using namespace minemap::feasible;
 
 feasible::WorldProbe probe_of(const sim::World& world) {
-  return {[&world](const Eigen::Vector3d& p) { return world.distance(p); },
-          [&world](const Eigen::Vector3d& o, const Eigen::Vector3d& d) { return world.cast(o, d).t; }};
+  return {
+      [&world](const Eigen::Vector3d& p) { return world.distance(p); },
+      [&world](const Eigen::Vector3d& o, const Eigen::Vector3d& d) { return world.cast(o, d).t; }};
 }
 
 occupancy::OccupancyMap truth_map(const sim::World& world, double resolution_m) {
@@ -45,7 +46,8 @@ Pose2 route_pose(const StampedPose& p) {
 }
 
 // The first (or last) route pose where the vehicle fits.
-std::optional<Pose2> first_fitting(const FootprintChecker& checker, const Trajectory& route, bool from_end) {
+std::optional<Pose2> first_fitting(const FootprintChecker& checker, const Trajectory& route,
+                                   bool from_end) {
   for (std::size_t i = 0; i < route.size(); ++i) {
     const Pose2 p = route_pose(route[from_end ? route.size() - 1 - i : i]);
     if (checker.fits(p)) return p;
@@ -64,8 +66,9 @@ nlohmann::json run_feasible_stage(const occupancy::OccupancyMap& map, const sim:
   nlohmann::json report = domain.summary();
 
   const FloorGrid& grid = domain.floor();
-  const Eigen::AlignedBox2d box(grid.center(0, 0) - Eigen::Vector2d::Constant(1.0),
-                                grid.center(grid.nx - 1, grid.ny - 1) + Eigen::Vector2d::Constant(1.0));
+  const Eigen::AlignedBox2d box(
+      grid.center(0, 0) - Eigen::Vector2d::Constant(1.0),
+      grid.center(grid.nx - 1, grid.ny - 1) + Eigen::Vector2d::Constant(1.0));
   const auto t0 = std::chrono::steady_clock::now();
   const TruthColumns truth = sample_truth_columns(probe_of(world), box, 0.7);
   const FeasibleScore score = score_feasible(domain, truth, config.score_stride);
@@ -75,7 +78,8 @@ nlohmann::json run_feasible_stage(const occupancy::OccupancyMap& map, const sim:
   report["scored_poses"] = score.poses;
   report["map_feasible_poses"] = score.map_feasible;
   report["truth_feasible_observed_poses"] = score.truth_feasible;
-  report["score_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  report["score_seconds"] =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   const std::optional<Pose2> start = first_fitting(domain.checker(), route, false);
   const std::optional<Pose2> goal = first_fitting(domain.checker(), route, true);
@@ -101,18 +105,22 @@ nlohmann::json run_feasible_stage(const occupancy::OccupancyMap& map, const sim:
   } else {
     report["path"] = {{"status", "no route pose where the vehicle fits"}};
   }
-  const TopViewLayers layers{&domain.headings(), nullptr, plan.path.empty() ? nullptr : &plan.path, start, goal};
-  io::write_image(out / "feasible.png", render_top_view(grid, layers, "feasible domain: " + config.vehicle.name));
+  const TopViewLayers layers{&domain.headings(), nullptr, plan.path.empty() ? nullptr : &plan.path,
+                             start, goal};
+  io::write_image(out / "feasible.png",
+                  render_top_view(grid, layers, "feasible domain: " + config.vehicle.name));
   write_map_server(out / "feasible.pgm", out / "feasible.yaml", grid);
   io::write_text_atomically(out / "feasible.json", report.dump(2) + "\n");
   spdlog::info(
-      "feasible: '{}' fits at {} cells ({:.1f} m2); false feasible {} of {} poses ({:.4f} %), recall "
+      "feasible: '{}' fits at {} cells ({:.1f} m2); false feasible {} of {} poses ({:.4f} %), "
+      "recall "
       "{:.1f} %; path {}",
       config.vehicle.name, domain.headings().cells_with_any_heading(),
       report["vehicle_feasible_area_m2"].get<double>(), score.false_feasible, score.map_feasible,
       100.0 * score.false_feasible_rate(), 100.0 * score.recall(),
-      plan.status == PlanStatus::kFound ? fmt::format("{:.2f} m, min clearance {:.2f} m", plan.length_m, plan.min_clearance_m)
-                                        : plan.reason);
+      plan.status == PlanStatus::kFound
+          ? fmt::format("{:.2f} m, min clearance {:.2f} m", plan.length_m, plan.min_clearance_m)
+          : plan.reason);
   return report;
 }
 
