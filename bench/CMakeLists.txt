@@ -15,3 +15,8 @@ minemap_bench(bench_sim SOURCES bench_sim.cpp DEPS minemap::sim)
 minemap_bench(bench_depth SOURCES bench_depth.cpp DEPS minemap::depth)
 minemap_bench(bench_slam SOURCES bench_slam.cpp DEPS minemap::slam)
 target_compile_definitions(bench_slam PRIVATE MINEMAP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+find_package(dynamicEDT3D REQUIRED)
+minemap_bench(bench_feasible SOURCES bench_feasible.cpp
+  DEPS minemap::feasible minemap::pipeline ${DYNAMICEDT3D_LIBRARIES})
+target_include_directories(bench_feasible SYSTEM PRIVATE ${DYNAMICEDT3D_INCLUDE_DIRS})
+target_compile_definitions(bench_feasible PRIVATE MINEMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

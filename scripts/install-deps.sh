@@ -17,6 +17,7 @@ packages=(
   libgtest-dev libgmock-dev
   libbenchmark-dev
   libnanoflann-dev
+  libdynamicedt3d-dev
   libpng-dev zlib1g-dev
 )
 

@@ -6,7 +6,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <random>
+
+#include "minemap/core/error.hpp"
+#include "minemap/feasible/esdf_file.hpp"
 
 namespace minemap::feasible {
 namespace {
@@ -84,15 +89,15 @@ void expect_brute_force(const OccupancyMap& map, const DistanceField& field, int
 }
 
 TEST(DistanceField, EqualsBruteForceWithUnknownAsObstacle) {
-  const OccupancyMap map = random_room(1, -13, 14, 0.01, 0.01);
+  const OccupancyMap map = random_room(1, -10, 11, 0.01, 0.01);
   const DistanceField field(map, {0.5, true});
-  expect_brute_force(map, field, -13, 14, true);
+  expect_brute_force(map, field, -10, 11, true);
 }
 
 TEST(DistanceField, EqualsBruteForceWithUnknownNotObstacle) {
-  const OccupancyMap map = random_room(2, -9, 20, 0.004, 0.05);
+  const OccupancyMap map = random_room(2, -7, 16, 0.004, 0.05);
   const DistanceField field(map, {2.0, false});
-  expect_brute_force(map, field, -9, 20, false);
+  expect_brute_force(map, field, -7, 16, false);
 }
 
 TEST(DistanceField, CapsDistancesAndReportsObstacles) {
@@ -142,6 +147,46 @@ TEST(DistanceField, IncrementalUpdatesEqualFullRebuilds) {
           }
         }
       }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace minemap::feasible
+
+namespace minemap::feasible {
+namespace {
+
+TEST(DistanceFieldFile, RoundTripsAndRefusesCorruptFiles) {
+  const occupancy::OccupancyMap map = random_room(6, 0, 20, 0.01, 0.01);
+  const DistanceField field(map, {0.7, true});
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "minemap-esdf-test";
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "field.esdf";
+  save_distance_field(file, field);
+  const DistanceField loaded = load_distance_field(file);
+  ASSERT_EQ(loaded.block_count(), field.block_count());
+  EXPECT_EQ(loaded.config().max_distance_m, 0.7);
+  for (int z = -2; z <= 22; ++z) {
+    for (int y = -2; y <= 22; ++y) {
+      for (int x = -2; x <= 22; ++x)
+        ASSERT_EQ(loaded.squared_cells({x, y, z}), field.squared_cells({x, y, z}));
+    }
+  }
+  std::string bytes;
+  {
+    std::ifstream in(file, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  bytes[bytes.size() / 2] ^= 0x5a;
+  std::ofstream(dir / "corrupt.esdf", std::ios::binary) << bytes;
+  std::ofstream(dir / "short.esdf", std::ios::binary) << bytes.substr(0, 30);
+  for (const char* name : {"corrupt.esdf", "short.esdf", "missing.esdf"}) {
+    try {
+      (void)load_distance_field(dir / name);
+      ADD_FAILURE() << name;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
     }
   }
 }

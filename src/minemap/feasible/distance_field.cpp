@@ -225,12 +225,19 @@ DistanceFieldUpdate DistanceField::update(const OccupancyMap& map,
                                           std::span<const VoxelKey> changed) {
   DistanceFieldUpdate stats;
   stats.changed_voxels = changed.size();
-  if (changed.empty()) return stats;
-  Box out{changed.front(), changed.front()};
+  // Only a change of obstacle status moves distances (unknown -> occupied does not when
+  // unknown is an obstacle); the field's own values tell the old status.
+  std::optional<Box> moved;
+  const occupancy::LogOddsModel& model = map.model();
   for (const VoxelKey& k : changed) {
+    const bool site_now = is_site(model, map.log_odds(k));
+    const std::optional<std::uint16_t> old = squared_cells(k);
+    const bool site_before = old && *old == kObstacle;
+    if (site_now == site_before && old) continue;
+    if (!moved) moved = Box{k, k};
     for (int a = 0; a < 3; ++a) {
-      out.lo[a] = std::min(out.lo[a], k[a]);
-      out.hi[a] = std::max(out.hi[a], k[a]);
+      moved->lo[a] = std::min(moved->lo[a], k[a]);
+      moved->hi[a] = std::max(moved->hi[a], k[a]);
     }
     const VoxelKey b = occupancy::block_of(k);
     if (find(b) >= 0) continue;
@@ -240,7 +247,8 @@ DistanceFieldUpdate DistanceField::update(const OccupancyMap& map,
       ++stats.new_blocks;
     }
   }
-  if (!domain_) return stats;
+  if (!domain_ || !moved) return stats;
+  Box out = *moved;
   for (int a = 0; a < 3; ++a) {
     out.lo[a] -= cap_cells_;
     out.hi[a] += cap_cells_;

@@ -5,8 +5,6 @@
 
 #include <Eigen/Dense>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 namespace minemap::feasible {
 
