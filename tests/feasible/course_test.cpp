@@ -7,7 +7,6 @@
 #include <gtest/gtest.h>
 
 #include "minemap/io/vehicle_config.hpp"
-#include "minemap/occupancy/map_file.hpp"
 #include "minemap/pipeline/feasible_stage.hpp"
 #include "minemap/pipeline/sim_mapping.hpp"
 #include "minemap/sim/rig.hpp"
@@ -32,8 +31,6 @@ const Course& course() {
     pipeline::SimMappingConfig mapping;
     mapping.every = 3;
     out.map = pipeline::map_simulated_route(out.roadway.world, poses, mapping);
-    if (std::getenv("MINEMAP_SAVE_COURSE"))
-      occupancy::save_map(std::getenv("MINEMAP_SAVE_COURSE"), out.map);
     const Eigen::Vector2d pad = Eigen::Vector2d::Constant(1.0);
     const Eigen::AlignedBox2d box(out.roadway.world.bounds_min().head<2>() - pad,
                                   out.roadway.world.bounds_max().head<2>() + pad);

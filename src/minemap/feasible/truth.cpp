@@ -128,19 +128,9 @@ FeasibleScore score_feasible(const FeasibleDomain& domain, const TruthColumns& t
               const bool fits = truth_fits(truth, domain.vehicle(), pose);
               s.map_feasible += map_fits;
               s.false_feasible += map_fits && !fits;
-              if (map_fits && !fits && std::getenv("MINEMAP_DEBUG_FALSE")) {
-                std::fprintf(stderr, "false %.3f,%.3f,%.1f %s\n", pose.x, pose.y,
-                             pose.heading_rad * 180 / M_PI,
-                             truth_misfit(truth, domain.vehicle(), pose));
-              }
               if (fits && fully_seen) {
                 ++s.truth_feasible;
                 s.recalled += map_fits;
-                if (!map_fits && std::getenv("MINEMAP_DEBUG_RECALL") &&
-                    (ix * 7 + iy * 13 + k) % 97 == 0) {
-                  std::fprintf(stderr, "missed %.3f,%.3f,%.1f\n", pose.x, pose.y,
-                               pose.heading_rad * 180 / M_PI);
-                }
               }
             }
           }
