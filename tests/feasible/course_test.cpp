@@ -21,22 +21,26 @@ struct Course {
   TruthColumns truth;
 };
 
+Course make_course(double dust) {
+  sim::RoadwayConfig config;
+  config.feasibility_course = true;
+  config.length_m = 55.0;
+  Course out{sim::generate_roadway(config), occupancy::OccupancyMap(), {}};
+  const Trajectory poses = sim::rig_trajectory(out.roadway.route_xy, false, {});
+  pipeline::SimMappingConfig mapping;
+  mapping.every = 3;
+  mapping.render.dust_density = dust;
+  mapping.filter_depth = dust > 0.0;
+  out.map = pipeline::map_simulated_route(out.roadway.world, poses, mapping);
+  const Eigen::Vector2d pad = Eigen::Vector2d::Constant(1.0);
+  const Eigen::AlignedBox2d box(out.roadway.world.bounds_min().head<2>() - pad,
+                                out.roadway.world.bounds_max().head<2>() + pad);
+  out.truth = sample_truth_columns(pipeline::probe_of(out.roadway.world), box, 0.7);
+  return out;
+}
+
 const Course& course() {
-  static const Course c = [] {
-    sim::RoadwayConfig config;
-    config.feasibility_course = true;
-    config.length_m = 55.0;
-    Course out{sim::generate_roadway(config), occupancy::OccupancyMap(), {}};
-    const Trajectory poses = sim::rig_trajectory(out.roadway.route_xy, false, {});
-    pipeline::SimMappingConfig mapping;
-    mapping.every = 3;
-    out.map = pipeline::map_simulated_route(out.roadway.world, poses, mapping);
-    const Eigen::Vector2d pad = Eigen::Vector2d::Constant(1.0);
-    const Eigen::AlignedBox2d box(out.roadway.world.bounds_min().head<2>() - pad,
-                                  out.roadway.world.bounds_max().head<2>() + pad);
-    out.truth = sample_truth_columns(pipeline::probe_of(out.roadway.world), box, 0.7);
-    return out;
-  }();
+  static const Course c = make_course(0.0);
   return c;
 }
 
@@ -69,6 +73,18 @@ TEST(FeasibleCourse, NothingTheMapCallsFeasibleHitsTheWorld) {
       EXPECT_GT(s.map_feasible, 10000u);
       EXPECT_GT(s.recall(), 0.6);
     }
+  }
+}
+
+TEST(FeasibleCourse, InDustFalseFeasibleStaysBelowATenthOfAPercent) {
+  const Course dusty = make_course(0.3);
+  for (const std::string name : {"inspection-robot", "shuttle-car"}) {
+    const FeasibleDomain d(dusty.map, vehicle(name));
+    const FeasibleScore s = score_feasible(d, dusty.truth, 2);
+    std::printf("dust 0.3, %s: %zu map-feasible poses, false feasible %zu (%.4f %%), recall %.3f\n",
+                name.c_str(), s.map_feasible, s.false_feasible, 100.0 * s.false_feasible_rate(),
+                s.recall());
+    EXPECT_LE(s.false_feasible_rate(), 0.001) << name;
   }
 }
 

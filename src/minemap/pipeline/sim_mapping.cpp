@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include "minemap/cloud/ray_grid.hpp"
+#include "minemap/depth/filters.hpp"
 #include "minemap/sim/rig.hpp"
 
 namespace minemap::pipeline {
@@ -12,6 +13,7 @@ occupancy::OccupancyMap map_simulated_route(const sim::World& world, const Traje
   const sim::Renderer renderer(sim::oak_rgb_camera(), config.render);
   const cloud::RayGrid rays(renderer.camera());
   occupancy::OccupancyMap map(config.occupancy);
+  depth::DepthFilterChain filters(depth::default_chain());
   const std::size_t every = std::max<std::size_t>(1, config.every);
   constexpr std::size_t kBatch = 8;  // frames rendered together, then integrated in order
   std::vector<cv::Mat> depth(kBatch);
@@ -22,7 +24,8 @@ occupancy::OccupancyMap map_simulated_route(const sim::World& world, const Traje
       depth[j] = renderer.render(world, poses[i].world_from_camera, i).depth_m;
     });
     for (std::size_t j = 0; j < count; ++j) {
-      map.integrate_depth(depth[j], rays, poses[first + j * every].world_from_camera);
+      const cv::Mat frame = config.filter_depth ? filters.apply(depth[j]) : depth[j];
+      map.integrate_depth(frame, rays, poses[first + j * every].world_from_camera);
     }
   }
   return map;

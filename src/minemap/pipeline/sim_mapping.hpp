@@ -10,7 +10,8 @@ namespace minemap::pipeline {
 
 struct SimMappingConfig {
   sim::RenderConfig render;
-  std::size_t every = 4;  // integrate every n-th pose
+  std::size_t every = 4;      // integrate every n-th pose
+  bool filter_depth = false;  // through the default depth filters (seed 3.2), in frame order
   occupancy::OccupancyConfig occupancy;
 };
 
