@@ -35,6 +35,8 @@ struct DemoOptions {
   std::string out = "demo-output";
   int frames = 150;
   unsigned seed = 7;
+  double length_m = 16.0;
+  double dust = 0.0;
 };
 
 // Stage: a short simulated roadway recording with exact ground truth.
@@ -42,9 +44,9 @@ sim::RecordingConfig demo_recording(const DemoOptions& o) {
   sim::RecordingConfig config;
   config.preset = "demo";
   config.roadway.seed = o.seed;
-  config.roadway.length_m = 16.0;
+  config.roadway.length_m = o.length_m;
   config.render.seed = o.seed;
-  config.render.dust_density = 0.0;
+  config.render.dust_density = o.dust;
   config.motion.seed = o.seed;
   config.motion.max_frames = o.frames;
   config.occupancy_resolution_m = 0.1;
@@ -223,6 +225,12 @@ void add_demo_command(CLI::App& root, Action& action) {
       ->capture_default_str()
       ->check(CLI::Range(10, 10000));
   demo->add_option("--seed", options->seed, "Random seed")->capture_default_str();
+  demo->add_option("--length", options->length_m, "Roadway length (m); frames end it earlier")
+      ->capture_default_str()
+      ->check(CLI::Range(10.0, 2000.0));
+  demo->add_option("--dust", options->dust, "Dust density 0..1")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   demo->callback([options, &action] { action = [options] { run_demo(*options); }; });
 }
 

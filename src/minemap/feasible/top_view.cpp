@@ -45,8 +45,7 @@ double scale_bar_m(double width_m) {
   return bar;
 }
 
-void draw_scale_bar(cv::Mat& image, int pixels_per_m_x, double metres_per_pixel) {
-  (void)pixels_per_m_x;
+void draw_scale_bar(cv::Mat& image, double metres_per_pixel) {
   const double bar = scale_bar_m(image.cols * metres_per_pixel);
   const int length = static_cast<int>(bar / metres_per_pixel);
   const cv::Point a(10, image.rows - 12), b(10 + length, image.rows - 12);
@@ -123,7 +122,7 @@ cv::Mat render_top_view(const FloorGrid& grid, const TopViewLayers& layers,
   if (layers.reachable) items.push_back({"reachable", kReachable});
   if (layers.path) items.push_back({"path", kPath});
   draw_legend(image, items);
-  draw_scale_bar(image, scale, grid.resolution_m / scale);
+  draw_scale_bar(image, grid.resolution_m / scale);
   return image;
 }
 
@@ -184,7 +183,7 @@ cv::Mat render_distance_slice(const DistanceField& field, double z_m) {
   cv::Mat image;
   cv::resize(colored, image, {}, scale, scale, cv::INTER_NEAREST);
   cv::copyMakeBorder(image, image, 0, 30, 0, 0, cv::BORDER_CONSTANT, cv::Scalar(255, 255, 255));
-  draw_scale_bar(image, scale, field.resolution() / scale);
+  draw_scale_bar(image, field.resolution() / scale);
   return image;
 }
 
