@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
+#include <vector>
 
 #include "minemap/core/error.hpp"
 #include "minemap/io/image_io.hpp"
@@ -120,6 +122,27 @@ TEST(DepthPng, RoundTripThroughU16) {
   EXPECT_EQ(raw.at<std::uint16_t>(0, 0), 0);
   EXPECT_EQ(raw.at<std::uint16_t>(1, 1), 0);
   EXPECT_EQ(raw.at<std::uint16_t>(2, 2), 6173);
+}
+
+TEST(DepthPng, DepthBeyondTheLargestUnitIsNoReadingNotAWall) {
+  // At 5000 units per metre the largest storable depth is 65535 / 5000 = 13.107 m.
+  const std::vector<float> depths_m = {
+      13.1069f, 13.107f, 13.1072f, 13.2f, 20.0f, 1e9f, std::numeric_limits<float>::infinity(),
+      -2.0f};
+  cv::Mat depth(1, static_cast<int>(depths_m.size()), CV_32FC1);
+  for (std::size_t i = 0; i < depths_m.size(); ++i)
+    depth.at<float>(0, static_cast<int>(i)) = depths_m[i];
+  const cv::Mat raw = depth_to_u16(depth, 5000.0);
+  EXPECT_EQ(raw.at<std::uint16_t>(0, 0), 65535);  // 65534.5 rounds to the last unit
+  EXPECT_EQ(raw.at<std::uint16_t>(0, 1), 65535);
+  for (int i = 2; i < raw.cols; ++i) EXPECT_EQ(raw.at<std::uint16_t>(0, i), 0) << depths_m[i];
+  // The same limit at another scale: 1000 units per metre stores up to 65.535 m.
+  cv::Mat far(1, 2, CV_32FC1);
+  far.at<float>(0, 0) = 65.5f;
+  far.at<float>(0, 1) = 65.6f;
+  const cv::Mat mm = depth_to_u16(far, 1000.0);
+  EXPECT_EQ(mm.at<std::uint16_t>(0, 0), 65500);
+  EXPECT_EQ(mm.at<std::uint16_t>(0, 1), 0);
 }
 
 }  // namespace

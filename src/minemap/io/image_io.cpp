@@ -62,8 +62,9 @@ cv::Mat depth_to_u16(const cv::Mat& depth_m, double depth_scale) {
     const float* in = depth_m.ptr<float>(v);
     auto* out = raw.ptr<std::uint16_t>(v);
     for (int u = 0; u < depth_m.cols; ++u) {
-      const double scaled = std::isfinite(in[u]) && in[u] > 0.0f ? in[u] * depth_scale + 0.5 : 0.0;
-      out[u] = static_cast<std::uint16_t>(std::min(scaled, 65535.0));
+      // NaN fails both comparisons; +inf and anything that rounds past 65535 is no reading.
+      const double units = std::isfinite(in[u]) && in[u] > 0.0f ? in[u] * depth_scale + 0.5 : 0.0;
+      out[u] = units < 65536.0 ? static_cast<std::uint16_t>(units) : std::uint16_t{0};
     }
   }
   return raw;
