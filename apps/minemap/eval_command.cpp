@@ -20,10 +20,10 @@ namespace {
 struct EvalOptions {
   bool relative = false;  // rpe
   std::string reference_file, estimate_file, plot_file, plane = "xy";
-  double max_difference_s = 0.01, offset_s = 0.0, delta = 1.0;
+  double max_difference_s = 0.01, offset_s = 0.0, delta = 1.0, delta_tolerance = 0.1;
   std::string align = "none", relation = "trans", delta_unit = "f";
   int n_to_align = -1;
-  bool all_pairs = false, json = false;
+  bool all_pairs = false, pairs_from_reference = false, json = false;
 };
 
 const std::map<std::string, eval::Alignment> kAlignments = {{"none", eval::Alignment::kNone},
@@ -84,6 +84,8 @@ void run_eval(const EvalOptions& o) {
     config.delta = o.delta;
     config.delta_unit = o.delta_unit == "m" ? eval::DeltaUnit::kMeters : eval::DeltaUnit::kFrames;
     config.all_pairs = o.all_pairs;
+    config.relative_delta_tolerance = o.delta_tolerance;
+    config.pairs_from_reference = o.pairs_from_reference;
     result = eval::compute_rpe(reference, estimate, config);
   } else {
     result = eval::compute_ape(
@@ -116,12 +118,8 @@ void add_metric(CLI::App& eval, Action& action, bool relative) {
   CLI::App* sub =
       eval.add_subcommand(relative ? "rpe" : "ape", relative ? "Relative pose error (evo_rpe)"
                                                              : "Absolute pose error (evo_ape)");
-  sub->add_option("reference", options->reference_file, "Ground truth, TUM format")
-      ->required()
-      ->check(CLI::ExistingFile);
-  sub->add_option("estimate", options->estimate_file, "Estimate, TUM format")
-      ->required()
-      ->check(CLI::ExistingFile);
+  sub->add_option("reference", options->reference_file, "Ground truth, TUM format")->required();
+  sub->add_option("estimate", options->estimate_file, "Estimate, TUM format")->required();
   sub->add_option("--t-max-diff", options->max_difference_s,
                   "Maximum time difference for association [s]")
       ->capture_default_str()
@@ -146,13 +144,25 @@ void add_metric(CLI::App& eval, Action& action, bool relative) {
         ->check(CLI::IsMember({"f", "m"}));
     sub->add_flag("--all-pairs", options->all_pairs,
                   "Use overlapping pairs starting at every pose");
+    sub->add_option("--delta-tol", options->delta_tolerance,
+                    "With --all-pairs in metres: keep a pair whose path length is within "
+                    "delta x this of delta (evo's --delta_tol)")
+        ->capture_default_str()
+        ->check(CLI::NonNegativeNumber);
+    sub->add_flag("--pairs-from-reference", options->pairs_from_reference,
+                  "Choose the pairs on the reference's path (default: the estimate's, as evo)");
   }
   sub->add_flag("--json", options->json, "Print one JSON object with the statistics");
   sub->add_option("--plot", options->plot_file, "Write a plot (.png or .svg)");
   sub->add_option("--plot-plane", options->plane, "Plane of the top view")
       ->capture_default_str()
       ->check(CLI::IsMember({"xy", "xz", "yz"}));
-  sub->callback([options, &action] { action = [options] { run_eval(*options); }; });
+  sub->callback([options, &action] {
+    if (options->relative && options->delta_unit == "f" && options->delta < 1.0) {
+      throw CLI::ValidationError("--delta", "a delta in frames must be at least 1");
+    }
+    action = [options] { run_eval(*options); };
+  });
 }
 
 }  // namespace

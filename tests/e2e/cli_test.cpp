@@ -74,6 +74,20 @@ TEST(Cli, CloudFuseOnRealFreiburg1Rpy) {
   EXPECT_EQ(c.exit_code, 0) << c.output;
 }
 
+TEST(Cli, ReadmeRpeInMetresWithAllPairsOnRealData) {
+  MINEMAP_REQUIRE_DATA(folder, "tum_rgbd_freiburg1_xyz");
+  const std::string files = (folder / "groundtruth.txt").string() + " " +
+                            (folder / "estimates/orb_slam2_rgbd/CameraTrajectory.txt").string();
+  for (const char* pairs : {" --all-pairs", ""}) {
+    const CliResult r = run_cli("eval rpe " + files + " --delta 1 --delta-unit m --json" + pairs);
+    ASSERT_EQ(r.exit_code, 0) << pairs << ": " << r.output;
+    const nlohmann::json j = nlohmann::json::parse(r.output);
+    EXPECT_GT(j["pairs"].get<int>(), 0) << pairs;
+    EXPECT_GT(j["rmse"].get<double>(), 0.0) << pairs;
+    EXPECT_LT(j["rmse"].get<double>(), 0.1) << pairs;  // ORB-SLAM2 drifts cm per metre here
+  }
+}
+
 TEST(Cli, CloudConvertOfTruncatedFileFailsAndWritesNothing) {
   const auto dir = scratch_dir();
   write(dir / "t.ply",

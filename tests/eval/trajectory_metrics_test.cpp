@@ -158,11 +158,123 @@ TEST(Rpe, AllPairsInMetresFindThePoseOneDeltaAhead) {
   config.delta = 1.0;
   config.delta_unit = DeltaUnit::kMeters;
   config.all_pairs = true;
-  config.path_tolerance_m = 0.05;
+  config.relative_delta_tolerance = 0.05;
   const PoseErrorResult r = compute_rpe(line, line, config);
   // Each step travels sqrt(0.1^2 + 0.02^2) = 0.10198 m: 10 steps = 1.0198 m.
   EXPECT_EQ(r.statistics.pairs, 90u);
   EXPECT_LT(r.statistics.max, 1e-12);
+}
+
+// evo's id_pairs_from_delta in metres, written straight from its definition (a full argmin
+// over every later pose, no search shortcut), as the independent check of rpe_pairs.
+std::vector<std::pair<std::size_t, std::size_t>> evo_pairs_by_path(
+    const std::vector<Rigid3d>& poses, double delta, double tolerance, bool all_pairs) {
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  if (all_pairs) {
+    std::vector<double> d{0.0};
+    for (std::size_t i = 1; i < poses.size(); ++i)
+      d.push_back(d.back() + (poses[i].translation() - poses[i - 1].translation()).norm());
+    for (std::size_t i = 0; i + 1 < d.size(); ++i) {
+      std::size_t best = i + 1;
+      for (std::size_t j = i + 1; j < d.size(); ++j) {
+        if (std::abs((d[j] - d[i]) - delta) < std::abs((d[best] - d[i]) - delta)) best = j;
+      }
+      if (std::abs((d[best] - d[i]) - delta) <= tolerance) pairs.emplace_back(i, best);
+    }
+    return pairs;
+  }
+  std::vector<std::size_t> ids;
+  double path = 0.0;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    path += (poses[i].translation() - poses[i == 0 ? 0 : i - 1].translation()).norm();
+    if (path >= delta) {
+      ids.push_back(i);
+      path = 0.0;
+    }
+  }
+  for (std::size_t k = 0; k + 1 < ids.size(); ++k) pairs.emplace_back(ids[k], ids[k + 1]);
+  return pairs;
+}
+
+TEST(Rpe, FractionalFrameDeltaIsTruncatedAsEvo) {
+  const Trajectory reference = synthetic_reference(301);
+  RpeConfig config;
+  config.delta = 2.7;  // evo: int(2.7) = 2
+  config.all_pairs = true;
+  EXPECT_EQ(compute_rpe(reference, reference, config).statistics.pairs, 299u);
+  config.all_pairs = false;
+  EXPECT_EQ(compute_rpe(reference, reference, config).statistics.pairs, 150u);
+  config.delta = 0.5;
+  EXPECT_THROW((void)compute_rpe(reference, reference, config), InputError);
+}
+
+TEST(Rpe, PairsAreChosenOnTheEstimateUnlessAskedForTheReference) {
+  // The reference moves 0.125 m per frame, the estimate 0.25 m: 1 m is 8 frames on the
+  // reference's path and 4 on the estimate's (exact in binary, no rounding at the threshold).
+  Trajectory reference, estimate;
+  for (int i = 0; i < 100; ++i) {
+    reference.push_back(
+        {i * 0.1, Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.125 * i, 0, 0))});
+    estimate.push_back(
+        {i * 0.1, Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.25 * i, 0, 0))});
+  }
+  RpeConfig config;
+  config.delta = 1.0;
+  config.delta_unit = DeltaUnit::kMeters;
+  const PoseErrorResult on_estimate = compute_rpe(reference, estimate, config);
+  EXPECT_EQ(on_estimate.statistics.pairs, 23u);          // poses 4, 8, ..., 96
+  EXPECT_NEAR(on_estimate.statistics.mean, 0.5, 1e-12);  // 1 m estimated, 0.5 m true
+  config.pairs_from_reference = true;
+  const PoseErrorResult on_reference = compute_rpe(reference, estimate, config);
+  EXPECT_EQ(on_reference.statistics.pairs, 11u);  // poses 8, 16, ..., 96
+  EXPECT_NEAR(on_reference.statistics.mean, 1.0, 1e-12);
+}
+
+TEST(Rpe, AllPairsInMetresUseEvosDefaultTolerance) {
+  // Steps of 0.31 m: no pose is exactly 1 m along, the nearest is 0.93 m on. evo's default
+  // tolerance (0.1 x delta) keeps those pairs; a tolerance of 0 keeps none.
+  Trajectory line;
+  for (int i = 0; i < 50; ++i) {
+    line.push_back({static_cast<double>(i),
+                    Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.31 * i, 0, 0))});
+  }
+  RpeConfig config;
+  config.delta = 1.0;
+  config.delta_unit = DeltaUnit::kMeters;
+  config.all_pairs = true;
+  EXPECT_EQ(compute_rpe(line, line, config).statistics.pairs, 47u);  // (i, i + 3)
+  config.relative_delta_tolerance = 0.0;
+  EXPECT_THROW((void)compute_rpe(line, line, config), InputError);
+}
+
+TEST(Rpe, MetresMatchEvosDefinitionOnRealFreiburg1Xyz) {
+  MINEMAP_REQUIRE_DATA(folder, "tum_rgbd_freiburg1_xyz");
+  const Trajectory reference = io::read_tum_trajectory(folder / "groundtruth.txt");
+  const Trajectory estimate =
+      io::read_tum_trajectory(folder / "estimates/orb_slam2_rgbd/CameraTrajectory.txt");
+  const AssociatedTrajectories matched = associate(reference, estimate, {});
+  for (const bool all_pairs : {true, false}) {
+    for (const double delta_m : {0.1, 0.5, 1.0}) {
+      RpeConfig config;
+      config.delta = delta_m;
+      config.delta_unit = DeltaUnit::kMeters;
+      config.all_pairs = all_pairs;
+      const auto expected = evo_pairs_by_path(matched.estimate, delta_m, 0.1 * delta_m, all_pairs);
+      EXPECT_EQ(rpe_pairs(matched.estimate, config), expected)
+          << "delta " << delta_m << " m, all pairs " << all_pairs;
+      ASSERT_FALSE(expected.empty());
+      const PoseErrorResult r = compute_rpe(reference, estimate, config);
+      ASSERT_EQ(r.statistics.pairs, expected.size());
+      // The error of each pair, as evo's rpe_base: inv(inv(Q_i) Q_j) inv(P_i) P_j.
+      double sse = 0.0;
+      for (const auto& [i, j] : expected) {
+        const Rigid3d q = matched.reference[i].inverse() * matched.reference[j];
+        const Rigid3d p = matched.estimate[i].inverse() * matched.estimate[j];
+        sse += (q.inverse() * p).translation().squaredNorm();
+      }
+      EXPECT_NEAR(r.statistics.sse, sse, 1e-12);
+    }
+  }
 }
 
 TEST(Ape, RealOrbSlam2OnFreiburg1Xyz) {

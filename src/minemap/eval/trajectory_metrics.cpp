@@ -52,51 +52,58 @@ AssociatedTrajectories aligned_pairs(const Trajectory& reference, const Trajecto
   return pairs;
 }
 
-// evo's filter_pairs_by_index / filter_pairs_by_path on the reference poses.
-std::vector<std::pair<std::size_t, std::size_t>> rpe_pairs(const std::vector<Rigid3d>& reference,
-                                                           const RpeConfig& config) {
-  std::vector<std::pair<std::size_t, std::size_t>> pairs;
-  const std::size_t n = reference.size();
-  if (config.delta_unit == DeltaUnit::kFrames) {
-    const auto delta = static_cast<std::size_t>(std::llround(config.delta));
-    if (delta < 1) throw InputError("RPE delta must be at least 1 frame");
-    if (config.all_pairs) {
-      for (std::size_t i = 0; i + delta < n; ++i) pairs.emplace_back(i, i + delta);
-    } else {
-      for (std::size_t i = 0; i + delta < n; i += delta) pairs.emplace_back(i, i + delta);
-    }
-    return pairs;
-  }
-  if (!(config.delta > 0.0)) throw InputError("RPE delta must be a positive distance in metres");
-  std::vector<double> travelled(n, 0.0);
-  for (std::size_t i = 1; i < n; ++i) {
-    travelled[i] =
-        travelled[i - 1] + (reference[i].translation() - reference[i - 1].translation()).norm();
-  }
-  if (config.all_pairs) {
-    // travelled[] is non-decreasing: the pose nearest to delta further along is
-    // one of the two around the lower bound (the first on a tie, as numpy.argmin).
-    for (std::size_t i = 0; i + 1 < n; ++i) {
-      const double goal = travelled[i] + config.delta;
-      const auto first = travelled.begin() + static_cast<long>(i + 1);
-      auto it = std::lower_bound(first, travelled.end(), goal);
-      if (it == travelled.end() || (it != first && goal - *(it - 1) <= *it - goal)) --it;
-      while (it != first && *(it - 1) == *it) --it;
-      if (std::abs(*it - goal) <= config.path_tolerance_m) {
-        pairs.emplace_back(i, static_cast<std::size_t>(it - travelled.begin()));
+using IndexPairs = std::vector<std::pair<std::size_t, std::size_t>>;
+
+// evo's filter_pairs_by_index: delta is a whole number of frames.
+IndexPairs pairs_by_index(std::size_t n, std::size_t delta, bool all_pairs) {
+  IndexPairs pairs;
+  const std::size_t step = all_pairs ? 1 : delta;
+  for (std::size_t i = 0; i + delta < n; i += step) pairs.emplace_back(i, i + delta);
+  return pairs;
+}
+
+// evo's filter_pairs_by_path with all pairs: from each pose, the later pose whose path
+// distance from it is nearest to delta (the first on a tie, as numpy.argmin), kept when
+// within tolerance_m. distance_from_here is computed as evo does, d[j] - d[i], and is
+// non-decreasing in j, so the nearest is one of the two around its lower bound.
+IndexPairs all_pairs_by_path(const std::vector<double>& travelled, double delta,
+                             double tolerance_m) {
+  IndexPairs pairs;
+  const std::size_t n = travelled.size();
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    const auto gap = [&](std::size_t j) { return (travelled[j] - travelled[i]) - delta; };
+    std::size_t lo = i + 1, hi = n;  // first j with gap(j) >= 0, or n
+    while (lo < hi) {
+      const std::size_t mid = lo + (hi - lo) / 2;
+      if (gap(mid) >= 0.0) {
+        hi = mid;
+      } else {
+        lo = mid + 1;
       }
     }
-    return pairs;
+    std::size_t best = lo;
+    if (lo == n || (lo > i + 1 && std::abs(gap(lo - 1)) <= gap(lo))) {
+      best = lo - 1;
+      while (best > i + 1 && gap(best - 1) == gap(best)) --best;
+    }
+    if (std::abs(gap(best)) <= tolerance_m) pairs.emplace_back(i, best);
   }
+  return pairs;
+}
+
+// evo's filter_pairs_by_path without all pairs: a pose each time the path since the last
+// one reaches delta (the first pose is not one), consecutive ones paired.
+IndexPairs consecutive_pairs_by_path(const std::vector<Rigid3d>& poses, double delta) {
   std::vector<std::size_t> ids;
   double since_last = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (i > 0) since_last += travelled[i] - travelled[i - 1];
-    if (since_last >= config.delta) {
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    if (i > 0) since_last += (poses[i].translation() - poses[i - 1].translation()).norm();
+    if (since_last >= delta) {
       ids.push_back(i);
       since_last = 0.0;
     }
   }
+  IndexPairs pairs;
   for (std::size_t k = 0; k + 1 < ids.size(); ++k) pairs.emplace_back(ids[k], ids[k + 1]);
   return pairs;
 }
@@ -144,6 +151,28 @@ Similarity3d fit_alignment(const AssociatedTrajectories& pairs, Alignment alignm
   return umeyama_alignment(source, target, alignment == Alignment::kSim3);
 }
 
+IndexPairs rpe_pairs(const std::vector<Rigid3d>& poses, const RpeConfig& config) {
+  if (config.delta_unit == DeltaUnit::kFrames) {
+    if (!(config.delta >= 1.0)) {
+      throw InputError("RPE delta " + std::to_string(config.delta) +
+                       " frames: must be at least 1 frame");
+    }
+    // evo truncates a fractional frame delta (int(delta)).
+    const auto delta = static_cast<std::size_t>(config.delta);
+    return pairs_by_index(poses.size(), delta, config.all_pairs);
+  }
+  if (!(config.delta > 0.0)) {
+    throw InputError("RPE delta " + std::to_string(config.delta) +
+                     " m: must be a positive distance");
+  }
+  if (!config.all_pairs) return consecutive_pairs_by_path(poses, config.delta);
+  std::vector<double> travelled(poses.size(), 0.0);  // evo's accumulated_distances
+  for (std::size_t i = 1; i < poses.size(); ++i) {
+    travelled[i] = travelled[i - 1] + (poses[i].translation() - poses[i - 1].translation()).norm();
+  }
+  return all_pairs_by_path(travelled, config.delta, config.delta * config.relative_delta_tolerance);
+}
+
 PoseErrorResult compute_ape(const Trajectory& reference, const Trajectory& estimate,
                             const ApeConfig& config) {
   PoseErrorResult result;
@@ -164,11 +193,12 @@ PoseErrorResult compute_rpe(const Trajectory& reference, const Trajectory& estim
   result.pairs = aligned_pairs(reference, estimate, config.association, config.alignment,
                                config.n_to_align, result.alignment);
   const AssociatedTrajectories& p = result.pairs;
-  const auto ids = rpe_pairs(p.reference, config);
+  const auto ids = rpe_pairs(config.pairs_from_reference ? p.reference : p.estimate, config);
   if (ids.empty()) {
     throw InputError("RPE: no pose pairs " + std::to_string(config.delta) +
                      (config.delta_unit == DeltaUnit::kFrames ? " frames" : " m") +
-                     " apart among " + std::to_string(p.reference.size()) + " matched poses");
+                     " apart on the " + (config.pairs_from_reference ? "reference" : "estimate") +
+                     " among " + std::to_string(p.reference.size()) + " matched poses");
   }
   for (const auto& [i, j] : ids) {
     const Rigid3d reference_motion = p.reference[i].inverse() * p.reference[j];

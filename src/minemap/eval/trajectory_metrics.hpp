@@ -4,6 +4,7 @@
 // alignment of the estimate onto the reference, APE_i = inv(Q_i) P_i and
 // RPE_ij = inv(inv(Q_i) Q_j) inv(P_i) P_j.
 
+#include <utility>
 #include <vector>
 
 #include "minemap/eval/statistics.hpp"
@@ -59,11 +60,22 @@ struct RpeConfig {
   Alignment alignment = Alignment::kNone;
   int n_to_align = -1;
   PoseRelation relation = PoseRelation::kTranslation;
-  double delta = 1.0;
+  double delta = 1.0;  // frames: truncated to a whole number, as evo's int(delta)
   DeltaUnit delta_unit = DeltaUnit::kFrames;
-  bool all_pairs = false;         // evo's --all_pairs: overlapping pairs from every pose
-  double path_tolerance_m = 0.0;  // with all_pairs and metres, as evo's --delta_tol
+  bool all_pairs = false;  // evo's --all_pairs: overlapping pairs from every pose
+  // With all_pairs and metres, a pair is kept when its path length is within
+  // delta * relative_delta_tolerance of delta (evo's --delta_tol, default 0.1).
+  double relative_delta_tolerance = 0.1;
+  // Pairs are chosen on the (aligned) estimate's path, as evo's default
+  // pairs_from_reference=False; true chooses them on the reference's.
+  bool pairs_from_reference = false;
 };
+
+// The index pairs (i, j) of the RPE among `poses`, with evo's id_pairs_from_delta rule
+// (filter_pairs_by_index, filter_pairs_by_path). Throws InputError on a delta below 1 frame
+// or not positive in metres.
+[[nodiscard]] std::vector<std::pair<std::size_t, std::size_t>> rpe_pairs(
+    const std::vector<Rigid3d>& poses, const RpeConfig& config);
 
 struct PoseErrorResult {
   ErrorStatistics statistics;
