@@ -76,7 +76,7 @@ struct FuseOptions {
 };
 
 void run_fuse(const FuseOptions& o) {
-  const io::RigConfig rig = rig_or_tum_default(o.camera);
+  const io::RigConfig rig = recording_rig(o.camera, o.dataset);
   const io::TumDataset dataset = io::TumDataset::open(o.dataset, {0.02, rig.depth_scale});
   const Trajectory trajectory = o.trajectory.empty() ? dataset.groundtruth().value_or(Trajectory{})
                                                      : io::read_tum_trajectory(o.trajectory);
@@ -136,10 +136,8 @@ void add_cloud_command(CLI::App& root, Action& action) {
   auto fuse = std::make_shared<FuseOptions>();
   CLI::App* f =
       cloud->add_subcommand("fuse", "Back-project every frame of a TUM dataset with its pose");
-  f->add_option("--dataset", fuse->dataset, "TUM RGB-D folder")
-      ->required()
-      ->check(CLI::ExistingDirectory);
-  f->add_option("--camera", fuse->camera, "Camera/rig file (default: TUM Freiburg-1)");
+  f->add_option("--dataset", fuse->dataset, "TUM RGB-D folder")->required();
+  f->add_option("--camera", fuse->camera, camera_option_help());
   f->add_option("--trajectory", fuse->trajectory,
                 "Poses, TUM format (default: the dataset's groundtruth.txt)");
   f->add_option("--out", fuse->out, "Output cloud (.ply or .pcd)")->required();
@@ -152,14 +150,15 @@ void add_cloud_command(CLI::App& root, Action& action) {
   f->add_option("--min-depth", fuse->min_depth_m, "Minimum depth [m]")->capture_default_str();
   f->add_option("--max-depth", fuse->max_depth_m, "Maximum depth [m]")->capture_default_str();
   add_filter_options(*f, fuse->filters);
-  f->callback([fuse, &action] { action = [fuse] { run_fuse(*fuse); }; });
+  f->callback([fuse, &action] {
+    require_camera(fuse->camera, fuse->dataset);
+    action = [fuse] { run_fuse(*fuse); };
+  });
 
   auto convert = std::make_shared<ConvertOptions>();
   CLI::App* c =
       cloud->add_subcommand("convert", "Convert between PLY and PCD, optionally filtering");
-  c->add_option("input", convert->input, "Input cloud (.ply or .pcd)")
-      ->required()
-      ->check(CLI::ExistingFile);
+  c->add_option("input", convert->input, "Input cloud (.ply or .pcd)")->required();
   c->add_option("output", convert->out, "Output cloud (.ply or .pcd)")->required();
   add_filter_options(*c, convert->filters);
   c->callback([convert, &action] { action = [convert] { run_convert(*convert); }; });

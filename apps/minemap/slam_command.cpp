@@ -28,7 +28,7 @@ struct SlamOptions {
   std::string dataset, camera, out;
   std::size_t max_frames = 0;
   int features = 1000;
-  double stereo_weight = -1.0;  // unset: 0.1 for the TUM default camera, else 1
+  double stereo_weight = -1.0;  // unset: from the camera (slam::stereo_weight_for)
   bool threaded = false;
   bool realtime = false;  // feed frames at their time stamps' pace
   double clahe_below_mean = 0.0;
@@ -116,26 +116,42 @@ nlohmann::json summary_json(const std::vector<slam::FrameReport>& reports,
           {"mapping_stage", system.threaded() ? mapping_json(system, pacing) : nlohmann::json()}};
 }
 
-void write_outputs(const fs::path& out, const slam::SlamSystem& system, const Pacing& pacing) {
+// What the run took from the camera, so that a wrong camera shows in the report.
+nlohmann::json camera_json(const SlamOptions& o, const io::RigConfig& rig,
+                           const slam::SlamConfig& config) {
+  const PinholeCamera& c = rig.color_camera();
+  return {{"source", o.camera.empty() ? recording_camera_file(o.dataset).string() : o.camera},
+          {"fx", c.fx},
+          {"fy", c.fy},
+          {"cx", c.cx},
+          {"cy", c.cy},
+          {"depth_scale", rig.depth_scale},
+          {"depth_synchronized", rig.depth_synchronized},
+          {"stereo_weight", config.rgbd.stereo_weight},
+          {"readout_s", config.rolling_shutter_readout_s}};
+}
+
+void write_outputs(const fs::path& out, const slam::SlamSystem& system, const Pacing& pacing,
+                   const nlohmann::json& camera) {
   io::write_tum_trajectory(out / "trajectory.txt", system.trajectory());
   io::write_tum_trajectory(out / "keyframes.txt", system.keyframe_trajectory());
   nlohmann::json frames = nlohmann::json::array();
   for (const slam::FrameReport& r : system.reports()) frames.push_back(report_json(r));
-  const nlohmann::json document = {{"summary", summary_json(system.reports(), system, pacing)},
-                                   {"frames", frames}};
+  nlohmann::json document = {{"summary", summary_json(system.reports(), system, pacing)},
+                             {"frames", frames}};
+  document["summary"]["camera"] = camera;
   io::write_text_atomically(out / "tracking.json", document.dump(1) + "\n");
   io::write_ply(out / "map.ply", system.sparse_map());
 }
 
 void run_slam(const SlamOptions& o) {
-  const io::RigConfig rig = rig_or_tum_default(o.camera);
+  const io::RigConfig rig = recording_rig(o.camera, o.dataset);
   const io::TumDataset dataset = io::TumDataset::open(o.dataset, {0.02, rig.depth_scale});
   io::ensure_directory(o.out);
   slam::SlamConfig config;
   config.orb.features = o.features;
-  config.rgbd.stereo_weight = o.stereo_weight >= 0.0 ? o.stereo_weight
-                              : o.camera.empty()     ? slam::kTumStereoWeight
-                                                     : slam::RgbdCameraConfig{}.stereo_weight;
+  config.rgbd.stereo_weight =
+      o.stereo_weight >= 0.0 ? o.stereo_weight : slam::stereo_weight_for(rig.depth_synchronized);
   config.threaded = o.threaded;
   config.clahe_below_mean = o.clahe_below_mean;
   config.local_mapping.triangulate = !o.no_triangulation;
@@ -169,7 +185,7 @@ void run_slam(const SlamOptions& o) {
     }
   }
   system.finish();
-  write_outputs(o.out, system, pacing);
+  write_outputs(o.out, system, pacing, camera_json(o, rig, config));
   const nlohmann::json summary = summary_json(system.reports(), system, pacing);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -190,17 +206,17 @@ void add_slam_command(CLI::App& root, Action& action) {
       "slam", "RGB-D SLAM (ORB features, tracking, local mapping, relocalization)");
   sub->add_option("--dataset", options->dataset,
                   "TUM RGB-D folder (rgb.txt, depth.txt, rgb/, depth/)")
-      ->required()
-      ->check(CLI::ExistingDirectory);
-  sub->add_option("--camera", options->camera, "Camera/rig YAML or JSON (default: TUM Freiburg-1)");
+      ->required();
+  sub->add_option("--camera", options->camera, camera_option_help());
   sub->add_option("--out", options->out, "Output folder")->required();
   sub->add_option("--max-frames", options->max_frames, "Process only the first N frames (0: all)");
   sub->add_option("--features", options->features, "ORB features per frame")
       ->capture_default_str()
       ->check(CLI::Range(100, 20000));
   sub->add_option("--stereo-weight", options->stereo_weight,
-                  "Weight of the virtual-stereo (depth) residual; default 0.1 with the TUM "
-                  "camera (unsynchronized Kinect depth), 1 with --camera")
+                  "Weight of the virtual-stereo (depth) residual; default from the camera: 1 "
+                  "when its depth is taken with the colour image, 0.1 when not "
+                  "(depth_synchronized: 0, as the Kinect of tum-fr1)")
       ->check(CLI::Range(0.0, 10.0));
   sub->add_flag("--threaded", options->threaded,
                 "Local mapping on its own thread (not deterministic; default: one thread, "
@@ -221,12 +237,14 @@ void add_slam_command(CLI::App& root, Action& action) {
       ->capture_default_str();
   sub->add_option("--readout", options->readout_s,
                   "Rolling-shutter readout of the colour camera, first to last row [s]; "
-                  "default: the camera file's color_readout_s (TUM Freiburg-1: 0.024; 0: "
-                  "global shutter)")
+                  "default: the camera's color_readout_s (tum-fr1: 0.024; 0: global shutter)")
       ->check(CLI::Range(0.0, 0.999));
   sub->add_flag("--no-dust-filter", options->no_dust_filter,
                 "Keep keypoints on isolated near depth specks (airborne dust)");
-  sub->callback([options, &action]() { action = [options]() { run_slam(*options); }; });
+  sub->callback([options, &action]() {
+    require_camera(options->camera, options->dataset);
+    action = [options]() { run_slam(*options); };
+  });
 }
 
 }  // namespace minemap::app

@@ -63,7 +63,7 @@ TEST(Cli, CloudFuseOnRealFreiburg1Rpy) {
   MINEMAP_REQUIRE_DATA(folder, "tum_rgbd_freiburg1_rpy");
   const auto dir = scratch_dir();
   const CliResult r =
-      run_cli("cloud fuse --dataset " + folder.string() +
+      run_cli("cloud fuse --dataset " + folder.string() + " --camera tum-fr1" +
               " --every 30 --stride 4 --voxel 0.02 --out " + (dir / "cloud.ply").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const PointCloud cloud = io::read_ply(dir / "cloud.ply");
@@ -109,8 +109,8 @@ TEST(Cli, EightBitDepthInADatasetFailsNamingTheImage) {
   write(dir / "seq/groundtruth.txt", "0.99 0 0 0 0 0 0 1\n1.01 0 0 0 0 0 0 1\n");
   cv::imwrite((dir / "seq/rgb/1.png").string(), cv::Mat(48, 64, CV_8UC3, cv::Scalar(1, 2, 3)));
   cv::imwrite((dir / "seq/depth/1.png").string(), cv::Mat(48, 64, CV_8UC1, cv::Scalar(9)));
-  const CliResult r = run_cli("cloud fuse --dataset " + (dir / "seq").string() + " --out " +
-                              (dir / "cloud.ply").string());
+  const CliResult r = run_cli("cloud fuse --dataset " + (dir / "seq").string() +
+                              " --camera tum-fr1 --out " + (dir / "cloud.ply").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("depth/1.png: depth image is 8-bit, expected 16-bit"), std::string::npos)
       << r.output;
@@ -126,8 +126,11 @@ TEST(Cli, PlotWithUnknownExtensionFails) {
   EXPECT_NE(r.output.find("plot.bmp"), std::string::npos) << r.output;
 }
 
-TEST(Cli, MissingDatasetFolderIsAUsageError) {
-  EXPECT_EQ(run_cli("cloud fuse --dataset /no/such/folder --out /tmp/x.ply").exit_code, 2);
+TEST(Cli, MissingDatasetFolderIsBadInput) {
+  const CliResult r = run_cli("cloud fuse --dataset /no/such/folder --out /tmp/x.ply");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("/no/such/folder: recording folder not found"), std::string::npos)
+      << r.output;
 }
 
 TEST(Cli, DemoRunsAndWritesItsReport) {

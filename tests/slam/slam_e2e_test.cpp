@@ -106,8 +106,9 @@ TEST(SlamEndToEnd, BlackFramesAreReportedLostThenRelocalized) { run_with_damage(
 TEST(SlamCli, WritesTrajectoryKeyframesReportAndMap) {
   MINEMAP_REQUIRE_DATA(data, kRpy);
   const fs::path out = test::scratch_dir() / "out";
-  const test::CliResult r = test::run_cli("slam --dataset " + data.string() + " --out " +
-                                          out.string() + " --max-frames 40");
+  const test::CliResult r =
+      test::run_cli("slam --dataset " + data.string() + " --camera tum-fr1 --out " + out.string() +
+                    " --max-frames 40");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("slam: frame 40/40"), std::string::npos) << r.output;
   EXPECT_EQ(io::read_tum_trajectory(out / "trajectory.txt").size(), 40u);
@@ -119,12 +120,17 @@ TEST(SlamCli, WritesTrajectoryKeyframesReportAndMap) {
   EXPECT_EQ(report["frames"][0]["state"], "tracked");
   EXPECT_TRUE(report["frames"][5]["ms"].contains("extraction"));
   EXPECT_EQ(report["summary"]["states"]["tracked"], 40);
+  // The camera the run took, and the weight derived from it (the Kinect's depth is not
+  // synchronized with its colour).
+  EXPECT_EQ(report["summary"]["camera"]["source"], "tum-fr1");
+  EXPECT_DOUBLE_EQ(report["summary"]["camera"]["stereo_weight"].get<double>(), 0.1);
+  EXPECT_DOUBLE_EQ(report["summary"]["camera"]["readout_s"].get<double>(), 0.024);
 }
 
-TEST(SlamCli, MissingDatasetIsAUsageError) {
+TEST(SlamCli, MissingDatasetIsBadInput) {
   const test::CliResult r =
       test::run_cli("slam --dataset /nonexistent/minemap --out /tmp/minemap-x");
-  EXPECT_NE(r.exit_code, 0);
+  EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("/nonexistent/minemap"), std::string::npos) << r.output;
 }
 
@@ -146,8 +152,8 @@ void write_frames(const fs::path& dir, int n, bool duplicate_stamp) {
 TEST(SlamCli, DuplicateTimestampIsReportedWithFileAndLine) {
   const fs::path dir = test::scratch_dir();
   write_frames(dir / "data", 4, true);
-  const test::CliResult r = test::run_cli("slam --dataset " + (dir / "data").string() + " --out " +
-                                          (dir / "out").string());
+  const test::CliResult r = test::run_cli("slam --dataset " + (dir / "data").string() +
+                                          " --camera tum-fr1 --out " + (dir / "out").string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("rgb.txt:"), std::string::npos) << r.output;
 }
@@ -155,8 +161,8 @@ TEST(SlamCli, DuplicateTimestampIsReportedWithFileAndLine) {
 TEST(SlamCli, AllBlackSequenceFailsWithAClearMessageAndAReport) {
   const fs::path dir = test::scratch_dir();
   write_frames(dir / "data", 3, false);
-  const test::CliResult r = test::run_cli("slam --dataset " + (dir / "data").string() + " --out " +
-                                          (dir / "out").string());
+  const test::CliResult r = test::run_cli("slam --dataset " + (dir / "data").string() +
+                                          " --camera tum-fr1 --out " + (dir / "out").string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("no frame had enough features with depth"), std::string::npos)
       << r.output;

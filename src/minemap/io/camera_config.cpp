@@ -23,7 +23,13 @@ RigConfig tum_freiburg1_rig() {
   c.distortion = {0.2624, -0.9531, -0.0054, 0.0026, 1.1633};
   rig.depth_scale = 5000.0;
   rig.color_readout_s = kTumFreiburg1ReadoutS;
+  rig.depth_synchronized = false;
   return rig;
+}
+
+std::optional<RigConfig> named_rig(std::string_view name) {
+  if (name == "tum-fr1") return tum_freiburg1_rig();
+  return std::nullopt;
 }
 
 namespace {
@@ -148,6 +154,13 @@ RigConfig read_rig_config(const fs::path& file) {
   if (!(rig.color_readout_s >= 0.0 && rig.color_readout_s < 1.0)) {
     throw InputError(at_file(file, "key 'color_readout_s' must be in [0, 1) s"));
   }
+  if (root.has("depth_synchronized")) {
+    const double synchronized = root.number("depth_synchronized");
+    if (synchronized != 0.0 && synchronized != 1.0) {
+      throw InputError(at_file(file, "key 'depth_synchronized' must be 0 or 1"));
+    }
+    rig.depth_synchronized = synchronized == 1.0;
+  }
   if (root.has("stereo")) {
     const Reader stereo = root.child("stereo");
     rig.stereo =
@@ -165,6 +178,7 @@ void write_rig_config(const fs::path& file, const RigConfig& rig) {
                           cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
   storage << "depth_scale" << rig.depth_scale;
   storage << "color_readout_s" << rig.color_readout_s;
+  storage << "depth_synchronized" << (rig.depth_synchronized ? 1 : 0);
   write_camera(storage, "depth_camera", rig.depth_camera);
   if (rig.rgb_camera) {
     write_camera(storage, "rgb_camera", *rig.rgb_camera);

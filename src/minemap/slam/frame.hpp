@@ -41,6 +41,12 @@ struct RgbdCameraConfig {
 
 inline constexpr double kTumStereoWeight = 0.1;  // chosen on fr1_rpy
 
+// The virtual-stereo weight a camera calls for: RgbdCameraConfig's 1 when its depth is taken
+// with the colour image, kTumStereoWeight when it is not (io::RigConfig::depth_synchronized).
+[[nodiscard]] constexpr double stereo_weight_for(bool depth_synchronized) {
+  return depth_synchronized ? 1.0 : kTumStereoWeight;
+}
+
 // The undistorted pinhole model the whole SLAM works in, with the RGB-D extras.
 struct RgbdCamera {
   double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
