@@ -8,6 +8,8 @@
 #include <iterator>
 #include <memory>
 #include <sstream>
+#include <type_traits>
+#include <variant>
 
 #include "cli_support.hpp"
 #include "commands.hpp"
@@ -18,6 +20,7 @@
 #include "minemap/io/atomic_file.hpp"
 #include "minemap/io/camera_config.hpp"
 #include "minemap/io/image_io.hpp"
+#include "minemap/io/image_sequence.hpp"
 #include "minemap/io/tum_dataset.hpp"
 
 namespace minemap::app {
@@ -36,7 +39,35 @@ struct FilterOptions {
   depth::SpeckleConfig speckle;
 };
 
-// Stages listed by name take the flag values; "default" takes the library defaults.
+// Each stage flag and the stage it configures.
+const std::vector<std::pair<std::string, std::string>> kStageFlags = {
+    {"--median", "median"},       {"--temporal-alpha", "temporal"}, {"--persistence", "temporal"},
+    {"--max-hole", "spatial"},    {"--min-depth", "range"},         {"--max-depth", "range"},
+    {"--speckle-size", "speckle"}};
+
+// The stage of the same kind as `stage`, configured by the flags.
+depth::FilterStage configured(const depth::FilterStage& stage, const FilterOptions& o) {
+  return std::visit(
+      [&](const auto& config) -> depth::FilterStage {
+        using Config = std::decay_t<decltype(config)>;
+        if constexpr (std::is_same_v<Config, depth::MedianConfig>) {
+          return o.median;
+        } else if constexpr (std::is_same_v<Config, depth::TemporalConfig>) {
+          return o.temporal;
+        } else if constexpr (std::is_same_v<Config, depth::SpatialConfig>) {
+          return o.spatial;
+        } else if constexpr (std::is_same_v<Config, depth::RangeConfig>) {
+          return o.range;
+        } else {
+          static_assert(std::is_same_v<Config, depth::SpeckleConfig>);
+          return o.speckle;
+        }
+      },
+      stage);
+}
+
+// Every stage, named or from "default", takes the flag values (whose defaults are the
+// library's). Throws CLI::ValidationError on an unknown stage name.
 std::vector<depth::FilterStage> parse_chain(const FilterOptions& o) {
   std::vector<depth::FilterStage> stages;
   std::stringstream list(o.chain);
@@ -53,13 +84,35 @@ std::vector<depth::FilterStage> parse_chain(const FilterOptions& o) {
     else if (name == "speckle")
       stages.emplace_back(o.speckle);
     else if (name == "default") {
-      for (const depth::FilterStage& s : depth::default_chain()) stages.push_back(s);
+      for (const depth::FilterStage& s : depth::default_chain()) stages.push_back(configured(s, o));
     } else {
-      throw InputError("--filters: unknown stage '" + name +
-                       "' (stages: median, temporal, spatial, range, speckle, default)");
+      throw CLI::ValidationError("--filters", "unknown stage '" + name +
+                                                  "' (stages: median, temporal, spatial, range, "
+                                                  "speckle, default)");
     }
   }
   return stages;
+}
+
+// A stage flag the user gave must take effect: refused (usage error) when its stage is not in
+// the chain, so that `--median 3` without a median stage is not silently dropped.
+void check_filter_flags(const CLI::App& c, const FilterOptions& o) {
+  const std::vector<depth::FilterStage> stages = parse_chain(o);
+  for (const auto& entry : kStageFlags) {
+    const std::string& flag = entry.first;
+    const std::string& stage = entry.second;
+    if (c.count(flag) == 0) continue;
+    const bool used = std::any_of(stages.begin(), stages.end(), [&](const depth::FilterStage& s) {
+      return depth::stage_name(s) == stage;
+    });
+    if (!used) {
+      throw CLI::ValidationError(
+          flag, "has no effect: stage '" + stage + "' is not in --filters '" + o.chain + "'");
+    }
+  }
+  if (c.count("--min-depth") + c.count("--max-depth") > 0 && !(o.range.min_m < o.range.max_m)) {
+    throw CLI::ValidationError("--min-depth", "must be below --max-depth");
+  }
 }
 
 void add_filter_options(CLI::App& c, FilterOptions& o, const std::string& default_chain) {
@@ -67,22 +120,31 @@ void add_filter_options(CLI::App& c, FilterOptions& o, const std::string& defaul
   c.add_option(
        "--filters", o.chain,
        "Comma-separated stages in order: median, temporal, spatial, range, speckle, default "
-       "(= range,median,speckle,temporal,spatial); empty: none")
+       "(= range,median,speckle,temporal,spatial); empty: none. Each stage flag below applies "
+       "to its stage, named or in default, and is refused when its stage is not in the chain")
       ->capture_default_str();
-  c.add_option("--median", o.median.kernel, "Median kernel (3 or 5)")->capture_default_str();
-  c.add_option("--temporal-alpha", o.temporal.alpha, "Temporal: weight of the new frame")
-      ->capture_default_str();
+  c.add_option("--median", o.median.kernel, "Median kernel (3 or 5)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({3, 5}));
+  c.add_option("--temporal-alpha", o.temporal.alpha, "Temporal: weight of the new frame (0, 1]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 1.0));
   c.add_option("--persistence", o.temporal.persistence_frames,
                "Temporal: frames a missing pixel keeps its value")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   c.add_option("--max-hole", o.spatial.max_hole_px, "Spatial: widest hole filled [px]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   c.add_option("--min-depth", o.range.min_m, "Range: nearest depth kept [m]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   c.add_option("--max-depth", o.range.max_m, "Range: farthest depth kept [m]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   c.add_option("--speckle-size", o.speckle.max_size_px, "Speckle: largest region removed [px]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
 }
 
 void copy_file_atomically(const fs::path& from, const fs::path& to) {
@@ -95,35 +157,8 @@ void copy_file_atomically(const fs::path& from, const fs::path& to) {
   });
 }
 
-std::vector<fs::path> sorted_images(const fs::path& folder) {
-  if (!fs::is_directory(folder)) throw InputError(at_file(folder, "image folder not found"));
-  std::vector<fs::path> images;
-  for (const fs::directory_entry& e : fs::directory_iterator(folder)) {
-    const std::string ext = e.path().extension().string();
-    if (e.is_regular_file() &&
-        (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".pgm")) {
-      images.push_back(e.path());
-    }
-  }
-  std::sort(images.begin(), images.end());
-  if (images.empty()) throw InputError(at_file(folder, "no images (.png, .jpg, .bmp, .pgm) found"));
-  return images;
-}
-
-// A file named by its time stamp ("1305031102.175304.png") keeps it; others get index / fps.
-double timestamp_of(const fs::path& file, std::size_t index, double fps) {
-  const std::string stem = file.stem().string();
-  std::size_t used = 0;
-  try {
-    const double t = std::stod(stem, &used);
-    if (used == stem.size()) return t;
-  } catch (const std::exception&) {
-  }
-  return static_cast<double>(index) / fps;
-}
-
 struct StereoOptions {
-  std::string left, right, rig, out;
+  std::string left, right, rig, out, times;
   double fps = 30.0;
   depth::StereoDepthConfig config;
   FilterOptions filters;
@@ -133,11 +168,18 @@ void run_stereo(const StereoOptions& o) {
   const io::RigConfig rig = io::read_rig_config(o.rig);
   if (!rig.stereo)
     throw InputError(at_file(o.rig, "key 'stereo' is missing: no stereo pair to rectify"));
-  const std::vector<fs::path> left = sorted_images(o.left), right = sorted_images(o.right);
+  const io::ImageSequence left_sequence = io::read_image_sequence(o.left, o.fps, o.times);
+  const std::vector<fs::path>& left = left_sequence.images;
+  const std::vector<fs::path> right = io::read_image_sequence(o.right, o.fps).images;
   if (left.size() != right.size()) {
     throw InputError(at_file(o.right, std::to_string(right.size()) + " images, but " + o.left +
                                           " has " + std::to_string(left.size())));
   }
+  spdlog::info("{} stereo pairs, times from {}", left.size(),
+               !o.times.empty() ? o.times
+               : left_sequence.timed_by_names
+                   ? std::string("the file names")
+                   : fmt::format("the frame numbers at {} frames/s", o.fps));
   depth::DepthStreamConfig stream_config;
   stream_config.stereo = o.config;
   stream_config.filters = parse_chain(o.filters);
@@ -160,7 +202,7 @@ void run_stereo(const StereoOptions& o) {
   const auto sink = [&](depth::DepthStreamResult r) {  // in frame order
     const cv::Mat& depth_m = r.filtered_m;
     valid += cv::countNonZero(depth_m) / static_cast<double>(depth_m.total());
-    const double t = timestamp_of(left[r.index], r.index, o.fps);
+    const double t = left_sequence.timestamps_s[r.index];
     const std::string name = cv::format("%.6f.png", t);
     io::write_image(out / "rgb" / name, r.stereo.left_rectified);
     io::write_image(out / "depth" / name, io::depth_to_u16(depth_m, rig.depth_scale));
@@ -174,7 +216,7 @@ void run_stereo(const StereoOptions& o) {
   io::RigConfig depth_rig;
   depth_rig.depth_camera = stream.depth_camera();
   depth_rig.depth_scale = rig.depth_scale;
-  io::write_rig_config(out / "rig.yaml", depth_rig);
+  io::write_rig_config(recording_camera_file(out), depth_rig);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   spdlog::info(
@@ -192,11 +234,13 @@ void run_filter(const FilterCommandOptions& o) {
   const fs::path in = o.dataset, out = o.out;
   if (fs::exists(out) && fs::equivalent(in, out))
     throw InputError(at_file(out, "--out must differ from --dataset"));
-  const double scale = o.rig.empty() ? 5000.0 : io::read_rig_config(o.rig).depth_scale;
+  // The depth scale: --camera, else the recording's camera.yaml, else TUM's 5000 per metre.
+  const double scale = !o.rig.empty() || fs::exists(recording_camera_file(in))
+                           ? recording_rig(o.rig, in).depth_scale
+                           : io::TumDatasetConfig{}.depth_scale;
   const std::vector<io::TumListEntry> depth_list = io::read_tum_list(in / "depth.txt");
   if (depth_list.empty()) throw InputError(at_file(in / "depth.txt", "lists no depth images"));
   depth::DepthFilterChain chain(parse_chain(o.filters));
-  if (chain.stages().empty()) throw InputError("--filters: no stage given");
   std::ostringstream list;
   list << "# depth filtered by minemap: " << o.filters.chain << "\n# timestamp filename\n";
   double before = 0.0, after = 0.0;
@@ -217,7 +261,7 @@ void run_filter(const FilterCommandOptions& o) {
       copy_file_atomically(in / entry.relative_path, out / entry.relative_path);
     }
   }
-  for (const char* extra : {"groundtruth.txt", "rig.yaml"}) {
+  for (const char* extra : {"groundtruth.txt", "camera.yaml", "rig.yaml"}) {
     if (fs::exists(in / extra)) copy_file_atomically(in / extra, out / extra);
   }
   const auto n = static_cast<double>(depth_list.size());
@@ -263,23 +307,39 @@ void add_depth_command(CLI::App& root, Action& action) {
                 "Rig configuration with a 'stereo' pair (minemap calib stereo)")
       ->required();
   s->add_option("--out", stereo->out,
-                "Output TUM folder (rgb/, depth/, rgb.txt, depth.txt, rig.yaml)")
+                "Output TUM folder (rgb/, depth/, rgb.txt, depth.txt, camera.yaml)")
       ->required();
-  s->add_option("--fps", stereo->fps, "Frame rate for time stamps when names are not times")
+  s->add_option("--fps", stereo->fps,
+                "Frame rate: image i is at i / fps unless the names are time stamps in "
+                "seconds (\"1305031102.175304.png\") or --times is given")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  s->add_option("--times", stereo->times,
+                "Time list: one time stamp [s] first on each line, one per left image in name "
+                "order");
   add_matcher_options(*s, stereo->config.matcher);
   add_filter_options(*s, stereo->filters, "");
-  s->callback([stereo, &action] { action = [stereo] { run_stereo(*stereo); }; });
+  s->callback([stereo, s, &action] {
+    check_filter_flags(*s, stereo->filters);
+    action = [stereo] { run_stereo(*stereo); };
+  });
 
   auto filter = std::make_shared<FilterCommandOptions>();
   CLI::App* f =
       depth->add_subcommand("filter", "Apply a filter chain to the depth images of a TUM folder");
   f->add_option("--dataset", filter->dataset, "TUM RGB-D folder (depth.txt, depth/)")->required();
   f->add_option("--out", filter->out, "Output TUM folder")->required();
-  f->add_option("--camera", filter->rig, "Rig file for the depth scale (default 5000 per metre)");
+  f->add_option("--camera", filter->rig,
+                "Camera/rig file or named camera for the depth scale (default: the recording's "
+                "camera.yaml, else 5000 per metre)");
   add_filter_options(*f, filter->filters, "default");
-  f->callback([filter, &action] { action = [filter] { run_filter(*filter); }; });
+  f->callback([filter, f, &action] {
+    check_filter_flags(*f, filter->filters);
+    if (parse_chain(filter->filters).empty()) {
+      throw CLI::ValidationError("--filters", "no stage given");
+    }
+    action = [filter] { run_filter(*filter); };
+  });
 }
 
 }  // namespace minemap::app
