@@ -3,11 +3,17 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <array>
+#include <filesystem>
 #include <map>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "minemap/core/error.hpp"
+#include "minemap/io/atomic_file.hpp"
 #include "minemap/sim/recording.hpp"
 #include "minemap/sim/scan.hpp"
 
@@ -80,6 +86,51 @@ sim::RecordingConfig recording_config(const SimOptions& o, const CLI::App& cmd) 
   return c;
 }
 
+namespace fs = std::filesystem;
+
+// What `sim roadway` and `sim scan` write into their folder: --force replaces exactly these
+// (frames named NNNNNN.png in the image folders, and the files beside them), and keeps
+// everything else, folders included.
+constexpr std::array<const char*, 8> kRecordingFiles = {
+    "rgb.txt",     "depth.txt",     "left.txt",        "right.txt",
+    "camera.yaml", "metadata.json", "occupancy.mmocc", "groundtruth.txt"};
+constexpr std::array<const char*, 4> kFrameFolders = {"rgb", "depth", "left", "right"};
+
+bool is_frame_name(const std::string& name) {
+  return name.size() == 10 && name.substr(6) == ".png" &&
+         std::all_of(name.begin(), name.begin() + 6, [](char c) { return c >= '0' && c <= '9'; });
+}
+
+// Refuses (InputError) a folder that is not empty unless force; with force, removes the files
+// a previous recording wrote there, so that none of it outlives the new one.
+void prepare_recording_folder(const fs::path& out, bool force) {
+  if (fs::exists(out)) {
+    if (!fs::is_directory(out)) throw InputError(at_file(out, "exists and is not a folder"));
+    if (!fs::is_empty(out) && !force) {
+      throw InputError(at_file(out, "output folder exists and is not empty (use --force)"));
+    }
+    for (const char* file : kRecordingFiles) {
+      if (fs::is_regular_file(out / file)) fs::remove(out / file);
+    }
+    for (const char* folder : kFrameFolders) {
+      if (!fs::is_directory(out / folder)) continue;
+      std::vector<fs::path> frames;
+      for (const fs::directory_entry& e : fs::directory_iterator(out / folder)) {
+        if (e.is_regular_file() && is_frame_name(e.path().filename().string())) {
+          frames.push_back(e.path());
+        }
+      }
+      for (const fs::path& frame : frames) fs::remove(frame);
+    }
+  }
+  io::ensure_directory(out);
+}
+
+constexpr const char* kForceHelp =
+    "Write into a non-empty folder: first remove what a recording writes there (NNNNNN.png "
+    "frames in rgb/, depth/, left/, right/; rgb.txt, depth.txt, left.txt, right.txt, "
+    "groundtruth.txt, camera.yaml, metadata.json, occupancy.mmocc); everything else is kept";
+
 void run_roadway(const SimOptions& o, const CLI::App& cmd) {
   if (o.frames < 0) throw InputError("--frames " + std::to_string(o.frames) + ": must be >= 0");
   if (o.occupancy_m < 0.0) throw InputError("--occupancy: resolution must be positive");
@@ -87,7 +138,7 @@ void run_roadway(const SimOptions& o, const CLI::App& cmd) {
   config.roadway.validate();
   config.render.validate();
   config.motion.validate();
-  sim::prepare_output_folder(o.out, o.force);
+  prepare_recording_folder(o.out, o.force);
   const sim::RecordingSummary s = sim::write_recording(o.out, config);
   spdlog::info("sim: wrote {} frames ({:.1f} s, {:.1f} m path) to {}", s.frames, s.duration_s,
                s.path_length_m, o.out);
@@ -105,8 +156,7 @@ struct ScanOptions {
   bool no_noise = false;
 };
 
-void run_scan(const ScanOptions& o) {
-  if (o.frames < 0) throw InputError("--frames " + std::to_string(o.frames) + ": must be >= 0");
+sim::ScanRecordingConfig scan_config(const ScanOptions& o) {
   sim::ScanRecordingConfig config;
   config.cloud = o.cloud;
   config.scan.voxel_m = o.voxel_m;
@@ -115,13 +165,19 @@ void run_scan(const ScanOptions& o) {
   config.render.seed = o.seed;
   config.render.depth.noise = !o.no_noise;
   config.render.dust_density = o.dust;
+  return config;
+}
+
+void run_scan(const ScanOptions& o) {
+  if (o.frames < 0) throw InputError("--frames " + std::to_string(o.frames) + ": must be >= 0");
+  const sim::ScanRecordingConfig config = scan_config(o);
   config.render.validate();
   config.scan.validate();
   config.motion.validate();
   if (!std::filesystem::is_regular_file(o.cloud)) {
     throw InputError(at_file(o.cloud, "no such point cloud file"));
   }
-  sim::prepare_output_folder(o.out, o.force);
+  prepare_recording_folder(o.out, o.force);
   const sim::RecordingSummary s = sim::write_scan_recording(o.out, config);
   spdlog::info("sim scan: wrote {} frames ({:.1f} s, {:.1f} m path) to {}", s.frames, s.duration_s,
                s.path_length_m, o.out);
@@ -133,7 +189,7 @@ void add_scan_command(CLI::App& sim, Action& action) {
       "scan", "Real drift: TUM RGB-D recording rendered through a LiDAR scan (PCD)");
   cmd->add_option("--cloud", o->cloud, "The scanned drift (PCD)")->required();
   cmd->add_option("--out", o->out, "Output folder (must be empty unless --force)")->required();
-  cmd->add_flag("--force", o->force, "Write into an existing, non-empty folder");
+  cmd->add_flag("--force", o->force, kForceHelp);
   cmd->add_option("--frames", o->frames, "At most this many frames (0: the whole drift)")
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of the texture and noise")->capture_default_str();
@@ -156,7 +212,7 @@ void add_sim_command(CLI::App& root, Action& action) {
   CLI::App* cmd = sim->add_subcommand(
       "roadway", "Procedural coal-mine roadway: TUM RGB-D recording, poses, occupancy");
   cmd->add_option("--out", o->out, "Output folder (must be empty unless --force)")->required();
-  cmd->add_flag("--force", o->force, "Write into an existing, non-empty folder");
+  cmd->add_flag("--force", o->force, kForceHelp);
   cmd->add_option("--preset", o->preset, "Conditions preset")
       ->check(CLI::IsMember({"clear", "dusty", "dark", "weak-texture", "loop"}))
       ->capture_default_str();
