@@ -215,13 +215,10 @@ void add_insert(CLI::App& map, Action& action) {
   auto o = std::make_shared<InsertOptions>();
   CLI::App* s =
       map.add_subcommand("insert", "Insert point clouds (world frame) seen from sensor origins");
-  s->add_option("--cloud", o->clouds, "Point cloud (.ply or .pcd), repeatable")
-      ->required()
-      ->check(CLI::ExistingFile);
+  s->add_option("--cloud", o->clouds, "Point cloud (.ply or .pcd), repeatable")->required();
   s->add_option("--origin", o->origins, "Sensor origin x,y,z of the matching --cloud, repeatable")
       ->required();
-  s->add_option("--map", o->map, "Map to insert into (default: a new one)")
-      ->check(CLI::ExistingFile);
+  s->add_option("--map", o->map, "Map to insert into (default: a new one)");
   s->add_option("--out", o->out, "Output map (.mmap, or .bt/.ot for OctoMap)")->required();
   add_config_options(*s, o->config);
   s->callback([o, &action] { action = [o] { run_insert(*o); }; });
@@ -231,9 +228,7 @@ void add_convert(CLI::App& map, Action& action) {
   auto o = std::make_shared<ConvertOptions>();
   CLI::App* s = map.add_subcommand(
       "convert", "A dense cloud into the octree, with time and memory against the cloud");
-  s->add_option("input", o->input, "Dense cloud (.ply or .pcd)")
-      ->required()
-      ->check(CLI::ExistingFile);
+  s->add_option("input", o->input, "Dense cloud (.ply or .pcd)")->required();
   s->add_option("--origin", o->origin, "Sensor origin x,y,z")->required();
   s->add_option("--out", o->out, "Output map (.mmap, or .bt/.ot)")->required();
   s->add_flag("--json", o->json, "Print the figures as JSON");
@@ -251,14 +246,14 @@ void add_map_command(CLI::App& root, Action& action) {
 
   auto info = std::make_shared<InfoOptions>();
   CLI::App* i = map->add_subcommand("info", "Size, states and memory of a map (.mmap, .bt or .ot)");
-  i->add_option("map", info->map, "Map file")->required()->check(CLI::ExistingFile);
+  i->add_option("map", info->map, "Map file")->required();
   i->add_flag("--json", info->json, "Print JSON");
   i->callback([info, &action] { action = [info] { run_info(*info); }; });
 
   auto exp = std::make_shared<ExportOptions>();
   CLI::App* e =
       map->add_subcommand("export", "Write a map as OctoMap .bt/.ot or voxel centres as .ply");
-  e->add_option("map", exp->map, "Map file")->required()->check(CLI::ExistingFile);
+  e->add_option("map", exp->map, "Map file")->required();
   e->add_option("--format", exp->format, "bt | ot | ply")
       ->required()
       ->check(CLI::IsMember({"bt", "ot", "ply"}));

@@ -105,7 +105,7 @@ TEST(MapCli, BadInputFailsWithOneLineNamingTheCulprit) {
                    " --origin 0,0,0" + out,
                "2 clouds and 1 origins");
   expect_error("map info " + f.cloud.string(), "not a minemap map file");
-  expect_error("map info " + (f.dir / "missing.mmap").string(), "missing.mmap", 2);
+  expect_error("map info " + (f.dir / "missing.mmap").string(), "missing.mmap: file not found");
   expect_error("map export " + f.map.string() + " --format obj --out x.obj", "obj", 2);
   const std::filesystem::path txt = f.dir / "points.txt";
   std::ofstream(txt) << "1 2 3\n";
