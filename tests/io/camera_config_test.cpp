@@ -86,5 +86,25 @@ TEST(RigConfig, ErrorsNameFileAndKey) {
                            {"absent.yaml", "not found"});
 }
 
+TEST(RigConfig, DepthSynchronizationAndNamedCameras) {
+  const auto dir = test::scratch_dir();
+  EXPECT_TRUE(RigConfig{}.depth_synchronized) << "a camera file without the key: together";
+  const std::optional<RigConfig> fr1 = named_rig("tum-fr1");
+  ASSERT_TRUE(fr1.has_value());
+  EXPECT_DOUBLE_EQ(fr1->depth_camera.fx, 517.3);
+  EXPECT_FALSE(fr1->depth_synchronized);
+  EXPECT_DOUBLE_EQ(fr1->color_readout_s, kTumFreiburg1ReadoutS);
+  EXPECT_FALSE(named_rig("tum-fr2").has_value());
+  for (const char* name : {"fr1.yaml", "fr1.json"}) {
+    write_rig_config(dir / name, *fr1);
+    EXPECT_FALSE(read_rig_config(dir / name).depth_synchronized) << name;
+  }
+  test::write_file(dir / "sync.yaml",
+                   "%YAML:1.0\ndepth_synchronized: 2\ndepth_camera:\n  width: 640\n  height: "
+                   "480\n  fx: 5\n  fy: 5\n  cx: 1\n  cy: 1\n");
+  test::expect_input_error([&] { (void)read_rig_config(dir / "sync.yaml"); },
+                           {"sync.yaml", "depth_synchronized", "0 or 1"});
+}
+
 }  // namespace
 }  // namespace minemap::io
