@@ -21,6 +21,7 @@
 #include "minemap/io/camera_config.hpp"
 #include "minemap/io/image_io.hpp"
 #include "minemap/io/image_sequence.hpp"
+#include "minemap/io/staged_folder.hpp"
 #include "minemap/io/tum_dataset.hpp"
 
 namespace minemap::app {
@@ -184,7 +185,8 @@ void run_stereo(const StereoOptions& o) {
   stream_config.stereo = o.config;
   stream_config.filters = parse_chain(o.filters);
   depth::DepthStream stream(*rig.stereo, stream_config);  // two frames in flight, in order
-  const fs::path out = o.out;
+  io::StagedFolder staged(o.out);  // moved into place once every frame is written
+  const fs::path& out = staged.path();
   io::ensure_directory(out / "rgb");
   io::ensure_directory(out / "depth");
   std::ostringstream rgb_list, depth_list;
@@ -217,11 +219,12 @@ void run_stereo(const StereoOptions& o) {
   depth_rig.depth_camera = stream.depth_camera();
   depth_rig.depth_scale = rig.depth_scale;
   io::write_rig_config(recording_camera_file(out), depth_rig);
+  staged.commit();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   spdlog::info(
       "{} stereo pairs -> {} (baseline {:.4f} m, fx {:.2f}), {:.1f}% valid pixels, {:.1f} frames/s",
-      left.size(), out.string(), stream.baseline_m(), stream.depth_camera().fx,
+      left.size(), o.out, stream.baseline_m(), stream.depth_camera().fx,
       100.0 * valid / static_cast<double>(left.size()), static_cast<double>(left.size()) / seconds);
 }
 
@@ -231,9 +234,9 @@ struct FilterCommandOptions {
 };
 
 void run_filter(const FilterCommandOptions& o) {
-  const fs::path in = o.dataset, out = o.out;
-  if (fs::exists(out) && fs::equivalent(in, out))
-    throw InputError(at_file(out, "--out must differ from --dataset"));
+  const fs::path in = o.dataset;
+  if (fs::exists(o.out) && fs::equivalent(in, o.out))
+    throw InputError(at_file(o.out, "--out must differ from --dataset"));
   // The depth scale: --camera, else the recording's camera.yaml, else TUM's 5000 per metre.
   const double scale = !o.rig.empty() || fs::exists(recording_camera_file(in))
                            ? recording_rig(o.rig, in).depth_scale
@@ -241,6 +244,8 @@ void run_filter(const FilterCommandOptions& o) {
   const std::vector<io::TumListEntry> depth_list = io::read_tum_list(in / "depth.txt");
   if (depth_list.empty()) throw InputError(at_file(in / "depth.txt", "lists no depth images"));
   depth::DepthFilterChain chain(parse_chain(o.filters));
+  io::StagedFolder staged(o.out);  // moved into place once every frame is written
+  const fs::path& out = staged.path();
   std::ostringstream list;
   list << "# depth filtered by minemap: " << o.filters.chain << "\n# timestamp filename\n";
   double before = 0.0, after = 0.0;
@@ -264,10 +269,10 @@ void run_filter(const FilterCommandOptions& o) {
   for (const char* extra : {"groundtruth.txt", "camera.yaml", "rig.yaml"}) {
     if (fs::exists(in / extra)) copy_file_atomically(in / extra, out / extra);
   }
+  staged.commit();
   const auto n = static_cast<double>(depth_list.size());
   spdlog::info("{} depth images filtered ({}): valid pixels {:.1f}% -> {:.1f}% -> {}",
-               depth_list.size(), o.filters.chain, 100.0 * before / n, 100.0 * after / n,
-               out.string());
+               depth_list.size(), o.filters.chain, 100.0 * before / n, 100.0 * after / n, o.out);
 }
 
 void add_matcher_options(CLI::App& c, depth::StereoMatcherConfig& m) {

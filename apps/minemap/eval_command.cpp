@@ -9,6 +9,7 @@
 
 #include "cli_support.hpp"
 #include "commands.hpp"
+#include "minemap/core/error.hpp"
 #include "minemap/eval/trajectory_metrics.hpp"
 #include "minemap/io/trajectory_io.hpp"
 #include "minemap/report/figure.hpp"
@@ -70,9 +71,15 @@ void write_plot(const EvalOptions& o, const eval::PoseErrorResult& r) {
                          false}});
 }
 
+Trajectory read_trajectory(const std::string& file) {
+  Trajectory trajectory = io::read_tum_trajectory(file);
+  if (trajectory.empty()) throw InputError(at_file(file, "holds no poses"));
+  return trajectory;
+}
+
 void run_eval(const EvalOptions& o) {
-  const Trajectory reference = io::read_tum_trajectory(o.reference_file);
-  const Trajectory estimate = io::read_tum_trajectory(o.estimate_file);
+  const Trajectory reference = read_trajectory(o.reference_file);
+  const Trajectory estimate = read_trajectory(o.estimate_file);
   const eval::AssociationConfig association{o.max_difference_s, o.offset_s};
   eval::PoseErrorResult result;
   if (o.relative) {

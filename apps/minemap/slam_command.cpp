@@ -133,6 +133,7 @@ nlohmann::json camera_json(const SlamOptions& o, const io::RigConfig& rig,
 
 void write_outputs(const fs::path& out, const slam::SlamSystem& system, const Pacing& pacing,
                    const nlohmann::json& camera) {
+  io::ensure_directory(out);
   io::write_tum_trajectory(out / "trajectory.txt", system.trajectory());
   io::write_tum_trajectory(out / "keyframes.txt", system.keyframe_trajectory());
   nlohmann::json frames = nlohmann::json::array();
@@ -147,7 +148,11 @@ void write_outputs(const fs::path& out, const slam::SlamSystem& system, const Pa
 void run_slam(const SlamOptions& o) {
   const io::RigConfig rig = recording_rig(o.camera, o.dataset);
   const io::TumDataset dataset = io::TumDataset::open(o.dataset, {0.02, rig.depth_scale});
-  io::ensure_directory(o.out);
+  // The output folder is made only when there is something to write: a run refused on its
+  // input leaves none behind. Something else in its way is refused before the long run.
+  if (fs::exists(o.out) && !fs::is_directory(o.out)) {
+    throw InputError(at_file(o.out, "exists and is not a folder"));
+  }
   slam::SlamConfig config;
   config.orb.features = o.features;
   config.rgbd.stereo_weight =
@@ -165,6 +170,14 @@ void run_slam(const SlamOptions& o) {
   Pacing pacing{o.realtime, {}};
   for (std::size_t i = 0; i < frames; ++i) {
     const io::RgbdFrame frame = dataset.load(i);
+    const PinholeCamera& camera = rig.color_camera();
+    if (frame.rgb.cols != camera.width || frame.rgb.rows != camera.height) {
+      throw InputError(at_file(dataset.rgb_path(i), "is " + std::to_string(frame.rgb.cols) + "x" +
+                                                        std::to_string(frame.rgb.rows) +
+                                                        ", the camera is " +
+                                                        std::to_string(camera.width) + "x" +
+                                                        std::to_string(camera.height)));
+    }
     if (o.realtime) {
       const auto due =
           start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(

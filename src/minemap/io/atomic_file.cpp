@@ -146,7 +146,9 @@ void write_and_sync(const fs::path& path, int fd, const std::function<void(std::
 void write_atomically(const fs::path& path, const std::function<void(std::ostream&)>& write) {
   const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
   if (!fs::is_directory(parent)) {
-    throw InputError(at_file(path, "cannot write: folder " + parent.string() + " does not exist"));
+    throw InputError(
+        at_file(path, "cannot write: " + parent.string() +
+                          (fs::exists(parent) ? " is not a folder" : " does not exist")));
   }
   fs::path temporary;
   const int fd = create_temporary(parent / path.filename(), temporary);

@@ -1,5 +1,6 @@
 #include "minemap/io/image_io.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iterator>
@@ -16,6 +17,15 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// A PNG whose last chunk is not IEND was cut short. Told apart before decoding, since libpng
+// prints its own complaint to stderr on a truncated file.
+bool is_truncated_png(const std::vector<unsigned char>& bytes) {
+  static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  static constexpr unsigned char kEnd[8] = {0, 0, 0, 0, 'I', 'E', 'N', 'D'};
+  if (bytes.size() < 8 || !std::equal(kSignature, kSignature + 8, bytes.begin())) return false;
+  return bytes.size() < 8 + 12 || !std::equal(kEnd, kEnd + 8, bytes.end() - 12);
+}
+
 // cv::imread cannot tell "missing" from "corrupt", and prints to stderr; decode
 // from memory instead so each case gets its own message.
 cv::Mat decode(const fs::path& file, int flags) {
@@ -24,6 +34,10 @@ cv::Mat decode(const fs::path& file, int flags) {
   const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(stream)),
                                          std::istreambuf_iterator<char>());
   if (bytes.empty()) throw InputError(at_file(file, "image file is empty"));
+  if (is_truncated_png(bytes)) {
+    throw InputError(
+        at_file(file, "cannot decode image (truncated PNG: no IEND chunk at its end)"));
+  }
   cv::Mat image;
   try {
     image = cv::imdecode(bytes, flags);

@@ -9,6 +9,7 @@
 
 #include "minemap/io/atomic_file.hpp"
 #include "minemap/io/binary_buffer.hpp"
+#include "minemap/io/coordinate_bounds.hpp"
 #include "minemap/io/lzf.hpp"
 
 namespace minemap::io {
@@ -138,9 +139,18 @@ struct FieldSlots {
   [[nodiscard]] bool has_normals() const { return nx >= 0 && ny >= 0 && nz >= 0; }
 };
 
+// A non-finite point is PCD's "no return" (organized clouds) and is dropped; a finite one
+// beyond kMaxCoordinateM is corrupt and refused.
 void add_point(const double value[7], std::uint32_t rgb_bits, const FieldSlots& slots,
-               PointCloud& cloud) {
+               PointCloud& cloud, const fs::path& file, std::size_t index) {
   if (!std::isfinite(value[0]) || !std::isfinite(value[1]) || !std::isfinite(value[2])) return;
+  static constexpr const char* kAxes[3] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k) {
+    if (!usable_coordinate(value[k])) {
+      throw coordinate_error(value[k], file.string() + ": point " + std::to_string(index),
+                             kAxes[k]);
+    }
+  }
   cloud.points.emplace_back(value[0], value[1], value[2]);
   if (slots.rgb >= 0) {
     cloud.colors.push_back({static_cast<std::uint8_t>(rgb_bits >> 16 & 0xff),
@@ -151,7 +161,7 @@ void add_point(const double value[7], std::uint32_t rgb_bits, const FieldSlots& 
 }
 
 void read_binary_body(const PcdHeader& h, const unsigned char* base, bool field_major,
-                      PointCloud& cloud) {
+                      PointCloud& cloud, const fs::path& file) {
   const FieldSlots slots = FieldSlots::of(h);
   const int wanted[7] = {slots.x, slots.y, slots.z, -1, slots.nx, slots.ny, slots.nz};
   for (std::size_t r = 0; r < h.points; ++r) {
@@ -167,7 +177,7 @@ void read_binary_body(const PcdHeader& h, const unsigned char* base, bool field_
     }
     std::uint32_t rgb_bits = 0;
     if (slots.rgb >= 0) std::memcpy(&rgb_bits, at(slots.rgb), 4);
-    add_point(value, rgb_bits, slots, cloud);
+    add_point(value, rgb_bits, slots, cloud, file, r);
   }
 }
 
@@ -202,7 +212,7 @@ void read_ascii_body(const PcdHeader& h, const std::vector<unsigned char>& bytes
         }
       }
     }
-    add_point(value, rgb_bits, slots, cloud);
+    add_point(value, rgb_bits, slots, cloud, file, r);
   }
 }
 
@@ -221,7 +231,7 @@ PointCloud read_pcd(const fs::path& file) {
     read_ascii_body(h, bytes, file, cloud);
   } else if (h.data == "binary") {
     ByteCursor cursor(bytes, h.body_offset, file);
-    read_binary_body(h, cursor.take(h.points * h.record_bytes, "PCD points"), false, cloud);
+    read_binary_body(h, cursor.take(h.points * h.record_bytes, "PCD points"), false, cloud, file);
   } else {
     ByteCursor cursor(bytes, h.body_offset, file);
     std::uint32_t sizes[2];
@@ -237,7 +247,7 @@ PointCloud read_pcd(const fs::path& file) {
     } catch (const InputError& e) {
       throw InputError(at_file(file, e.what()));
     }
-    read_binary_body(h, raw.data(), true, cloud);
+    read_binary_body(h, raw.data(), true, cloud, file);
   }
   return cloud;
 }

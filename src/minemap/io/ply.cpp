@@ -1,5 +1,6 @@
 #include "minemap/io/ply.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -9,6 +10,7 @@
 
 #include "minemap/io/atomic_file.hpp"
 #include "minemap/io/binary_buffer.hpp"
+#include "minemap/io/coordinate_bounds.hpp"
 
 namespace minemap::io {
 
@@ -138,8 +140,15 @@ struct VertexLayout {
   [[nodiscard]] bool has_normals() const { return nx >= 0 && ny >= 0 && nz >= 0; }
 };
 
-void store_vertex(const std::vector<double>& values, const VertexLayout& layout,
-                  PointCloud& cloud) {
+// Refuses a vertex whose position is not finite or beyond kMaxCoordinateM.
+void store_vertex(const std::vector<double>& values, const VertexLayout& layout, PointCloud& cloud,
+                  const fs::path& file, std::size_t index) {
+  for (const auto& [column, name] : {std::pair{layout.x, "x"}, {layout.y, "y"}, {layout.z, "z"}}) {
+    if (!usable_coordinate(values[column])) {
+      throw coordinate_error(values[column], file.string() + ": vertex " + std::to_string(index),
+                             name);
+    }
+  }
   cloud.points.emplace_back(values[layout.x], values[layout.y], values[layout.z]);
   if (layout.has_colors()) {
     cloud.colors.push_back({static_cast<std::uint8_t>(values[layout.red]),
@@ -152,7 +161,8 @@ void store_vertex(const std::vector<double>& values, const VertexLayout& layout,
 }
 
 // Reads (or skips, when out is null) one element's records from a binary body.
-void read_binary_element(ByteCursor& cursor, const PlyElement& element, PointCloud* out) {
+void read_binary_element(ByteCursor& cursor, const PlyElement& element, PointCloud* out,
+                         const fs::path& file) {
   const VertexLayout layout = VertexLayout::of(element);
   std::vector<double> values(element.properties.size(), 0.0);
   for (std::size_t r = 0; r < element.count; ++r) {
@@ -168,7 +178,7 @@ void read_binary_element(ByteCursor& cursor, const PlyElement& element, PointClo
       values[p] =
           load_scalar(cursor.take(scalar_size(property.type), element.name.c_str()), property.type);
     }
-    if (out) store_vertex(values, layout, *out);
+    if (out) store_vertex(values, layout, *out, file, r);
   }
 }
 
@@ -182,8 +192,14 @@ void read_ascii_element(std::istringstream& body, const PlyElement& element, Poi
         std::size_t count = 0;
         body >> count;
         for (std::size_t i = 0; i < count; ++i) body >> values[p];
-      } else {
-        body >> values[p];
+      } else if (std::string token; body >> token) {
+        // from_chars, not >>: it reads "nan" and "inf", which the check then names.
+        const auto [end, error] =
+            std::from_chars(token.data(), token.data() + token.size(), values[p]);
+        if (error != std::errc() || end != token.data() + token.size()) {
+          throw InputError(at_file(
+              file, element.name + " " + std::to_string(r) + ": '" + token + "' is not a number"));
+        }
       }
       if (!body) {
         throw InputError(at_file(file, "PLY data ends or is malformed in " + element.name + " " +
@@ -191,7 +207,7 @@ void read_ascii_element(std::istringstream& body, const PlyElement& element, Poi
                                            std::to_string(element.count)));
       }
     }
-    if (out) store_vertex(values, layout, *out);
+    if (out) store_vertex(values, layout, *out, file, r);
   }
 }
 
@@ -221,7 +237,7 @@ PointCloud read_ply(const fs::path& file) {
   } else {
     ByteCursor cursor(bytes, header.body_offset, file);
     for (const PlyElement& e : header.elements) {
-      read_binary_element(cursor, e, &e == vertex ? &cloud : nullptr);
+      read_binary_element(cursor, e, &e == vertex ? &cloud : nullptr, file);
       if (&e == vertex) break;
     }
   }

@@ -6,6 +6,7 @@
 
 #include "minemap/core/error.hpp"
 #include "minemap/io/atomic_file.hpp"
+#include "minemap/io/coordinate_bounds.hpp"
 #include "minemap/io/text_lines.hpp"
 
 namespace minemap::io {
@@ -29,6 +30,11 @@ Trajectory read_tum_trajectory(const std::filesystem::path& file) {
     static constexpr const char* kNames[8] = {"timestamp", "tx", "ty", "tz",
                                               "qx",        "qy", "qz", "qw"};
     for (int i = 0; i < 8; ++i) v[i] = parse_double(line.fields[i], file, line.number, kNames[i]);
+    for (int i = 1; i <= 3; ++i) {
+      if (!usable_coordinate(v[i])) {
+        throw coordinate_error(v[i], file.string() + ":" + std::to_string(line.number), kNames[i]);
+      }
+    }
     const Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
     if (std::abs(q.norm() - 1.0) > kQuaternionNormTolerance) {
       throw InputError(
