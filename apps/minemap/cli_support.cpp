@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <iostream>
+#include <system_error>
 
 #include "minemap/core/error.hpp"
 
@@ -36,8 +37,9 @@ io::RigConfig recording_rig(const std::string& camera_option, const fs::path& re
 }
 
 void require_camera(const std::string& camera_option, const fs::path& recording) {
-  if (!camera_option.empty() || !fs::is_directory(recording)) return;
-  if (fs::exists(recording_camera_file(recording))) return;
+  std::error_code error;  // at parse time nothing may throw but CLI11's errors
+  if (!camera_option.empty() || !fs::is_directory(recording, error)) return;
+  if (fs::exists(recording_camera_file(recording), error) || error) return;
   throw CLI::ValidationError("--camera",
                              "required: " + recording_camera_file(recording).string() +
                                  " does not exist; give a camera/rig file or a named camera (" +

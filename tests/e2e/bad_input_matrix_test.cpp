@@ -178,12 +178,25 @@ class BadInputMatrix : public ::testing::Test {
     }
   }
 
+  void expect_all(const std::vector<BadInput>& cases) {
+    for (const BadInput& c : cases) expect(c);
+  }
+
+  // No staging folder or temporary file of a failed run is left anywhere.
+  void TearDown() override {
+    for (const fs::directory_entry& e : fs::recursive_directory_iterator(dir_)) {
+      const std::string name = e.path().filename().string();
+      EXPECT_EQ(name.find(".partial."), std::string::npos) << "staging left: " << e.path();
+      EXPECT_EQ(name.find(".tmp."), std::string::npos) << "temporary file left: " << e.path();
+    }
+  }
+
   fs::path dir_;
 };
 
-TEST_F(BadInputMatrix, EveryCaseFailsCleanly) {
-  const std::vector<BadInput> cases = {
-      // Trajectories (eval).
+// Trajectories (eval).
+std::vector<BadInput> trajectory_cases() {
+  return {
       {"eval ape {d}/gt.txt {d}/missing.txt", 1, "{d}/missing.txt: file not found"},
       {"eval ape {d}/gt.txt {d}/empty.txt", 1, "empty.txt: holds no poses"},
       {"eval ape {d}/gt.txt {d}/truncated.txt", 1, "truncated.txt:2: expected 8 fields"},
@@ -199,7 +212,12 @@ TEST_F(BadInputMatrix, EveryCaseFailsCleanly) {
        {},
        {"{d}/previous.png"}},
       {"eval ape {d}/gt.txt {d}/gt.txt --plot {d}/a_file/plot.png", 1, "a_file is not a folder"},
-      // Point clouds (cloud convert, map).
+  };
+}
+
+// Point clouds (cloud convert, map).
+std::vector<BadInput> cloud_cases() {
+  return {
       {"cloud convert {d}/empty.ply {d}/out.ply", 1, "empty.ply: not a PLY file", {"{d}/out.ply"}},
       {"cloud convert {d}/truncated.ply {d}/previous.ply",
        1,
@@ -245,14 +263,24 @@ TEST_F(BadInputMatrix, EveryCaseFailsCleanly) {
       {"cloud convert {d}/ok.ply {d}/a_file/out.ply", 1, "a_file is not a folder"},
       {"cloud convert {d}/ok.ply /proc/minemap-out.ply", 1, "/proc/minemap-out.ply"},
       {"map convert {d}/ok.ply --origin 0,0,0 --out /sys/minemap.mmap", 1, "/sys/minemap.mmap"},
-      // Map files.
+  };
+}
+
+// Map files.
+std::vector<BadInput> map_file_cases() {
+  return {
       {"map info {d}/empty.mmap", 1, "empty.mmap: not a minemap map file"},
       {"map info {d}/wrong.mmap", 1, "wrong.mmap: not a minemap map file"},
       {"map export {d}/wrong.bt --format ply --out {d}/out.ply",
        1,
        "wrong.bt: not an OctoMap",
        {"{d}/out.ply"}},
-      // Recordings (cloud fuse, slam, depth filter).
+  };
+}
+
+// Recordings (cloud fuse, slam, depth filter).
+std::vector<BadInput> recording_cases() {
+  return {
       {"cloud fuse --dataset {d}/rec_8bit --camera tum-fr1 --out {d}/out.ply",
        1,
        "depth/0.png: depth image is 8-bit, expected 16-bit",
@@ -296,7 +324,12 @@ TEST_F(BadInputMatrix, EveryCaseFailsCleanly) {
        "depth/1.png: depth image is 8-bit",
        {"{d}/previous_folder/rgb.txt"},
        {"{d}/previous_folder/depth.txt", "{d}/previous_folder/depth/0.png"}},
-      // Stereo (depth stereo).
+  };
+}
+
+// Stereo (depth stereo).
+std::vector<BadInput> stereo_cases() {
+  return {
       {"depth stereo --left {d}/left --right {d}/right --rig {d}/mono.yaml --out {d}/tum",
        1,
        "mono.yaml: key 'stereo' is missing",
@@ -306,7 +339,12 @@ TEST_F(BadInputMatrix, EveryCaseFailsCleanly) {
        1,
        "mono.yaml",
        {"{d}/tum"}},
-      // Unknown flags and bad choices: usage errors.
+  };
+}
+
+// Unknown flags and bad choices: usage errors.
+std::vector<BadInput> usage_cases() {
+  return {
       {"eval ape {d}/gt.txt {d}/gt.txt --no-such-flag", 2, "--no-such-flag"},
       {"cloud convert {d}/ok.ply {d}/out.ply --voxels 3", 2, "--voxels", {"{d}/out.ply"}},
       {"map convert {d}/ok.ply --origin 0,0,0 --out {d}/out.mmap --resolutoin 1",
@@ -322,14 +360,25 @@ TEST_F(BadInputMatrix, EveryCaseFailsCleanly) {
        "'spatial' is not in --filters",
        {"{d}/filtered"}},
   };
-  EXPECT_GE(cases.size(), 30u);
-  for (const BadInput& c : cases) expect(c);
-  for (const fs::directory_entry& e : fs::recursive_directory_iterator(dir_)) {
-    const std::string name = e.path().filename().string();
-    EXPECT_EQ(name.find(".partial."), std::string::npos) << "staging left: " << e.path();
-    EXPECT_EQ(name.find(".tmp."), std::string::npos) << "temporary file left: " << e.path();
-  }
 }
+
+const std::vector<std::pair<const char*, std::vector<BadInput> (*)()>> kGroups = {
+    {"trajectories", trajectory_cases}, {"point clouds", cloud_cases},
+    {"map files", map_file_cases},      {"recordings", recording_cases},
+    {"stereo", stereo_cases},           {"usage", usage_cases}};
+
+TEST(BadInputMatrixSize, HasAtLeastThirtyCases) {
+  std::size_t cases = 0;
+  for (const auto& group : kGroups) cases += group.second().size();
+  EXPECT_GE(cases, 30u);
+}
+
+TEST_F(BadInputMatrix, Trajectories) { expect_all(trajectory_cases()); }
+TEST_F(BadInputMatrix, PointClouds) { expect_all(cloud_cases()); }
+TEST_F(BadInputMatrix, MapFiles) { expect_all(map_file_cases()); }
+TEST_F(BadInputMatrix, Recordings) { expect_all(recording_cases()); }
+TEST_F(BadInputMatrix, Stereo) { expect_all(stereo_cases()); }
+TEST_F(BadInputMatrix, UsageErrors) { expect_all(usage_cases()); }
 
 }  // namespace
 }  // namespace minemap::test
