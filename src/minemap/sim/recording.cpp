@@ -36,6 +36,32 @@ const char* lighting_name(Lighting l) {
   return l == Lighting::kLit ? "lit" : l == Lighting::kUneven ? "uneven" : "dark";
 }
 
+nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+// The feasibility course's features, as Roadway::features: kind, box, route distance,
+// and the design values of the kind.
+nlohmann::json course_json(const Roadway& roadway) {
+  nlohmann::json features = nlohmann::json::array();
+  for (const CourseFeature& f : roadway.features) {
+    nlohmann::json j = {{"kind", course_feature_name(f.kind)},
+                        {"center", vec(f.center)},
+                        {"half_extents", vec(f.half_extents)},
+                        {"yaw_rad", f.yaw_rad},
+                        {"route_s_m", f.route_s_m},
+                        {"on_route", f.on_route},
+                        {"obstacles", f.obstacles}};
+    if (f.clear_width_m > 0.0) j["clear_width_m"] = f.clear_width_m;
+    if (f.clearance_m > 0.0) j["clearance_m"] = f.clearance_m;
+    if (f.rise_m > 0.0) j["rise_m"] = f.rise_m;
+    if (f.slope_length_m > 0.0) j["slope_length_m"] = f.slope_length_m;
+    if (f.top_length_m > 0.0) j["top_length_m"] = f.top_length_m;
+    features.push_back(std::move(j));
+  }
+  nlohmann::json route = nlohmann::json::array();
+  for (const Eigen::Vector2d& p : roadway.route_xy) route.push_back({p.x(), p.y()});
+  return {{"route_xy", route}, {"features", features}};
+}
+
 nlohmann::json metadata(const RecordingConfig& c, const Roadway& roadway,
                         const RecordingSummary& summary) {
   const RoadwaySummary& r = roadway.summary;
@@ -57,6 +83,7 @@ nlohmann::json metadata(const RecordingConfig& c, const Roadway& roadway,
             {"thin_obstacles", r.thin_obstacles},
             {"rib_spacing_m", c.roadway.rib_spacing_m},
             {"furniture", c.roadway.furniture},
+            {"feasibility_course", c.roadway.feasibility_course},
             {"bounds_min", {roadway.world.bounds_min().x(), roadway.world.bounds_min().y(), 0.0}},
             {"bounds_max",
              {roadway.world.bounds_max().x(), roadway.world.bounds_max().y(),
@@ -189,8 +216,9 @@ RecordingSummary write_recording(const fs::path& out, const RecordingConfig& con
     spdlog::info("sim: occupancy {}x{}x{} at {} m", grid.size.x(), grid.size.y(), grid.size.z(),
                  grid.resolution_m);
   }
-  io::write_text_atomically(out / "metadata.json",
-                            metadata(config, roadway, summary).dump(2) + "\n");
+  nlohmann::json meta = metadata(config, roadway, summary);
+  if (config.roadway.feasibility_course) meta["course"] = course_json(roadway);
+  io::write_text_atomically(out / "metadata.json", meta.dump(2) + "\n");
   return summary;
 }
 
