@@ -36,10 +36,11 @@ void expect_case(const Case& c) {
 }
 
 const std::vector<std::string> kCommands = {
-    "eval ape",     "eval rpe",     "cloud fuse",      "cloud convert", "slam",
-    "map insert",   "map convert",  "map info",        "map export",    "sim roadway",
-    "sim scan",     "calib board",  "calib mono",      "calib stereo",  "calib rgbd",
-    "depth stereo", "depth filter", "bench occupancy", "demo"};
+    "eval ape",       "eval rpe",      "cloud fuse",      "cloud convert", "slam",
+    "map insert",     "map convert",   "map info",        "map export",    "sim roadway",
+    "sim scan",       "calib board",   "calib mono",      "calib stereo",  "calib rgbd",
+    "depth stereo",   "depth filter",  "bench occupancy", "demo",          "feasible grid",
+    "feasible check", "feasible plan", "feasible esdf"};
 
 TEST(ExitCodes, AnUnknownFlagIsAUsageErrorForEveryCommand) {
   for (const std::string& command : kCommands) expect_case({command + " --no-such-flag", 2, ""});
@@ -70,6 +71,9 @@ TEST(ExitCodes, AMissingInputFileIsBadInputForEveryCommandThatReadsOne) {
            out,
        1, missing},
       {"depth filter --dataset " + missing + out, 1, missing},
+      {"feasible esdf --map " + missing + ".mmap" + out + ".esdf", 1, missing + ".mmap"},
+      {"feasible check --map " + missing + ".mmap --vehicle " + missing + ".yaml --pose 0,0,0", 1,
+       missing},
   };
   for (const Case& c : cases) expect_case(c);
   EXPECT_FALSE(fs::exists(dir / "out"));
