@@ -63,7 +63,7 @@ TEST(Cli, CloudFuseOnRealFreiburg1Rpy) {
   MINEMAP_REQUIRE_DATA(folder, "tum_rgbd_freiburg1_rpy");
   const auto dir = scratch_dir();
   const CliResult r =
-      run_cli("cloud fuse --dataset " + folder.string() +
+      run_cli("cloud fuse --dataset " + folder.string() + " --camera tum-fr1" +
               " --every 30 --stride 4 --voxel 0.02 --out " + (dir / "cloud.ply").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const PointCloud cloud = io::read_ply(dir / "cloud.ply");
@@ -72,6 +72,20 @@ TEST(Cli, CloudFuseOnRealFreiburg1Rpy) {
   const CliResult c =
       run_cli("cloud convert " + (dir / "cloud.ply").string() + " " + (dir / "cloud.pcd").string());
   EXPECT_EQ(c.exit_code, 0) << c.output;
+}
+
+TEST(Cli, ReadmeRpeInMetresWithAllPairsOnRealData) {
+  MINEMAP_REQUIRE_DATA(folder, "tum_rgbd_freiburg1_xyz");
+  const std::string files = (folder / "groundtruth.txt").string() + " " +
+                            (folder / "estimates/orb_slam2_rgbd/CameraTrajectory.txt").string();
+  for (const char* pairs : {" --all-pairs", ""}) {
+    const CliResult r = run_cli("eval rpe " + files + " --delta 1 --delta-unit m --json" + pairs);
+    ASSERT_EQ(r.exit_code, 0) << pairs << ": " << r.output;
+    const nlohmann::json j = nlohmann::json::parse(r.output);
+    EXPECT_GT(j["pairs"].get<int>(), 0) << pairs;
+    EXPECT_GT(j["rmse"].get<double>(), 0.0) << pairs;
+    EXPECT_LT(j["rmse"].get<double>(), 0.1) << pairs;  // ORB-SLAM2 drifts cm per metre here
+  }
 }
 
 TEST(Cli, CloudConvertOfTruncatedFileFailsAndWritesNothing) {
@@ -95,8 +109,8 @@ TEST(Cli, EightBitDepthInADatasetFailsNamingTheImage) {
   write(dir / "seq/groundtruth.txt", "0.99 0 0 0 0 0 0 1\n1.01 0 0 0 0 0 0 1\n");
   cv::imwrite((dir / "seq/rgb/1.png").string(), cv::Mat(48, 64, CV_8UC3, cv::Scalar(1, 2, 3)));
   cv::imwrite((dir / "seq/depth/1.png").string(), cv::Mat(48, 64, CV_8UC1, cv::Scalar(9)));
-  const CliResult r = run_cli("cloud fuse --dataset " + (dir / "seq").string() + " --out " +
-                              (dir / "cloud.ply").string());
+  const CliResult r = run_cli("cloud fuse --dataset " + (dir / "seq").string() +
+                              " --camera tum-fr1 --out " + (dir / "cloud.ply").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("depth/1.png: depth image is 8-bit, expected 16-bit"), std::string::npos)
       << r.output;
@@ -112,8 +126,11 @@ TEST(Cli, PlotWithUnknownExtensionFails) {
   EXPECT_NE(r.output.find("plot.bmp"), std::string::npos) << r.output;
 }
 
-TEST(Cli, MissingDatasetFolderIsAUsageError) {
-  EXPECT_EQ(run_cli("cloud fuse --dataset /no/such/folder --out /tmp/x.ply").exit_code, 2);
+TEST(Cli, MissingDatasetFolderIsBadInput) {
+  const CliResult r = run_cli("cloud fuse --dataset /no/such/folder --out /tmp/x.ply");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("/no/such/folder: recording folder not found"), std::string::npos)
+      << r.output;
 }
 
 TEST(Cli, DemoRunsAndWritesItsReport) {
