@@ -119,6 +119,7 @@ void BM_EsdfUpdateOurs(benchmark::State& state) {
   const Scene& s = scene();
   const cloud::RayGrid rays(sim::oak_rgb_camera());
   std::vector<double> ms;
+  double changed_voxels = 0, moved = 0, window = 0;
   for (auto _ : state) {
     state.PauseTiming();
     OccupancyMap map = s.before;
@@ -129,8 +130,11 @@ void BM_EsdfUpdateOurs(benchmark::State& state) {
       const std::vector<occupancy::VoxelKey> changed = map.take_changes();
       const auto t0 = std::chrono::steady_clock::now();
       state.ResumeTiming();
-      field.update(map, changed);
+      const feasible::DistanceFieldUpdate u = field.update(map, changed);
       state.PauseTiming();
+      changed_voxels += static_cast<double>(u.changed_voxels);
+      moved += static_cast<double>(u.moved_voxels);
+      window += static_cast<double>(u.window_voxels);
       ms.push_back(
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     }
@@ -139,6 +143,10 @@ void BM_EsdfUpdateOurs(benchmark::State& state) {
   std::sort(ms.begin(), ms.end());
   state.counters["median_ms_per_frame"] = ms[ms.size() / 2];
   state.counters["max_ms_per_frame"] = ms.back();
+  const auto frames = static_cast<double>(ms.size());
+  state.counters["changed_per_frame"] = changed_voxels / frames;
+  state.counters["moved_per_frame"] = moved / frames;
+  state.counters["window_voxels_per_frame"] = window / frames;
 }
 BENCHMARK(BM_EsdfUpdateOurs)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 

@@ -154,8 +154,9 @@ void DistanceField::compute(const OccupancyMap& map, const Box& out) {
   const occupancy::LogOddsModel& model = map.model();
   const VoxelKey blo{floor_div(g.lo.x, 8), floor_div(g.lo.y, 8), floor_div(g.lo.z, 8)};
   const VoxelKey bhi{floor_div(g.hi.x, 8), floor_div(g.hi.y, 8), floor_div(g.hi.z, 8)};
-  for (int bz = blo.z; bz <= bhi.z; ++bz) {
-    for (int by = blo.y; by <= bhi.y; ++by) {
+  // Gather and write-back run over rows of blocks in parallel: each row owns its voxels.
+  tbb::parallel_for(blo.y, bhi.y + 1, [&](int by) {
+    for (int bz = blo.z; bz <= bhi.z; ++bz) {
       for (int bx = blo.x; bx <= bhi.x; ++bx) {
         const std::optional<BlockData> data = map.find_block_data({bx, by, bz});
         if (!data) continue;
@@ -172,10 +173,10 @@ void DistanceField::compute(const OccupancyMap& map, const Box& out) {
         }
       }
     }
-  }
+  });
   squared_distance_3d(grid, nx, ny, nz, cap_cells_ * cap_cells_);
-  for (int bz = floor_div(out.lo.z, 8); bz <= floor_div(out.hi.z, 8); ++bz) {
-    for (int by = floor_div(out.lo.y, 8); by <= floor_div(out.hi.y, 8); ++by) {
+  tbb::parallel_for(floor_div(out.lo.y, 8), floor_div(out.hi.y, 8) + 1, [&](int by) {
+    for (int bz = floor_div(out.lo.z, 8); bz <= floor_div(out.hi.z, 8); ++bz) {
       for (int bx = floor_div(out.lo.x, 8); bx <= floor_div(out.hi.x, 8); ++bx) {
         const std::int32_t b = find({bx, by, bz});
         if (b < 0) continue;
@@ -191,7 +192,7 @@ void DistanceField::compute(const OccupancyMap& map, const Box& out) {
         }
       }
     }
-  }
+  });
 }
 
 // Splits out into tiles of kTileEdge^2 columns aligned to the tile grid and computes the
@@ -234,6 +235,7 @@ DistanceFieldUpdate DistanceField::update(const OccupancyMap& map,
     const std::optional<std::uint16_t> old = squared_cells(k);
     const bool site_before = old && *old == kObstacle;
     if (site_now == site_before && old) continue;
+    ++stats.moved_voxels;
     if (!moved) moved = Box{k, k};
     for (int a = 0; a < 3; ++a) {
       moved->lo[a] = std::min(moved->lo[a], k[a]);

@@ -30,7 +30,8 @@ struct DistanceFieldConfig {
 
 struct DistanceFieldUpdate {
   std::size_t changed_voxels = 0;
-  std::size_t window_voxels = 0;  // voxels of the recomputed windows
+  std::size_t moved_voxels = 0;   // of those, voxels whose obstacle status changed
+  std::size_t window_voxels = 0;  // voxels of the recomputed output box
   std::size_t new_blocks = 0;
 };
 
