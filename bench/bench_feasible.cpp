@@ -114,6 +114,17 @@ void BM_EsdfFullDynamicEDT3D(benchmark::State& state) {
 }
 BENCHMARK(BM_EsdfFullDynamicEDT3D)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
+// Milliseconds since t0.
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void report_frame_times(benchmark::State& state, std::vector<double> ms) {
+  std::sort(ms.begin(), ms.end());
+  state.counters["median_ms_per_frame"] = ms[ms.size() / 2];
+  state.counters["max_ms_per_frame"] = ms.back();
+}
+
 // Per-frame incremental updates over the last frames of the run.
 void BM_EsdfUpdateOurs(benchmark::State& state) {
   const Scene& s = scene();
@@ -135,14 +146,11 @@ void BM_EsdfUpdateOurs(benchmark::State& state) {
       changed_voxels += static_cast<double>(u.changed_voxels);
       moved += static_cast<double>(u.moved_voxels);
       window += static_cast<double>(u.window_voxels);
-      ms.push_back(
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      ms.push_back(ms_since(t0));
     }
     state.ResumeTiming();
   }
-  std::sort(ms.begin(), ms.end());
-  state.counters["median_ms_per_frame"] = ms[ms.size() / 2];
-  state.counters["max_ms_per_frame"] = ms.back();
+  report_frame_times(state, ms);
   const auto frames = static_cast<double>(ms.size());
   state.counters["changed_per_frame"] = changed_voxels / frames;
   state.counters["moved_per_frame"] = moved / frames;
@@ -176,14 +184,11 @@ void BM_EsdfUpdateDynamicEDT3D(benchmark::State& state) {
       state.ResumeTiming();
       edt.update();
       state.PauseTiming();
-      ms.push_back(
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      ms.push_back(ms_since(t0));
     }
     state.ResumeTiming();
   }
-  std::sort(ms.begin(), ms.end());
-  state.counters["median_ms_per_frame"] = ms[ms.size() / 2];
-  state.counters["max_ms_per_frame"] = ms.back();
+  report_frame_times(state, ms);
 }
 BENCHMARK(BM_EsdfUpdateDynamicEDT3D)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
