@@ -8,7 +8,7 @@ target_compile_definitions(minemap_test_support INTERFACE
   MINEMAP_CLI_PATH="$<TARGET_FILE:minemap>")
 target_link_libraries(minemap_test_support INTERFACE GTest::gtest)
 
-foreach(module geometry io cloud eval report sim calib depth slam occupancy feasible e2e)
+foreach(module geometry io cloud eval report sim calib depth slam occupancy feasible pipeline e2e)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

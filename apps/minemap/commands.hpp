@@ -19,5 +19,6 @@ void add_calib_command(CLI::App& root, Action& action);
 void add_depth_command(CLI::App& root, Action& action);
 void add_bench_command(CLI::App& root, Action& action);
 void add_feasible_command(CLI::App& root, Action& action);
+void add_run_command(CLI::App& root, Action& action);
 
 }  // namespace minemap::app

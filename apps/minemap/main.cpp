@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   minemap::app::Action action;
   minemap::app::add_eval_command(app, action);
   minemap::app::add_cloud_command(app, action);
+  minemap::app::add_run_command(app, action);
   minemap::app::add_demo_command(app, action);
   minemap::app::add_slam_command(app, action);
   minemap::app::add_map_command(app, action);

@@ -11,8 +11,10 @@
 #include "minemap/core/error.hpp"
 #include "minemap/io/pcd.hpp"
 #include "minemap/io/ply.hpp"
+#include "minemap/io/trajectory_io.hpp"
 #include "minemap/occupancy/map_file.hpp"
 #include "minemap/occupancy/octomap_interop.hpp"
+#include "minemap/pipeline/integrate_recording.hpp"
 
 namespace minemap::app {
 
@@ -230,13 +232,69 @@ void add_convert(CLI::App& map, Action& action) {
   s->callback([o, &action] { action = [o] { run_convert(*o); }; });
 }
 
+struct IntegrateOptions {
+  std::string dataset, camera, trajectory, out, filters = "none";
+  std::size_t every = 1;
+  OccupancyConfig config;
+  bool json = false;
+};
+
+void run_integrate(const IntegrateOptions& o) {
+  const io::RigConfig rig = recording_rig(o.camera, o.dataset);
+  pipeline::IntegrateConfig config;
+  config.every = o.every;
+  config.occupancy = o.config;
+  if (o.filters == "default") config.filters = depth::default_chain();
+  const pipeline::IntegrateResult r =
+      pipeline::integrate_recording(o.dataset, rig, io::read_tum_trajectory(o.trajectory), config);
+  write_map(o.out, r.map);
+  const occupancy::MapStats s = r.map.stats();
+  const nlohmann::json figures = {{"frames_integrated", r.frames_integrated},
+                                  {"frames_without_pose", r.frames_without_pose},
+                                  {"integration_seconds", r.integration_seconds},
+                                  {"free_voxels", s.free_voxels},
+                                  {"occupied_voxels", s.occupied_voxels},
+                                  {"memory_bytes", s.memory_bytes},
+                                  {"out", o.out}};
+  if (o.json) print_json(figures);
+  spdlog::info(
+      "map integrate: {} frames ({} without a pose) in {:.2f} s: {} free, {} occupied "
+      "voxels -> {}",
+      r.frames_integrated, r.frames_without_pose, r.integration_seconds, s.free_voxels,
+      s.occupied_voxels, o.out);
+}
+
+void add_integrate(CLI::App& map, Action& action) {
+  auto o = std::make_shared<IntegrateOptions>();
+  CLI::App* s = map.add_subcommand(
+      "integrate", "Depth frames of a recording with given poses into a map, frame by frame");
+  s->add_option("--dataset", o->dataset, "TUM-layout RGB-D folder")->required();
+  s->add_option("--trajectory", o->trajectory, "Poses (TUM format, world_from_camera)")->required();
+  s->add_option("--out", o->out, "Output map (.mmap, or .bt/.ot for OctoMap)")->required();
+  s->add_option("--camera", o->camera, camera_option_help());
+  s->add_option("--every", o->every, "Integrate every n-th frame that has a pose")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  s->add_option("--filters", o->filters, "Depth filters: none | default (seed 3.2)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"none", "default"}));
+  s->add_flag("--json", o->json, "Print the figures as JSON");
+  add_config_options(*s, o->config);
+  s->callback([o, &action] {
+    require_camera(o->camera, o->dataset);
+    action = [o] { run_integrate(*o); };
+  });
+}
+
 }  // namespace
 
 void add_map_command(CLI::App& root, Action& action) {
-  CLI::App* map = root.add_subcommand("map", "Occupancy octree: insert, convert, info, export");
+  CLI::App* map =
+      root.add_subcommand("map", "Occupancy octree: insert, convert, integrate, info, export");
   map->require_subcommand(1);
   add_insert(*map, action);
   add_convert(*map, action);
+  add_integrate(*map, action);
 
   auto info = std::make_shared<InfoOptions>();
   CLI::App* i = map->add_subcommand("info", "Size, states and memory of a map (.mmap, .bt or .ot)");

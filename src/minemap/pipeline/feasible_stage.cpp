@@ -57,29 +57,32 @@ std::optional<Pose2> first_fitting(const FootprintChecker& checker, const Trajec
 
 }  // namespace
 
-nlohmann::json run_feasible_stage(const occupancy::OccupancyMap& map, const sim::World& world,
-                                  const Trajectory& route, const FeasibleStageConfig& config,
-                                  const fs::path& out) {
+FeasibleStageResult run_feasible_stage(const occupancy::OccupancyMap& map, const sim::World* world,
+                                       const Trajectory& route, const FeasibleStageConfig& config,
+                                       const fs::path& out) {
   io::ensure_directory(out);
   io::write_vehicle_config(out / "vehicle.yaml", config.vehicle);
   const FeasibleDomain domain(map, config.vehicle, config.domain);
   nlohmann::json report = domain.summary();
 
   const FloorGrid& grid = domain.floor();
-  const Eigen::AlignedBox2d box(
-      grid.center(0, 0) - Eigen::Vector2d::Constant(1.0),
-      grid.center(grid.nx - 1, grid.ny - 1) + Eigen::Vector2d::Constant(1.0));
-  const auto t0 = std::chrono::steady_clock::now();
-  const TruthColumns truth = sample_truth_columns(probe_of(world), box, 0.7);
-  const FeasibleScore score = score_feasible(domain, truth, config.score_stride);
-  report["false_feasible"] = score.false_feasible;
-  report["false_feasible_rate"] = score.false_feasible_rate();
-  report["feasible_recall"] = score.recall();
-  report["scored_poses"] = score.poses;
-  report["map_feasible_poses"] = score.map_feasible;
-  report["truth_feasible_observed_poses"] = score.truth_feasible;
-  report["score_seconds"] =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::optional<TruthColumns> truth;
+  if (world) {
+    const Eigen::AlignedBox2d box(
+        grid.center(0, 0) - Eigen::Vector2d::Constant(1.0),
+        grid.center(grid.nx - 1, grid.ny - 1) + Eigen::Vector2d::Constant(1.0));
+    const auto t0 = std::chrono::steady_clock::now();
+    truth = sample_truth_columns(probe_of(*world), box, 0.7);
+    const FeasibleScore score = score_feasible(domain, *truth, config.score_stride);
+    report["false_feasible"] = score.false_feasible;
+    report["false_feasible_rate"] = score.false_feasible_rate();
+    report["feasible_recall"] = score.recall();
+    report["scored_poses"] = score.poses;
+    report["map_feasible_poses"] = score.map_feasible;
+    report["truth_feasible_observed_poses"] = score.truth_feasible;
+    report["score_seconds"] =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
 
   const std::optional<Pose2> start = first_fitting(domain.checker(), route, false);
   const std::optional<Pose2> goal = first_fitting(domain.checker(), route, true);
@@ -90,17 +93,19 @@ nlohmann::json run_feasible_stage(const occupancy::OccupancyMap& map, const sim:
     report["path"].erase("poses");
     report["path"]["from"] = {start->x, start->y, start->heading_rad * 180.0 / M_PI};
     report["path"]["to"] = {goal->x, goal->y, goal->heading_rad * 180.0 / M_PI};
-    report["path"]["poses_in_collision"] = poses_in_collision(truth, config.vehicle, plan.path);
     io::write_text_atomically(out / "path.json", to_json(plan).dump(2) + "\n");
     io::write_text_atomically(out / "path.csv", to_csv(plan));
-    // The same planner over the world's exact occupancy.
-    const occupancy::OccupancyMap exact = truth_map(world, map.resolution());
-    const FeasibleDomain ideal(exact, config.vehicle, {config.domain.floor, 1});
-    const PlanResult best = plan_path(ideal.checker(), *start, *goal);
-    report["path"]["truth_map_status"] = to_string(best.status);
-    if (best.status == PlanStatus::kFound && plan.status == PlanStatus::kFound) {
-      report["path"]["truth_map_length_m"] = best.length_m;
-      report["path"]["length_ratio"] = plan.length_m / best.length_m;
+    if (world) {
+      report["path"]["poses_in_collision"] = poses_in_collision(*truth, config.vehicle, plan.path);
+      // The same planner over the world's exact occupancy.
+      const occupancy::OccupancyMap exact = truth_map(*world, map.resolution());
+      const FeasibleDomain ideal(exact, config.vehicle, {config.domain.floor, 1});
+      const PlanResult best = plan_path(ideal.checker(), *start, *goal);
+      report["path"]["truth_map_status"] = to_string(best.status);
+      if (best.status == PlanStatus::kFound && plan.status == PlanStatus::kFound) {
+        report["path"]["truth_map_length_m"] = best.length_m;
+        report["path"]["length_ratio"] = plan.length_m / best.length_m;
+      }
     }
   } else {
     report["path"] = {{"status", "no route pose where the vehicle fits"}};
@@ -112,16 +117,17 @@ nlohmann::json run_feasible_stage(const occupancy::OccupancyMap& map, const sim:
   write_map_server(out / "feasible.pgm", out / "feasible.yaml", grid);
   io::write_text_atomically(out / "feasible.json", report.dump(2) + "\n");
   spdlog::info(
-      "feasible: '{}' fits at {} cells ({:.1f} m2); false feasible {} of {} poses ({:.4f} %), "
-      "recall "
-      "{:.1f} %; path {}",
-      config.vehicle.name, domain.headings().cells_with_any_heading(),
-      report["vehicle_feasible_area_m2"].get<double>(), score.false_feasible, score.map_feasible,
-      100.0 * score.false_feasible_rate(), 100.0 * score.recall(),
+      "feasible: '{}' fits at {} cells ({:.1f} m2){}; path {}", config.vehicle.name,
+      domain.headings().cells_with_any_heading(), report["vehicle_feasible_area_m2"].get<double>(),
+      world ? fmt::format("; false feasible {} of {} poses, recall {:.1f} %",
+                          report["false_feasible"].get<std::uint64_t>(),
+                          report["map_feasible_poses"].get<std::uint64_t>(),
+                          100.0 * report["feasible_recall"].get<double>())
+            : std::string(),
       plan.status == PlanStatus::kFound
           ? fmt::format("{:.2f} m, min clearance {:.2f} m", plan.length_m, plan.min_clearance_m)
           : plan.reason);
-  return report;
+  return {report, plan.status == PlanStatus::kFound ? plan.path : std::vector<PathPose>{}};
 }
 
 }  // namespace minemap::pipeline

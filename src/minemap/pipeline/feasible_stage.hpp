@@ -26,11 +26,18 @@ struct FeasibleStageConfig {
 // open space free): the map a perfect sensor would build.
 [[nodiscard]] occupancy::OccupancyMap truth_map(const sim::World& world, double resolution_m);
 
-// Writes feasible.{png,json,pgm,yaml}, path.{json,csv,png} and vehicle.yaml into out;
-// returns the stage's report.
-[[nodiscard]] nlohmann::json run_feasible_stage(const occupancy::OccupancyMap& map,
-                                                const sim::World& world, const Trajectory& route,
-                                                const FeasibleStageConfig& config,
-                                                const std::filesystem::path& out);
+struct FeasibleStageResult {
+  nlohmann::json report;
+  std::vector<feasible::PathPose> path;  // empty when none was found
+};
+
+// Writes feasible.{png,json,pgm,yaml}, path.{json,csv} and vehicle.yaml into out. The path
+// goes from the first route pose where the vehicle fits to the last. With a world (a
+// simulated recording), every answer is scored against it; without, it is not.
+[[nodiscard]] FeasibleStageResult run_feasible_stage(const occupancy::OccupancyMap& map,
+                                                     const sim::World* world,
+                                                     const Trajectory& route,
+                                                     const FeasibleStageConfig& config,
+                                                     const std::filesystem::path& out);
 
 }  // namespace minemap::pipeline

@@ -1,3 +1,3 @@
 minemap_module(report
-  SOURCES figure.cpp
-  DEPS minemap::io opencv_imgproc)
+  SOURCES figure.cpp run_report.cpp
+  DEPS minemap::io opencv_imgproc nlohmann_json::nlohmann_json)

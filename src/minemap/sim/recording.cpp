@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "minemap/core/error.hpp"
@@ -62,11 +63,68 @@ nlohmann::json course_json(const Roadway& roadway) {
   return {{"route_xy", route}, {"features", features}};
 }
 
+}  // namespace
+
+nlohmann::json roadway_config_json(const RoadwayConfig& c) {
+  const char* section = c.section == SectionKind::kRectangular ? "rectangular"
+                        : c.section == SectionKind::kArched    ? "arched"
+                                                               : "from_seed";
+  return {{"seed", c.seed},
+          {"layout", c.layout == LayoutKind::kLoop ? "loop" : "roadway"},
+          {"length_m", c.length_m},
+          {"section", section},
+          {"width_m", c.width_m},
+          {"height_m", c.height_m},
+          {"curve_fraction", c.curve_fraction},
+          {"junction_spacing_m", c.junction_spacing_m},
+          {"loop_spacing_m", c.loop_spacing_m},
+          {"rib_spacing_m", c.rib_spacing_m},
+          {"furniture", c.furniture},
+          {"feasibility_course", c.feasibility_course}};
+}
+
+std::optional<RoadwayConfig> recorded_roadway_config(const std::filesystem::path& recording) {
+  const std::filesystem::path file = recording / "metadata.json";
+  if (!std::filesystem::exists(file)) return std::nullopt;
+  std::ifstream in(file);
+  const nlohmann::json meta = nlohmann::json::parse(in, nullptr, false);
+  if (meta.is_discarded() || !meta.is_object() || !meta.contains("roadway_config")) {
+    return std::nullopt;
+  }
+  try {
+    const nlohmann::json& j = meta.at("roadway_config");
+    RoadwayConfig c;
+    c.seed = j.at("seed").get<std::uint64_t>();
+    c.layout =
+        j.at("layout").get<std::string>() == "loop" ? LayoutKind::kLoop : LayoutKind::kRoadway;
+    c.length_m = j.at("length_m").get<double>();
+    const std::string section = j.at("section").get<std::string>();
+    c.section = section == "rectangular" ? SectionKind::kRectangular
+                : section == "arched"    ? SectionKind::kArched
+                                         : SectionKind::kFromSeed;
+    c.width_m = j.at("width_m").get<double>();
+    c.height_m = j.at("height_m").get<double>();
+    c.curve_fraction = j.at("curve_fraction").get<double>();
+    c.junction_spacing_m = j.at("junction_spacing_m").get<double>();
+    c.loop_spacing_m = j.at("loop_spacing_m").get<double>();
+    c.rib_spacing_m = j.at("rib_spacing_m").get<double>();
+    c.furniture = j.at("furniture").get<bool>();
+    c.feasibility_course = j.at("feasibility_course").get<bool>();
+    c.validate();
+    return c;
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(file.string() + ": roadway_config: " + e.what());
+  }
+}
+
+namespace {
+
 nlohmann::json metadata(const RecordingConfig& c, const Roadway& roadway,
                         const RecordingSummary& summary) {
   const RoadwaySummary& r = roadway.summary;
   return {{"generator", "minemap sim"},
           {"preset", c.preset},
+          {"roadway_config", roadway_config_json(c.roadway)},
           {"seed", c.roadway.seed},
           {"world",
            {{"layout", c.roadway.layout == LayoutKind::kLoop ? "loop" : "roadway"},

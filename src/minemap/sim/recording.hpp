@@ -5,6 +5,8 @@
 
 #include <filesystem>
 #include <functional>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "minemap/sim/render.hpp"
@@ -29,6 +31,14 @@ struct RecordingSummary {
   double path_length_m = 0.0;
   double render_seconds = 0.0;  // wall time spent rendering and writing frames
 };
+
+// The roadway's generator config as metadata.json records it ("roadway_config"), and read
+// back from a recording folder: the same config generates the same world, which is how a
+// run on a simulated recording gets its exact ground truth. nullopt when the folder has no
+// such metadata (not a minemap sim roadway); InputError when it is malformed.
+[[nodiscard]] nlohmann::json roadway_config_json(const RoadwayConfig& config);
+[[nodiscard]] std::optional<RoadwayConfig> recorded_roadway_config(
+    const std::filesystem::path& recording);
 
 // Refuses (InputError) a folder that exists and is not empty unless overwrite;
 // with overwrite, clears the folders a recording writes.

@@ -98,12 +98,20 @@ class SlamSystem {
   [[nodiscard]] const MapStore& map() const { return map_; }
   [[nodiscard]] const std::vector<FrameReport>& reports() const { return reports_; }
 
- private:
-  struct FramePose {
+  // A frame's pose as tracking left it: relative to its reference keyframe, so that the
+  // keyframe's current pose (map().world_from_keyframe) places it wherever bundle
+  // adjustment (or a loop closure) has moved that keyframe since. A keyframe's own frame
+  // has the identity.
+  struct FrameAnchor {
     double timestamp_s;
     KeyFrameId reference;  // threaded: kNoId until the frame's keyframe is mapped
     Rigid3d keyframe_from_camera;
   };
+  // One per frame with a pose, in frame order (the entries of trajectory()).
+  [[nodiscard]] const std::vector<FrameAnchor>& anchors() const { return poses_; }
+
+ private:
+  using FramePose = FrameAnchor;
   [[nodiscard]] bool can_initialize(const FrameReport& report) const;
   void initialize(Frame frame, FrameReport& report);
   void track(Frame frame, FrameReport& report, const FrameRebuilder& rebuild);

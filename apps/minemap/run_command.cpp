@@ -1,0 +1,85 @@
+// `minemap run`: a recording to the feasible domain in one pass (pipeline/run.hpp).
+
+#include <memory>
+
+#include "cli_support.hpp"
+#include "commands.hpp"
+#include "minemap/io/vehicle_config.hpp"
+#include "minemap/pipeline/run.hpp"
+
+namespace minemap::app {
+
+namespace {
+
+struct RunOptions {
+  std::string dataset, camera, vehicle, out;
+  bool realtime = false, force = false, single_threaded = false, no_report = false;
+  std::size_t max_frames = 0;
+  int occupancy_every = 3;
+  double resolution_m = 0.05;
+  std::string filters = "default";
+};
+
+void run(const RunOptions& o) {
+  pipeline::RunConfig config;
+  config.dataset = o.dataset;
+  config.rig = recording_rig(o.camera, o.dataset);
+  config.out = o.out;
+  config.force = o.force;
+  config.realtime = o.realtime;
+  config.max_frames = o.max_frames;
+  if (o.filters == "none") config.filters.clear();
+  config.slam.threaded = !o.single_threaded;
+  config.occupancy_every = o.occupancy_every;
+  config.occupancy.occupancy.resolution_m = o.resolution_m;
+  config.dense.output_voxel_m = o.resolution_m;
+  if (!o.vehicle.empty()) config.vehicle = io::read_vehicle_config(o.vehicle);
+  config.write_report = !o.no_report;
+  (void)pipeline::run_recording(config);
+}
+
+}  // namespace
+
+void add_run_command(CLI::App& root, Action& action) {
+  auto o = std::make_shared<RunOptions>();
+  CLI::App* s = root.add_subcommand(
+      "run",
+      "A recording to the feasible domain in one pass: depth filters, SLAM, dense and "
+      "occupancy mapping that follow the poses, the vehicle's feasible domain, evaluation "
+      "against ground truth when the recording has it, and report.html");
+  s->add_option("--dataset", o->dataset, "TUM-layout RGB-D folder (as minemap sim writes)")
+      ->required();
+  s->add_option("--camera", o->camera, camera_option_help());
+  s->add_option("--vehicle", o->vehicle,
+                "Vehicle file (YAML/JSON, docs/feasible.md); without it the feasible stage is "
+                "skipped");
+  s->add_option("--out", o->out, "Output folder")->required();
+  s->add_flag("--force", o->force,
+              "Write into a folder holding an earlier run: replaces only the run's own files "
+              "(trajectory.txt, keyframes.txt, dense.ply, map.mmap, map.bt, timings.json, "
+              "run.json, report.html, feasible/)");
+  s->add_flag("--realtime", o->realtime,
+              "Frames at the pace of their time stamps, as from a live camera; frames the run "
+              "is too late for are dropped and counted");
+  s->add_option("--max-frames", o->max_frames, "Stop after this many frames (0: all)")
+      ->capture_default_str();
+  s->add_option("--occupancy-every", o->occupancy_every,
+                "Integrate every keyframe and every n-th other tracked frame")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  s->add_option("--resolution", o->resolution_m, "Occupancy voxel and dense-cloud filter [m]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 1.0));
+  s->add_option("--filters", o->filters, "Depth filters: default (seed 3.2) | none")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"default", "none"}));
+  s->add_flag("--single-threaded", o->single_threaded,
+              "Local mapping on the tracking thread (deterministic, slower)");
+  s->add_flag("--no-report", o->no_report, "Skip report.html");
+  s->callback([o, &action] {
+    require_camera(o->camera, o->dataset);
+    action = [o] { run(*o); };
+  });
+}
+
+}  // namespace minemap::app

@@ -1,0 +1,74 @@
+#include "minemap/pipeline/frame_source.hpp"
+
+namespace minemap::pipeline {
+
+FrameSource::FrameSource(const io::TumDataset& dataset, FrameSourceConfig config)
+    : dataset_(dataset),
+      config_(config),
+      frames_(config.max_frames > 0 ? std::min(config.max_frames, dataset.size()) : dataset.size()),
+      start_(Clock::now()),
+      loader_([this] { load_all(); }) {}
+
+FrameSource::~FrameSource() {
+  {
+    std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  changed_.notify_all();
+  loader_.join();
+}
+
+void FrameSource::load_all() {
+  try {
+    for (std::size_t i = 0; i < frames_; ++i) {
+      SourcedFrame item{i, dataset_.load(i), 0.0};
+      Clock::time_point due = Clock::now();
+      if (config_.realtime) {
+        due = start_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                           dataset_.timestamp(i) - dataset_.timestamp(0)));
+        std::this_thread::sleep_until(due);
+      }
+      std::unique_lock lock(mutex_);
+      if (config_.realtime) {
+        if (queue_.size() >= config_.capacity) {
+          queue_.pop_front();
+          ++dropped_;
+        }
+      } else {
+        changed_.wait(lock, [&] { return stop_ || queue_.size() < config_.capacity; });
+      }
+      if (stop_) return;
+      queue_.emplace_back(std::move(item), due);
+      changed_.notify_all();
+    }
+  } catch (...) {
+    std::lock_guard lock(mutex_);
+    error_ = std::current_exception();
+  }
+  std::lock_guard lock(mutex_);
+  done_ = true;
+  changed_.notify_all();
+}
+
+std::optional<SourcedFrame> FrameSource::next() {
+  std::unique_lock lock(mutex_);
+  changed_.wait(lock, [&] { return !queue_.empty() || done_; });
+  if (queue_.empty()) {
+    if (error_) std::rethrow_exception(error_);
+    return std::nullopt;
+  }
+  auto [item, due] = std::move(queue_.front());
+  queue_.pop_front();
+  changed_.notify_all();
+  if (config_.realtime) {
+    item.late_ms = std::chrono::duration<double, std::milli>(Clock::now() - due).count();
+  }
+  return std::move(item);
+}
+
+std::size_t FrameSource::dropped() const {
+  std::lock_guard lock(mutex_);
+  return dropped_;
+}
+
+}  // namespace minemap::pipeline

@@ -1,0 +1,59 @@
+#pragma once
+// Frames of a recording delivered to the run by a loader thread through a bounded queue.
+// Offline, every frame arrives (the loader waits for room). Live (realtime), each frame is
+// released at its time stamp as a camera would deliver it, and when the run has fallen
+// behind, the oldest waiting frame is dropped, as a camera driver's queue does.
+
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "minemap/io/tum_dataset.hpp"
+
+namespace minemap::pipeline {
+
+struct FrameSourceConfig {
+  bool realtime = false;
+  std::size_t capacity = 3;    // frames waiting at most
+  std::size_t max_frames = 0;  // 0: all
+};
+
+struct SourcedFrame {
+  std::size_t index = 0;  // in the recording
+  io::RgbdFrame frame;
+  double late_ms = 0.0;  // realtime: how long after its due time the run took it
+};
+
+class FrameSource {
+ public:
+  FrameSource(const io::TumDataset& dataset, FrameSourceConfig config);
+  ~FrameSource();
+  FrameSource(const FrameSource&) = delete;
+  FrameSource& operator=(const FrameSource&) = delete;
+
+  // The next frame; nullopt at the end. Rethrows what the loader threw (a bad image).
+  std::optional<SourcedFrame> next();
+  [[nodiscard]] std::size_t frames() const { return frames_; }
+  [[nodiscard]] std::size_t dropped() const;
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  void load_all();
+
+  const io::TumDataset& dataset_;
+  FrameSourceConfig config_;
+  std::size_t frames_ = 0;
+  Clock::time_point start_;
+  mutable std::mutex mutex_;
+  std::condition_variable changed_;
+  std::deque<std::pair<SourcedFrame, Clock::time_point>> queue_;
+  bool done_ = false, stop_ = false;
+  std::size_t dropped_ = 0;
+  std::exception_ptr error_;
+  std::thread loader_;  // last: starts once everything above exists
+};
+
+}  // namespace minemap::pipeline

@@ -1,0 +1,67 @@
+#pragma once
+// `minemap run`: one pass from a recording to the feasible domain. Top to bottom:
+//   frames (loader thread) -> depth filters -> SLAM (threaded mapping)
+//   -> per-keyframe dense clouds (DenseMap, placed with current poses)
+//   -> occupancy integrated as the run goes (PoseFollowingMap, re-placed when poses move)
+//   -> feasible domain of the vehicle -> evaluation against ground truth -> files + report.
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "minemap/depth/filters.hpp"
+#include "minemap/feasible/domain.hpp"
+#include "minemap/io/camera_config.hpp"
+#include "minemap/io/vehicle_config.hpp"
+#include "minemap/pipeline/dense_map.hpp"
+#include "minemap/pipeline/pose_following_map.hpp"
+#include "minemap/slam/system.hpp"
+
+namespace minemap::pipeline {
+
+struct RunConfig {
+  std::filesystem::path dataset;  // a TUM-layout RGB-D folder
+  io::RigConfig rig;              // its camera (the caller resolves --camera / camera.yaml)
+  std::filesystem::path out;
+  bool force = false;     // write into a folder that holds an earlier run's files
+  bool realtime = false;  // frames at the pace of their time stamps; late ones dropped
+  std::size_t max_frames = 0;
+
+  std::vector<depth::FilterStage> filters = depth::default_chain();
+  slam::SlamConfig slam = threaded_slam();
+  // Occupancy: every keyframe and every n-th other tracked frame.
+  int occupancy_every = 3;
+  PoseFollowingConfig occupancy;
+  DenseMapConfig dense;
+  std::optional<io::VehicleConfig> vehicle;  // the feasible stage runs with one
+  feasible::DomainConfig domain;
+  // The map's world frame (z up): the first tracked camera's pose in it. Default: the
+  // ground truth's pose at that time when the recording has one, else a level camera
+  // (optical axis horizontal: camera z -> world x, camera y -> world -z) at the origin.
+  std::optional<Rigid3d> world_from_start;
+  bool write_report = true;
+
+  [[nodiscard]] static slam::SlamConfig threaded_slam() {
+    slam::SlamConfig c;
+    c.threaded = true;
+    return c;
+  }
+};
+
+// The files a run writes into its folder (what --force replaces, and nothing else).
+[[nodiscard]] std::vector<std::filesystem::path> run_outputs();
+
+struct RunResult {
+  nlohmann::json summary;  // run.json
+  Trajectory trajectory;   // world frame
+  std::size_t frames = 0, tracked = 0, dropped = 0;
+};
+
+// Runs the pipeline and writes every output into config.out; throws InputError (naming the
+// file or value) on bad input, before anything is written where it can be.
+RunResult run_recording(const RunConfig& config);
+
+// The level-camera start pose (see RunConfig::world_from_start).
+[[nodiscard]] Rigid3d level_camera_start();
+
+}  // namespace minemap::pipeline

@@ -1,0 +1,39 @@
+#pragma once
+// The files of a run: the folder check, every output written atomically, the figures of
+// run.json and timings.json, and the report page.
+
+#include "minemap/io/tum_dataset.hpp"
+#include "minemap/pipeline/run.hpp"
+#include "minemap/pipeline/run_evaluation.hpp"
+#include "minemap/pipeline/stage_timer.hpp"
+
+namespace minemap::pipeline {
+
+// Refuses a path that is a file, and a non-empty folder without force; with force removes
+// only run_outputs() (nothing else in the folder is touched). Creates the folder.
+void prepare_run_folder(const std::filesystem::path& out, bool force);
+
+struct RunInputs {
+  const RunConfig& config;
+  const RunTruth& truth;
+  const io::TumDataset& dataset;
+  std::size_t frames = 0;   // handed to the pipeline
+  std::size_t dropped = 0;  // realtime: frames the run was too late for
+  double wall_s = 0.0;      // the frame loop, loading included
+};
+
+struct RunProducts {
+  const slam::SlamSystem& slam;
+  const DenseMap& dense;
+  const PoseFollowingMap& occupancy;
+  Trajectory trajectory;  // world frame
+  Trajectory keyframes;
+  KeyframePoses poses;
+  std::size_t lost = 0;
+  std::vector<double> late_ms;
+};
+
+RunResult write_run_outputs(const RunInputs& inputs, const RunProducts& products,
+                            StageTimer& timer);
+
+}  // namespace minemap::pipeline

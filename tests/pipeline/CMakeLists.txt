@@ -1,0 +1,1 @@
+minemap_test(pipeline_tests SOURCES pose_following_map_test.cpp DEPS minemap::pipeline)
