@@ -19,6 +19,7 @@ packages=(
   libnanoflann-dev
   libdynamicedt3d-dev
   libpng-dev zlib1g-dev
+  chromium libjs-three
 )
 
 missing=()
