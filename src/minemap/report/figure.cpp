@@ -139,7 +139,7 @@ std::string escape(const std::string& text) {
 std::string to_svg(const Drawing& d) {
   std::ostringstream svg;
   svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << d.width << "\" height=\""
-      << d.height
+      << d.height << "\" viewBox=\"0 0 " << d.width << ' ' << d.height
       << "\" font-family=\"sans-serif\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
   for (const Line& l : d.lines) {
     svg << "<polyline fill=\"none\" stroke=\"" << hex(l.color) << "\" stroke-width=\"" << l.width
@@ -199,15 +199,22 @@ cv::Mat to_raster(const Drawing& d) {
   return image;
 }
 
-}  // namespace
-
-void write_figure(const std::filesystem::path& file, const std::vector<Panel>& panels) {
+Drawing layout(const std::vector<Panel>& panels) {
   Drawing drawing;
   drawing.width = kPanelWidth * static_cast<double>(std::max<std::size_t>(1, panels.size()));
   drawing.height = kPanelHeight;
   for (std::size_t i = 0; i < panels.size(); ++i) {
     layout_panel(panels[i], kPanelWidth * static_cast<double>(i), drawing);
   }
+  return drawing;
+}
+
+}  // namespace
+
+std::string figure_svg(const std::vector<Panel>& panels) { return to_svg(layout(panels)); }
+
+void write_figure(const std::filesystem::path& file, const std::vector<Panel>& panels) {
+  const Drawing drawing = layout(panels);
   const std::string extension = file.extension().string();
   if (extension == ".svg") {
     io::write_text_atomically(file, to_svg(drawing));

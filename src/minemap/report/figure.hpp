@@ -25,6 +25,10 @@ struct Panel {
   bool equal_aspect = false;  // same scale on both axes (top views)
 };
 
+// The panels as one SVG document, what write_figure writes for .svg; its viewBox lets a page
+// scale it to the width at hand.
+[[nodiscard]] std::string figure_svg(const std::vector<Panel>& panels);
+
 // By extension: .svg or .png; written atomically. Throws InputError otherwise.
 void write_figure(const std::filesystem::path& file, const std::vector<Panel>& panels);
 
