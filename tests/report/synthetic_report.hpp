@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <opencv2/imgcodecs.hpp>
 
 #include "minemap/report/run_report.hpp"
 
@@ -36,6 +37,7 @@ inline PointCloud tube(std::size_t rings, std::size_t per_ring, double length_m,
 }
 
 inline report::RunReport synthetic_report() {
+  using report::Image;
   report::RunReport r;
   r.title = "Synthetic helix in a tube";
   r.facts = {{"frames", "200"}, {"ATE RMSE", "0.042 m"}, {"map points", "4800"}};
@@ -58,6 +60,13 @@ inline report::RunReport synthetic_report() {
     }
   }
   for (int i = 0; i <= 20; ++i) r.path.emplace_back(0.5 * i, 0.0, -1.0);
+  cv::Mat slice(120, 240, CV_8UC3);
+  for (int y = 0; y < slice.rows; ++y) {
+    for (int x = 0; x < slice.cols; ++x) slice.at<cv::Vec3b>(y, x) = cv::Vec3b(x, y * 2, 128);
+  }
+  Image image{"Top-view slice", "Occupancy at z = 0 m (synthetic gradient).", {}};
+  cv::imencode(".png", slice, image.png);
+  r.images.push_back(std::move(image));
   r.run_json = {{"command", "run"}, {"frames", 200}};
   return r;
 }

@@ -71,9 +71,7 @@ void write_summary(std::ostream& out, const RunReport& r) {
   out << "<div id=\"js-errors\" class=\"js-errors\" role=\"alert\"></div>\n";
 }
 
-// A cell that reads as a number is right-aligned, so columns of figures line up.
 bool numeric(const std::string& cell) {
-  if (cell.empty()) return false;
   std::size_t digits = 0;
   for (const char c : cell) {
     if (c >= '0' && c <= '9') {
@@ -85,12 +83,25 @@ bool numeric(const std::string& cell) {
   return digits > 0;
 }
 
-void write_row(std::ostream& out, const std::vector<std::string>& cells, std::size_t columns,
-               const char* tag) {
+// A column whose cells all read as numbers (or are empty or a dash) is right-aligned, head
+// included, so figures line up.
+std::vector<bool> numeric_columns(const Table& table, std::size_t columns) {
+  std::vector<bool> is_numeric(columns, !table.rows.empty());
+  for (const auto& row : table.rows) {
+    for (std::size_t c = 0; c < columns; ++c) {
+      const std::string cell = c < row.size() ? row[c] : std::string();
+      if (!cell.empty() && cell != "\u2013" && !numeric(cell)) is_numeric[c] = false;
+    }
+  }
+  return is_numeric;
+}
+
+void write_row(std::ostream& out, const std::vector<std::string>& cells,
+               const std::vector<bool>& is_numeric, const char* tag) {
   out << "<tr>";
-  for (std::size_t c = 0; c < columns; ++c) {
+  for (std::size_t c = 0; c < is_numeric.size(); ++c) {
     const std::string cell = c < cells.size() ? cells[c] : std::string();
-    out << '<' << tag << (numeric(cell) ? " class=\"num\">" : ">") << escape(cell) << "</" << tag
+    out << '<' << tag << (is_numeric[c] ? " class=\"num\">" : ">") << escape(cell) << "</" << tag
         << '>';
   }
   out << "</tr>\n";
@@ -99,14 +110,15 @@ void write_row(std::ostream& out, const std::vector<std::string>& cells, std::si
 void write_table(std::ostream& out, const Table& table) {
   std::size_t columns = table.header.size();
   for (const auto& row : table.rows) columns = std::max(columns, row.size());
+  const std::vector<bool> is_numeric = numeric_columns(table, columns);
   out << "<h3>" << escape(table.title) << "</h3>\n<table>\n";
   if (!table.header.empty()) {
     out << "<thead>";
-    write_row(out, table.header, columns, "th");
+    write_row(out, table.header, is_numeric, "th");
     out << "</thead>\n";
   }
   out << "<tbody>\n";
-  for (const auto& row : table.rows) write_row(out, row, columns, "td");
+  for (const auto& row : table.rows) write_row(out, row, is_numeric, "td");
   out << "</tbody>\n</table>\n";
   if (!table.note.empty()) out << "<p class=\"note\">" << escape(table.note) << "</p>\n";
 }

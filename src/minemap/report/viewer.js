@@ -184,7 +184,8 @@
       objects.cloud = makePoints(cloud, colors, Math.max(data.voxel_size * 0.6, extent / 600));
     }
     if (voxels.length) {
-      objects.voxels = makeVoxels(voxels, data.voxel_size, box.low.z, box.high.z);
+      var voxelBox = bounds([voxels]);
+      objects.voxels = makeVoxels(voxels, data.voxel_size, voxelBox.low.z, voxelBox.high.z);
     }
     if (path.length) objects.path = makeLine(path, 0x3ddc84);
     if (estimate.length) objects.estimate = makeLine(estimate, 0xff4d4d);
@@ -213,7 +214,7 @@
       target: box.low.clone().add(box.high).multiplyScalar(0.5),
       azimuth: -Math.PI / 3,
       elevation: 0.6,
-      distance: extent * 1.35,
+      distance: extent * 1.15,
     });
     window.addEventListener("resize", function () {
       renderer.setSize(container.clientWidth, container.clientHeight);
