@@ -1,7 +1,9 @@
 // report.html in a real browser: headless chromium loads the page from disk with software
-// WebGL, and the test reads the DOM it leaves and the pixels of its screenshot.
+// WebGL, a probe drives the 3D view like a user, and the test reads the DOM chromium leaves
+// and the pixels of its screenshot.
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <regex>
@@ -57,6 +59,42 @@ double drawn_share(const cv::Mat& view) {
   return static_cast<double>(drawn) / static_cast<double>(view.total());
 }
 
+// Appended to a copy of the page: drags (rotate), right-drags (pan), zooms, toggles a layer
+// off and on and resets with a double-click, as a user would; any error lands in the page's
+// error box. data-probe="done" says it ran.
+constexpr const char* kInteractionProbe = R"js(<script>
+setTimeout(function () {
+  var canvas = document.querySelector("#viewer canvas");
+  function pointer(type, x, y, button) {
+    canvas.dispatchEvent(new PointerEvent(type, {clientX: x, clientY: y, button: button,
+                                                 pointerId: 1, bubbles: true}));
+  }
+  try {
+    pointer("pointerdown", 400, 300, 0); pointer("pointermove", 520, 340, 0);
+    pointer("pointerup", 520, 340, 0);
+    pointer("pointerdown", 400, 300, 2); pointer("pointermove", 300, 260, 2);
+    pointer("pointerup", 300, 260, 2);
+    canvas.dispatchEvent(new WheelEvent("wheel", {deltaY: -300, bubbles: true,
+                                                  cancelable: true}));
+    document.getElementById("show-cloud").click();
+    document.getElementById("show-cloud").click();
+    canvas.dispatchEvent(new MouseEvent("dblclick", {bubbles: true}));
+  } catch (e) {
+    window.minemapReportError("interaction: " + e.message);
+  }
+  document.body.dataset.probe = "done";
+}, 200);
+</script>
+)js";
+
+void append_probe(const fs::path& page) {
+  std::string html = test::slurp(page);
+  const auto body_end = html.rfind("</body>");
+  ASSERT_NE(body_end, std::string::npos);
+  html.insert(body_end, kInteractionProbe);
+  std::ofstream(page, std::ios::binary) << html;
+}
+
 TEST(ReportBrowser, ChromiumRendersThePageWithoutErrors) {
   const auto chromium = test::find_chromium();
   if (!chromium) {
@@ -67,6 +105,7 @@ TEST(ReportBrowser, ChromiumRendersThePageWithoutErrors) {
   const fs::path dir = test::scratch_dir();
   const fs::path page = dir / "report.html", screenshot = dir / "screenshot.png";
   write_run_report(page, test::synthetic_report());
+  append_probe(page);
 
   const test::BrowserRun run = test::run_headless_chromium(
       *chromium, page, screenshot, dir, kWindowWidth, kWindowHeight, std::chrono::seconds(50));
@@ -77,6 +116,7 @@ TEST(ReportBrowser, ChromiumRendersThePageWithoutErrors) {
 
   EXPECT_NE(run.dom.find("<body data-status=\"ok\""), std::string::npos)
       << "the 3D view did not render a frame";
+  EXPECT_NE(run.dom.find("data-probe=\"done\""), std::string::npos) << "the probe did not run";
   EXPECT_EQ(run.dom.find("data-errors="), std::string::npos);
   EXPECT_NE(run.dom.find("<div id=\"js-errors\" class=\"js-errors\" role=\"alert\"></div>"),
             std::string::npos);

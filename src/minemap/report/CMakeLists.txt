@@ -4,9 +4,9 @@ find_file(MINEMAP_THREE_JS three.min.js
   PATHS /usr/share/javascript/three
   DOC "three.min.js (Debian package libjs-three) inlined into report.html"
   NO_DEFAULT_PATH)
-if(NOT MINEMAP_THREE_JS)
+if(NOT MINEMAP_THREE_JS OR NOT EXISTS "${MINEMAP_THREE_JS}")
   message(FATAL_ERROR
-    "three.min.js not found at /usr/share/javascript/three/three.min.js: install the Debian "
+    "three.min.js not found (MINEMAP_THREE_JS='${MINEMAP_THREE_JS}'): install the Debian "
     "package libjs-three (scripts/install-deps.sh) or pass -DMINEMAP_THREE_JS=<path>")
 endif()
 # Generates <name>.cpp in the build folder with the bytes of <file> as <symbol>.
