@@ -114,11 +114,15 @@ TEST(ReportPage, EmbedsImagesAsDataUrls) {
 TEST(ReportPage, CapsTheThreeDViewDeterministically) {
   RunReport report = test::synthetic_report();
   report.dense_cloud = test::tube(700, 500, 10.0, 2.0);  // 350k points
-  report.occupied_voxels.assign(250'000, Eigen::Vector3f(1, 2, 3));
+  report.occupied_voxels.clear();                        // a 500 x 500 floor of 5 cm voxels
+  for (int i = 0; i < 250'000; ++i) {
+    report.occupied_voxels.emplace_back(0.05f * (i % 500), 0.05f * (i / 500), -1.9f);
+  }
+  report.voxel_size_m = 0.05;
   const std::string page = page_of(report);
   EXPECT_NE(page.find("300000 of 350000 points"), std::string::npos);
   EXPECT_NE(page.find("200000 of 250000 voxels"), std::string::npos);
-  EXPECT_LT(page.size(), 12u << 20) << "the page should stay a few MB";
+  EXPECT_LT(page.size(), 7u << 20) << "the page should stay a few MB";
   EXPECT_EQ(page, page_of(report)) << "the same report gives the same page";
 }
 

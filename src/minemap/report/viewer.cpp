@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -15,7 +17,7 @@ namespace minemap::report::detail {
 namespace {
 
 static_assert(std::endian::native == std::endian::little,
-              "viewer.js reads the blobs as little-endian Float32Array");
+              "viewer.js reads the blobs as little-endian typed arrays");
 
 // Indices of at most cap of n elements, evenly spread and deterministic.
 std::vector<std::size_t> evenly_kept(std::size_t n, std::size_t cap) {
@@ -61,6 +63,39 @@ std::string trajectory_blob(const Trajectory& trajectory, const Eigen::Vector3d&
   return float_blob(xyz);
 }
 
+// Positions as uint16 per axis, p = low + q * step (relative to the origin): 6 bytes a point
+// instead of 12. Voxel centres on a grid of edge grid_m keep their exact grid index when the
+// span fits in 16 bits; anything else is spread over the 65536 steps of its extent.
+nlohmann::json quantized(const std::vector<Eigen::Vector3d>& positions, double grid_m) {
+  Eigen::Vector3d low = Eigen::Vector3d::Zero(), high = Eigen::Vector3d::Zero();
+  if (!positions.empty()) low = high = positions.front();
+  for (const auto& p : positions) {
+    low = low.cwiseMin(p);
+    high = high.cwiseMax(p);
+  }
+  constexpr double kSteps = 65535.0;
+  bool on_grid = grid_m > 0.0 && ((high - low) / grid_m).maxCoeff() <= kSteps;
+  for (std::size_t i = 0; on_grid && i < positions.size(); ++i) {
+    const Eigen::Vector3d index = (positions[i] - low) / grid_m;
+    on_grid = (index - index.array().round().matrix()).cwiseAbs().maxCoeff() < 0.01;
+  }
+  const Eigen::Vector3d step = on_grid ? Eigen::Vector3d(Eigen::Vector3d::Constant(grid_m))
+                                       : Eigen::Vector3d(((high - low) / kSteps).cwiseMax(1e-9));
+  std::vector<std::uint16_t> q;
+  q.reserve(positions.size() * 3);
+  for (const auto& p : positions) {
+    for (int k = 0; k < 3; ++k) {
+      q.push_back(static_cast<std::uint16_t>(
+          std::clamp(std::lround((p[k] - low[k]) / step[k]), 0L, 65535L)));
+    }
+  }
+  std::vector<unsigned char> bytes(q.size() * sizeof(std::uint16_t));
+  if (!q.empty()) std::memcpy(bytes.data(), q.data(), bytes.size());
+  return {{"low", {low.x(), low.y(), low.z()}},
+          {"step", {step.x(), step.y(), step.z()}},
+          {"data", html::base64(bytes)}};
+}
+
 struct Kept {
   std::size_t points = 0, voxels = 0;
 };
@@ -69,24 +104,25 @@ nlohmann::json viewer_data(const RunReport& r, const ViewerLimits& limits, Kept&
   const Eigen::Vector3d origin = scene_origin(r);
   const PointCloud& cloud = r.dense_cloud;
   const bool colored = cloud.colors.size() == cloud.points.size();
-  std::vector<float> points, voxels, path;
+  std::vector<Eigen::Vector3d> points, voxels;
+  std::vector<float> path;
   std::vector<unsigned char> colors;
   for (const std::size_t i : evenly_kept(cloud.points.size(), limits.max_points)) {
-    push(points, cloud.points[i].cast<double>(), origin);
+    points.push_back(cloud.points[i].cast<double>() - origin);
     if (colored)
       colors.insert(colors.end(), {cloud.colors[i].r, cloud.colors[i].g, cloud.colors[i].b});
   }
   for (const std::size_t i : evenly_kept(r.occupied_voxels.size(), limits.max_voxels)) {
-    push(voxels, r.occupied_voxels[i].cast<double>(), origin);
+    voxels.push_back(r.occupied_voxels[i].cast<double>() - origin);
   }
   for (const auto& p : r.path) push(path, p, origin);
-  kept.points = points.size() / 3;
-  kept.voxels = voxels.size() / 3;
+  kept.points = points.size();
+  kept.voxels = voxels.size();
   return {{"origin", {origin.x(), origin.y(), origin.z()}},
           {"voxel_size", r.voxel_size_m},
-          {"points", float_blob(points)},
+          {"points", quantized(points, 0.0)},
           {"colors", html::base64(colors)},
-          {"voxels", float_blob(voxels)},
+          {"voxels", quantized(voxels, r.voxel_size_m)},
           {"path", float_blob(path)},
           {"estimate", trajectory_blob(r.estimate, origin)},
           {"groundtruth", trajectory_blob(r.groundtruth, origin)}};

@@ -12,20 +12,28 @@
     return new Type(bytes.buffer);
   }
 
+  // {low, step, data}: uint16 per axis, p = low + q * step (see viewer.cpp).
+  function decodeQuantized(blob) {
+    var q = decode(blob.data, Uint16Array);
+    var out = new Float32Array(q.length);
+    for (var i = 0; i < q.length; i += 3) {
+      for (var k = 0; k < 3; ++k) out[i + k] = blob.low[k] + q[i + k] * blob.step[k];
+    }
+    return out;
+  }
+
   function bounds(arrays) {
-    var low = new THREE.Vector3(Infinity, Infinity, Infinity);
-    var high = new THREE.Vector3(-Infinity, -Infinity, -Infinity);
+    var low = [Infinity, Infinity, Infinity], high = [-Infinity, -Infinity, -Infinity];
     arrays.forEach(function (a) {
       for (var i = 0; i + 2 < a.length; i += 3) {
-        low.min(new THREE.Vector3(a[i], a[i + 1], a[i + 2]));
-        high.max(new THREE.Vector3(a[i], a[i + 1], a[i + 2]));
+        for (var k = 0; k < 3; ++k) {
+          if (a[i + k] < low[k]) low[k] = a[i + k];
+          if (a[i + k] > high[k]) high[k] = a[i + k];
+        }
       }
     });
-    if (!isFinite(low.x)) {
-      low.set(-1, -1, -1);
-      high.set(1, 1, 1);
-    }
-    return { low: low, high: high };
+    if (!isFinite(low[0])) return { low: new THREE.Vector3(-1, -1, -1), high: new THREE.Vector3(1, 1, 1) };
+    return { low: new THREE.Vector3().fromArray(low), high: new THREE.Vector3().fromArray(high) };
   }
 
   function makePoints(xyz, rgb, size) {
@@ -159,9 +167,9 @@
   function start() {
     var data = JSON.parse(document.getElementById("viewer-data").textContent);
     var container = document.getElementById("viewer");
-    var cloud = decode(data.points, Float32Array);
+    var cloud = decodeQuantized(data.points);
     var colors = decode(data.colors, Uint8Array);
-    var voxels = decode(data.voxels, Float32Array);
+    var voxels = decodeQuantized(data.voxels);
     var path = decode(data.path, Float32Array);
     var estimate = decode(data.estimate, Float32Array);
     var groundtruth = decode(data.groundtruth, Float32Array);
