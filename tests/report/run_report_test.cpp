@@ -6,8 +6,10 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <csignal>
 #include <fstream>
+#include <limits>
 #include <regex>
 #include <sstream>
 
@@ -39,6 +41,13 @@ std::size_t count(const std::string& text, const std::string& what) {
   std::size_t n = 0;
   for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
   return n;
+}
+
+// From the first `from` up to the next `to`.
+std::string section(const std::string& text, const std::string& from, const std::string& to) {
+  const auto begin = text.find(from);
+  if (begin == std::string::npos) return {};
+  return text.substr(begin, text.find(to, begin) - begin);
 }
 
 TEST(ReportPage, MakesNoExternalRequest) {
@@ -124,6 +133,30 @@ TEST(ReportPage, CapsTheThreeDViewDeterministically) {
   EXPECT_NE(page.find("200000 of 250000 voxels"), std::string::npos);
   EXPECT_LT(page.size(), 7u << 20) << "the page should stay a few MB";
   EXPECT_EQ(page, page_of(report)) << "the same report gives the same page";
+}
+
+TEST(ReportPage, LeavesOutNonFiniteValues) {
+  RunReport report = test::synthetic_report();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  report.dense_cloud.points[7].x() = std::numeric_limits<float>::infinity();
+  report.occupied_voxels[3].z() = std::numeric_limits<float>::quiet_NaN();
+  report.path[2].y() = nan;
+  report.estimate[5].world_from_camera =
+      Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(nan, 0, 0));
+  report.ape_over_time[4].y() = nan;
+  const std::string page = page_of(report);
+  const std::string plots = section(page, "<section id=\"trajectory\">", "</section>");
+  EXPECT_EQ(plots.find("nan"), std::string::npos);
+  EXPECT_EQ(plots.find("inf"), std::string::npos);
+  const std::string data_tag = "<script id=\"viewer-data\" type=\"application/json\">";
+  const auto data =
+      nlohmann::json::parse(section(page, data_tag, "</script>").substr(data_tag.size()));
+  for (const auto& v : {data["origin"], data["points"]["low"], data["points"]["step"],
+                        data["voxels"]["low"], data["voxels"]["step"]}) {
+    for (const auto& x : v) EXPECT_TRUE(x.is_number() && std::isfinite(x.get<double>())) << v;
+  }
+  EXPECT_NE(page.find(">Top view</text>"), std::string::npos);
+  EXPECT_NE(page.find("Showing 4799 of 4800 points"), std::string::npos);
 }
 
 TEST(ReportPage, Base64MatchesRfc4648) {

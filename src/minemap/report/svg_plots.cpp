@@ -1,6 +1,7 @@
 #include "minemap/report/svg_plots.hpp"
 
 #include <algorithm>
+#include <iterator>
 
 #include "minemap/report/figure.hpp"
 
@@ -12,7 +13,12 @@ namespace {
 // keeps the page small; at plot size the difference does not show.
 constexpr std::size_t kMaxPlotVertices = 4000;
 
-std::vector<Eigen::Vector2d> thinned(const std::vector<Eigen::Vector2d>& points) {
+// Non-finite points are dropped: they would spoil the axes of the whole plot.
+std::vector<Eigen::Vector2d> thinned(const std::vector<Eigen::Vector2d>& all) {
+  std::vector<Eigen::Vector2d> points;
+  points.reserve(all.size());
+  std::copy_if(all.begin(), all.end(), std::back_inserter(points),
+               [](const Eigen::Vector2d& p) { return p.allFinite(); });
   if (points.size() <= kMaxPlotVertices) return points;
   std::vector<Eigen::Vector2d> out;
   out.reserve(kMaxPlotVertices + 1);

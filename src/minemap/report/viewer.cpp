@@ -34,6 +34,7 @@ Eigen::Vector3d scene_origin(const RunReport& r) {
   Eigen::Vector3d low = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   Eigen::Vector3d high = -low;
   auto add = [&](const Eigen::Vector3d& p) {
+    if (!p.allFinite()) return;
     low = low.cwiseMin(p);
     high = high.cwiseMax(p);
   };
@@ -52,7 +53,9 @@ std::string float_blob(const std::vector<float>& values) {
   return html::base64(bytes);
 }
 
+// Non-finite positions (a lost frame, a bad depth) are left out: WebGL cannot draw them.
 void push(std::vector<float>& out, const Eigen::Vector3d& p, const Eigen::Vector3d& origin) {
+  if (!p.allFinite()) return;
   for (int k = 0; k < 3; ++k) out.push_back(static_cast<float>(p[k] - origin[k]));
 }
 
@@ -108,12 +111,14 @@ nlohmann::json viewer_data(const RunReport& r, const ViewerLimits& limits, Kept&
   std::vector<float> path;
   std::vector<unsigned char> colors;
   for (const std::size_t i : evenly_kept(cloud.points.size(), limits.max_points)) {
+    if (!cloud.points[i].allFinite()) continue;
     points.push_back(cloud.points[i].cast<double>() - origin);
     if (colored)
       colors.insert(colors.end(), {cloud.colors[i].r, cloud.colors[i].g, cloud.colors[i].b});
   }
   for (const std::size_t i : evenly_kept(r.occupied_voxels.size(), limits.max_voxels)) {
-    voxels.push_back(r.occupied_voxels[i].cast<double>() - origin);
+    if (r.occupied_voxels[i].allFinite())
+      voxels.push_back(r.occupied_voxels[i].cast<double>() - origin);
   }
   for (const auto& p : r.path) push(path, p, origin);
   kept.points = points.size();
