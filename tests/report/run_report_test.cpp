@@ -156,7 +156,8 @@ TEST(ReportPage, LeavesOutNonFiniteValues) {
     for (const auto& x : v) EXPECT_TRUE(x.is_number() && std::isfinite(x.get<double>())) << v;
   }
   EXPECT_NE(page.find(">Top view</text>"), std::string::npos);
-  EXPECT_NE(page.find("Showing 4799 of 4800 points"), std::string::npos);
+  EXPECT_NE(page.find("Showing 4799 of 4800 points (the non-finite ones left out)"),
+            std::string::npos);
 }
 
 TEST(ReportPage, Base64MatchesRfc4648) {

@@ -133,11 +133,16 @@ nlohmann::json viewer_data(const RunReport& r, const ViewerLimits& limits, Kept&
           {"groundtruth", trajectory_blob(r.groundtruth, origin)}};
 }
 
-std::string shown(std::size_t kept, std::size_t total, const std::string& what) {
+std::string shown(std::size_t kept, std::size_t total, std::size_t cap, const std::string& what) {
   if (kept == total) return "all " + std::to_string(total) + " " + what;
-  return std::to_string(kept) + " of " + std::to_string(total) + " " + what + " (1 in " +
-         html::fixed(static_cast<double>(total) / static_cast<double>(kept), 1) +
-         ", evenly by index: the page caps them)";
+  std::string text = std::to_string(kept) + " of " + std::to_string(total) + " " + what;
+  if (total > cap) {
+    text += " (1 in " + html::fixed(static_cast<double>(total) / static_cast<double>(cap), 1) +
+            ", evenly by index: the page caps them at " + std::to_string(cap) + ")";
+  } else {
+    text += " (the non-finite ones left out)";
+  }
+  return text;
 }
 
 std::string toggle(const std::string& id, const std::string& label, const std::string& color,
@@ -172,8 +177,9 @@ std::string viewer_section(const RunReport& r, const ViewerLimits& limits) {
       << toggle("groundtruth", "ground truth", "#f5f5f5", !r.groundtruth.empty())
       << "<span class=\"hint\">drag: rotate &middot; wheel: zoom &middot; right-drag: pan "
          "&middot; double-click: reset</span>\n</div>\n<div id=\"viewer\"></div>\n"
-      << "<p class=\"note\">Showing " << shown(kept.points, r.dense_cloud.size(), "points")
-      << " and " << shown(kept.voxels, r.occupied_voxels.size(), "voxels") << " of "
+      << "<p class=\"note\">Showing "
+      << shown(kept.points, r.dense_cloud.size(), limits.max_points, "points") << " and "
+      << shown(kept.voxels, r.occupied_voxels.size(), limits.max_voxels, "voxels") << " of "
       << html::fixed(r.voxel_size_m * 100.0, 1)
       << " cm, voxels coloured by height. Coordinates are relative to ("
       << html::fixed(origin[0].get<double>(), 3) << ", " << html::fixed(origin[1].get<double>(), 3)

@@ -176,6 +176,7 @@
     var box = bounds([cloud, voxels, path, estimate, groundtruth]);
     var size = box.high.clone().sub(box.low);
     var extent = Math.max(size.x, size.y, size.z, 1e-3);
+    var edge = data.voxel_size > 0 ? data.voxel_size : extent / 200;  // null when not finite
 
     var renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
     renderer.setPixelRatio(window.devicePixelRatio || 1);
@@ -189,11 +190,11 @@
 
     var objects = {};
     if (cloud.length) {
-      objects.cloud = makePoints(cloud, colors, Math.max(data.voxel_size * 0.6, extent / 600));
+      objects.cloud = makePoints(cloud, colors, Math.max(edge * 0.6, extent / 600));
     }
     if (voxels.length) {
       var voxelBox = bounds([voxels]);
-      objects.voxels = makeVoxels(voxels, data.voxel_size, voxelBox.low.z, voxelBox.high.z);
+      objects.voxels = makeVoxels(voxels, edge, voxelBox.low.z, voxelBox.high.z);
     }
     if (path.length) objects.path = makeLine(path, 0x3ddc84);
     if (estimate.length) objects.estimate = makeLine(estimate, 0xff4d4d);
