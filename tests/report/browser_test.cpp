@@ -61,7 +61,8 @@ double drawn_share(const cv::Mat& view) {
 
 // Appended to a copy of the page: drags (rotate), right-drags (pan), zooms, toggles a layer
 // off and on and resets with a double-click, as a user would; any error lands in the page's
-// error box. data-probe="done" says it ran.
+// error box. It counts the images that decoded and the resources the page fetched (Resource
+// Timing: data: URLs are not fetches). data-probe="done" says it ran.
 constexpr const char* kInteractionProbe = R"js(<script>
 setTimeout(function () {
   var canvas = document.querySelector("#viewer canvas");
@@ -82,6 +83,9 @@ setTimeout(function () {
   } catch (e) {
     window.minemapReportError("interaction: " + e.message);
   }
+  document.body.dataset.images = String(Array.prototype.filter.call(document.images,
+      function (image) { return image.complete && image.naturalWidth > 0; }).length);
+  document.body.dataset.requests = String(performance.getEntriesByType("resource").length);
   document.body.dataset.probe = "done";
 }, 200);
 </script>
@@ -118,6 +122,8 @@ TEST(ReportBrowser, ChromiumRendersThePageWithoutErrors) {
       << "the 3D view did not render a frame";
   EXPECT_NE(run.dom.find("data-probe=\"done\""), std::string::npos) << "the probe did not run";
   EXPECT_EQ(run.dom.find("data-errors="), std::string::npos);
+  EXPECT_NE(run.dom.find("data-images=\"1\""), std::string::npos) << "the PNG did not decode";
+  EXPECT_NE(run.dom.find("data-requests=\"0\""), std::string::npos) << "the page fetched";
   EXPECT_NE(run.dom.find("<div id=\"js-errors\" class=\"js-errors\" role=\"alert\"></div>"),
             std::string::npos);
   EXPECT_EQ(count(run.dom, "<svg"), 2u) << "the trajectory and APE plots";
