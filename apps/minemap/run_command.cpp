@@ -14,6 +14,7 @@ namespace {
 struct RunOptions {
   std::string dataset, camera, vehicle, out;
   bool realtime = false, force = false, single_threaded = false, no_report = false;
+  bool check_map = false;
   std::size_t max_frames = 0;
   int occupancy_every = 3;
   double resolution_m = 0.05;
@@ -35,6 +36,7 @@ void run(const RunOptions& o) {
   config.dense.output_voxel_m = o.resolution_m;
   if (!o.vehicle.empty()) config.vehicle = io::read_vehicle_config(o.vehicle);
   config.write_report = !o.no_report;
+  config.check_map = o.check_map;
   (void)pipeline::run_recording(config);
 }
 
@@ -76,6 +78,9 @@ void add_run_command(CLI::App& root, Action& action) {
   s->add_flag("--single-threaded", o->single_threaded,
               "Local mapping on the tracking thread (deterministic, slower)");
   s->add_flag("--no-report", o->no_report, "Skip report.html");
+  s->add_flag("--check-map", o->check_map,
+              "Also build the occupancy map from scratch with the final poses and report the "
+              "agreement (run.json map.agreement_with_scratch)");
   s->callback([o, &action] {
     require_camera(o->camera, o->dataset);
     action = [o] { run(*o); };

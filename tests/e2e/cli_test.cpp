@@ -137,16 +137,47 @@ TEST(Cli, DemoRunsAndWritesItsReport) {
   const auto dir = scratch_dir();
   const CliResult r = run_cli("demo --frames 30 --out " + (dir / "demo").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  std::ifstream report(dir / "demo/report.json");
-  const nlohmann::json j = nlohmann::json::parse(report);
+  std::ifstream run_json(dir / "demo/run.json");
+  const nlohmann::json j = nlohmann::json::parse(run_json);
   EXPECT_TRUE(j.contains("stages_run"));
   // 30 frames of a clear simulated roadway: SLAM tracks them all within a few cm, the
-  // fused cloud lies on the true surfaces and the map claims almost no rock as free.
-  EXPECT_EQ(j["slam"]["tracked"].get<int>(), 30);
-  EXPECT_LT(j["slam"]["ape_se3"]["rmse"].get<double>(), 0.05);
-  EXPECT_LT(j["cloud"]["mean_surface_distance_m"].get<double>(), 0.05);
-  EXPECT_LT(j["map"]["free_in_solid_fraction"].get<double>(), 0.001);
-  EXPECT_TRUE(std::filesystem::exists(dir / "demo/map.bt"));
+  // dense cloud lies on the true surfaces and the map claims almost no rock as free.
+  EXPECT_EQ(j["slam"]["frames_with_pose"].get<int>(), 30);
+  const nlohmann::json& e = j["evaluation"];
+  EXPECT_LT(e["ape_se3_m"]["rmse"].get<double>(), 0.05);
+  EXPECT_LT(e["dense"]["accuracy_mean_m"].get<double>(), 0.05);
+  EXPECT_LT(e["occupancy"]["free_in_solid_fraction"].get<double>(), 0.001);
+  EXPECT_EQ(j["feasible"]["false_feasible"].get<int>(), 0);
+  for (const char* name : {"map.bt", "map.mmap", "dense.ply", "trajectory.txt", "report.html",
+                           "timings.json", "feasible/feasible.png", "recording/rgb.txt"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "demo" / name)) << name;
+  }
+  EXPECT_NE(r.output.find("report.html"), std::string::npos) << r.output;
+}
+
+TEST(Cli, RunRefusesANonEmptyFolderWithoutForce) {
+  const auto dir = scratch_dir();
+  ASSERT_EQ(
+      run_cli("-q sim roadway --length 12 --frames 24 --out " + (dir / "rec").string()).exit_code,
+      0);
+  std::filesystem::create_directories(dir / "out");
+  { std::ofstream(dir / "out" / "keep.txt") << "x\n"; }
+  const std::string args =
+      "-q run --dataset " + (dir / "rec").string() + " --out " + (dir / "out").string();
+  const CliResult refused = run_cli(args);
+  EXPECT_EQ(refused.exit_code, 1) << refused.output;
+  EXPECT_NE(refused.output.find("--force"), std::string::npos) << refused.output;
+  const CliResult forced = run_cli(args + " --force --no-report");
+  EXPECT_EQ(forced.exit_code, 0) << forced.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "keep.txt"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "map.bt"));
+  // The trajectory through map integrate gives a map of the same frames (the OctoMap path).
+  const CliResult integrated =
+      run_cli("map integrate --dataset " + (dir / "rec").string() + " --trajectory " +
+              (dir / "out" / "trajectory.txt").string() + " --every 2 --out " +
+              (dir / "integrated.bt").string() + " --json");
+  ASSERT_EQ(integrated.exit_code, 0) << integrated.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "integrated.bt"));
 }
 
 }  // namespace

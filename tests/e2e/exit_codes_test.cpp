@@ -40,7 +40,7 @@ const std::vector<std::string> kCommands = {
     "map insert",     "map convert",   "map info",        "map export",    "sim roadway",
     "sim scan",       "calib board",   "calib mono",      "calib stereo",  "calib rgbd",
     "depth stereo",   "depth filter",  "bench occupancy", "demo",          "feasible grid",
-    "feasible check", "feasible plan", "feasible esdf"};
+    "feasible check", "feasible plan", "feasible esdf",   "run",           "map integrate"};
 
 TEST(ExitCodes, AnUnknownFlagIsAUsageErrorForEveryCommand) {
   for (const std::string& command : kCommands) expect_case({command + " --no-such-flag", 2, ""});
@@ -72,6 +72,12 @@ TEST(ExitCodes, AMissingInputFileIsBadInputForEveryCommandThatReadsOne) {
        1, missing},
       {"depth filter --dataset " + missing + out, 1, missing},
       {"feasible esdf --map " + missing + ".mmap" + out + ".esdf", 1, missing + ".mmap"},
+      {"run --dataset " + missing + " --camera tum-fr1" + out, 1, missing},
+      {"run --dataset " + dir.string() + " --camera " + missing + ".yaml" + out, 1,
+       missing + ".yaml"},
+      {"map integrate --dataset " + missing + " --camera tum-fr1 --trajectory " + missing + ".txt" +
+           out + ".mmap",
+       1, missing},
       {"feasible check --map " + missing + ".mmap --vehicle " + missing + ".yaml --pose 0,0,0", 1,
        missing},
   };

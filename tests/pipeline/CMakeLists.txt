@@ -1,1 +1,2 @@
 minemap_test(pipeline_tests SOURCES pose_following_map_test.cpp DEPS minemap::pipeline)
+minemap_test(pipeline_run_tests SOURCES run_test.cpp DEPS minemap::pipeline TIMEOUT 900)

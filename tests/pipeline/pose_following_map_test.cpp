@@ -38,21 +38,8 @@ const Scene& scene() {
   return s;
 }
 
-// The share of voxels known in either map whose state is the same in both.
 double agreement(const occupancy::OccupancyMap& a, const occupancy::OccupancyMap& b) {
-  std::uint64_t same = 0, total = 0;
-  const auto count = [&](const occupancy::OccupancyMap& first,
-                         const occupancy::OccupancyMap& second, bool skip_shared) {
-    first.for_each_known_voxel([&](const occupancy::VoxelKey& k, float) {
-      const bool known_in_second = occupancy::is_known(second.log_odds(k));
-      if (skip_shared && known_in_second) return;
-      ++total;
-      same += first.state(k) == second.state(k);
-    });
-  };
-  count(a, b, false);
-  count(b, a, true);
-  return total == 0 ? 1.0 : static_cast<double>(same) / static_cast<double>(total);
+  return map_agreement(a, b);
 }
 
 constexpr std::size_t kFramesPerKeyframe = 4;

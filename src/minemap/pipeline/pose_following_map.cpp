@@ -45,6 +45,20 @@ PoseFollowingConfig validated(PoseFollowingConfig config) {
 
 }  // namespace
 
+double map_agreement(const occupancy::OccupancyMap& a, const occupancy::OccupancyMap& b) {
+  std::uint64_t same = 0, total = 0;
+  a.for_each_known_voxel([&](const occupancy::VoxelKey& k, float) {
+    ++total;
+    same += a.state(k) == b.state(k);
+  });
+  b.for_each_known_voxel([&](const occupancy::VoxelKey& k, float) {
+    if (occupancy::is_known(a.log_odds(k))) return;  // counted above
+    ++total;
+    same += a.state(k) == b.state(k);
+  });
+  return total == 0 ? 1.0 : static_cast<double>(same) / static_cast<double>(total);
+}
+
 PinholeCamera subsampled_camera(const PinholeCamera& camera, int stride) {
   PinholeCamera c = camera;
   c.width = (camera.width + stride - 1) / stride;

@@ -109,6 +109,11 @@ class PoseFollowingMap {
   double integration_seconds_ = 0.0;
 };
 
+// The share of the voxels known in either map whose state (free, occupied, unknown) is the
+// same in both: the agreement of a pose-following map with one built from scratch.
+[[nodiscard]] double map_agreement(const occupancy::OccupancyMap& a,
+                                   const occupancy::OccupancyMap& b);
+
 // The camera whose pixel (u, v) is pixel (stride u, stride v) of the given one.
 [[nodiscard]] PinholeCamera subsampled_camera(const PinholeCamera& camera, int stride);
 // Pixel (stride u, stride v) of the image for every (u, v).

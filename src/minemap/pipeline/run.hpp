@@ -40,6 +40,9 @@ struct RunConfig {
   // (optical axis horizontal: camera z -> world x, camera y -> world -z) at the origin.
   std::optional<Rigid3d> world_from_start;
   bool write_report = true;
+  // Also build the occupancy map from scratch with the final poses and report how far the
+  // run's map agrees with it (run.json map.agreement_with_scratch); costs one more pass.
+  bool check_map = false;
 
   [[nodiscard]] static slam::SlamConfig threaded_slam() {
     slam::SlamConfig c;

@@ -139,6 +139,10 @@ RunResult write_run_outputs(const RunInputs& in, const RunProducts& p, StageTime
                   {"map", map_json(map, p.occupancy, dense, bt_s)},
                   {"stages_run", {"depth filters", "slam", "dense clouds", "occupancy"}},
                   {"stages_skipped", json::array()}};
+  if (in.config.check_map) {
+    const occupancy::OccupancyMap scratch = p.occupancy.rebuild_from_scratch(p.poses);
+    summary["map"]["agreement_with_scratch"] = map_agreement(map, scratch);
+  }
   std::optional<TrajectoryScores> scores;
   if (!in.truth.groundtruth.empty()) {
     scores = timer.time("evaluation", [&] {

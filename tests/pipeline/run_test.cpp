@@ -1,0 +1,176 @@
+// `minemap run` end to end on a short simulated roadway (exact ground truth) and on the
+// real TUM fr1_rpy subset: every output, the map that follows the poses, the scores, the
+// folder rules, and the trajectory against `minemap slam`'s.
+
+#include "minemap/pipeline/run.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "minemap/core/error.hpp"
+#include "minemap/io/trajectory_io.hpp"
+#include "minemap/sim/recording.hpp"
+#include "minemap/slam/system.hpp"
+#include "support/test_data.hpp"
+
+namespace minemap::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+
+io::VehicleConfig robot() {
+  io::VehicleConfig v;
+  v.name = "inspection-robot";
+  v.length_m = 1.8;
+  v.width_m = 1.2;
+  v.height_m = 1.4;
+  v.margin_m = 0.15;
+  v.ground_clearance_m = 0.25;
+  v.max_slope_deg = 20.0;
+  v.max_step_m = 0.25;
+  return v;
+}
+
+// A 90-frame recording of a 12 m roadway, made once per test binary.
+const fs::path& recording() {
+  static const fs::path folder = [] {
+    const fs::path dir = fs::temp_directory_path() / "minemap-tests" / "run-recording";
+    fs::remove_all(dir);
+    sim::RecordingConfig config;
+    config.preset = "demo";
+    config.roadway.seed = 7;
+    config.roadway.length_m = 12.0;
+    config.motion.max_frames = 90;
+    sim::write_recording(dir, config);
+    return dir;
+  }();
+  return folder;
+}
+
+RunConfig run_config(const fs::path& out) {
+  RunConfig c;
+  c.dataset = recording();
+  c.rig = io::read_rig_config(recording() / "camera.yaml");
+  c.out = out;
+  c.vehicle = robot();
+  c.check_map = true;
+  return c;
+}
+
+nlohmann::json read_json(const fs::path& file) {
+  std::ifstream in(file);
+  return nlohmann::json::parse(in);
+}
+
+TEST(Run, SimulatedRoadwayEndToEnd) {
+  const fs::path out = test::scratch_dir() / "run";
+  const RunResult result = run_recording(run_config(out));
+  for (const fs::path& name : run_outputs()) EXPECT_TRUE(fs::exists(out / name)) << name;
+  for (const char* name : {"feasible.png", "feasible.json", "feasible.pgm", "feasible.yaml"}) {
+    EXPECT_TRUE(fs::exists(out / "feasible" / name)) << name;
+  }
+  const nlohmann::json s = read_json(out / "run.json");
+  EXPECT_EQ(s, result.summary);
+  EXPECT_EQ(s["frames"], 90);
+  EXPECT_EQ(s["slam"]["frames_with_pose"], 90);
+  EXPECT_EQ(io::read_tum_trajectory(out / "trajectory.txt").size(), 90u);
+  // The map follows the poses: it agrees with one built from scratch with the final poses.
+  EXPECT_GE(s["map"]["agreement_with_scratch"].get<double>(), 0.999);
+  const nlohmann::json& e = s["evaluation"];
+  EXPECT_LT(e["ape_se3_m"]["rmse"].get<double>(), 0.05);
+  EXPECT_LT(e["dense"]["accuracy_mean_m"].get<double>(), 0.04);
+  EXPECT_GT(e["dense"]["completeness"].get<double>(), 0.9);
+  EXPECT_LT(e["occupancy"]["free_in_solid_fraction"].get<double>(), 1e-4);
+  // Safety: nothing the map calls feasible is infeasible in the true world.
+  EXPECT_EQ(s["feasible"]["false_feasible"], 0);
+  EXPECT_GT(s["feasible"]["feasible_recall"].get<double>(), 0.5);
+  for (const char* stage : {"depth filters", "slam", "occupancy", "feasible", "evaluation"}) {
+    EXPECT_TRUE(s["timings"].contains(stage)) << stage;
+  }
+  const nlohmann::json timings = read_json(out / "timings.json");
+  EXPECT_GT(timings["slam"]["calls"].get<int>(), 0);
+  EXPECT_GE(timings["slam"]["p95_ms"].get<double>(), timings["slam"]["median_ms"].get<double>());
+}
+
+TEST(Run, RefusesAFolderWithAnEarlierRunUnlessForcedAndKeepsForeignFiles) {
+  const fs::path out = test::scratch_dir() / "run";
+  RunConfig config = run_config(out);
+  config.max_frames = 30;
+  config.vehicle.reset();
+  config.check_map = false;
+  (void)run_recording(config);
+  { std::ofstream(out / "notes.txt") << "mine\n"; }
+  const auto before = fs::last_write_time(out / "run.json");
+  try {
+    (void)run_recording(config);
+    FAIL() << "a second run into a non-empty folder was not refused";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--force"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(fs::last_write_time(out / "run.json"), before);
+  config.force = true;
+  (void)run_recording(config);
+  EXPECT_TRUE(fs::exists(out / "notes.txt"));
+  EXPECT_FALSE(fs::exists(out / "feasible"));  // without a vehicle: skipped, and said so
+  EXPECT_EQ(read_json(out / "run.json")["stages_skipped"].size(), 1u);
+}
+
+TEST(Run, BadVehicleFailsBeforeAnythingIsWritten) {
+  const fs::path out = test::scratch_dir() / "never";
+  RunConfig config = run_config(out);
+  config.vehicle->width_m = -1.0;
+  EXPECT_THROW((void)run_recording(config), InputError);
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Run, WrongCameraSizeFailsNamingTheImage) {
+  const fs::path out = test::scratch_dir() / "never";
+  RunConfig config = run_config(out);
+  config.rig.depth_camera.width = 320;
+  try {
+    (void)run_recording(config);
+    FAIL() << "a camera of the wrong size was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(".png"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(out));
+}
+
+// Single-threaded SLAM is deterministic: the run's trajectory is exactly `minemap slam`'s
+// (same frames, same raw depth, same camera-derived settings).
+TEST(Run, RealTumTrajectoryEqualsTheSlamStagesAlone) {
+  MINEMAP_REQUIRE_DATA(rpy, "tum_rgbd_freiburg1_rpy");
+  const fs::path out = test::scratch_dir() / "run";
+  RunConfig config;
+  config.dataset = rpy;
+  config.rig = *io::named_rig("tum-fr1");
+  config.out = out;
+  config.max_frames = 120;
+  config.slam.threaded = false;
+  const RunResult result = run_recording(config);
+  ASSERT_GT(result.trajectory.size(), 100u);
+
+  slam::SlamConfig slam_config = slam::tum_freiburg1_config();
+  slam::SlamSystem slam(config.rig.color_camera(), slam_config);
+  const io::TumDataset dataset = io::TumDataset::open(rpy, {0.02, config.rig.depth_scale});
+  for (std::size_t i = 0; i < 120; ++i) (void)slam.process(dataset.load(i));
+  const Trajectory alone = slam.trajectory();
+  ASSERT_EQ(alone.size(), result.trajectory.size());
+  // The run's world is the ground truth's start pose; SLAM's is the first camera.
+  const Rigid3d world_from_slam =
+      result.trajectory.front().world_from_camera * alone.front().world_from_camera.inverse();
+  for (std::size_t i = 0; i < alone.size(); ++i) {
+    const Rigid3d expected = world_from_slam * alone[i].world_from_camera;
+    EXPECT_LT(
+        (expected.translation() - result.trajectory[i].world_from_camera.translation()).norm(),
+        1e-9);
+  }
+  const nlohmann::json& e = result.summary["evaluation"];
+  EXPECT_LT(e["ape_se3_m"]["rmse"].get<double>(), 0.05);
+  EXPECT_TRUE(e["dense"].is_object());  // against the keyframe clouds at the true poses
+}
+
+}  // namespace
+}  // namespace minemap::pipeline
