@@ -20,3 +20,5 @@ minemap_bench(bench_feasible SOURCES bench_feasible.cpp
   DEPS minemap::feasible minemap::pipeline ${DYNAMICEDT3D_LIBRARIES})
 target_include_directories(bench_feasible SYSTEM PRIVATE ${DYNAMICEDT3D_INCLUDE_DIRS})
 target_compile_definitions(bench_feasible PRIVATE MINEMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+minemap_bench(bench_pipeline SOURCES bench_pipeline.cpp DEPS minemap::pipeline)
+target_compile_definitions(bench_pipeline PRIVATE MINEMAP_BENCH_DATA_DIR="${CMAKE_BINARY_DIR}/bench-data")

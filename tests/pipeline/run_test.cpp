@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -33,10 +35,20 @@ io::VehicleConfig robot() {
   return v;
 }
 
-// A 90-frame recording of a 12 m roadway, made once per test binary.
+// A 90-frame recording of a 12 m roadway, made once per test process (ctest runs each test
+// in its own process, in parallel: one folder each).
+struct RecordingFolder {
+  fs::path path;
+  ~RecordingFolder() {
+    std::error_code ignored;
+    fs::remove_all(path, ignored);
+  }
+};
+
 const fs::path& recording() {
-  static const fs::path folder = [] {
-    const fs::path dir = fs::temp_directory_path() / "minemap-tests" / "run-recording";
+  static const RecordingFolder folder{[] {
+    const fs::path dir = fs::temp_directory_path() / "minemap-tests" /
+                         ("run-recording-" + std::to_string(::getpid()));
     fs::remove_all(dir);
     sim::RecordingConfig config;
     config.preset = "demo";
@@ -45,8 +57,8 @@ const fs::path& recording() {
     config.motion.max_frames = 90;
     sim::write_recording(dir, config);
     return dir;
-  }();
-  return folder;
+  }()};
+  return folder.path;
 }
 
 RunConfig run_config(const fs::path& out) {

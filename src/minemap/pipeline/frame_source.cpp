@@ -1,10 +1,15 @@
 #include "minemap/pipeline/frame_source.hpp"
 
+#include <chrono>
+
 namespace minemap::pipeline {
 
-FrameSource::FrameSource(const io::TumDataset& dataset, FrameSourceConfig config)
+FrameSource::FrameSource(const io::TumDataset& dataset, FrameSourceConfig config,
+                         std::vector<depth::FilterStage> filters)
     : dataset_(dataset),
       config_(config),
+      filters_(filters),
+      filter_(!filters.empty()),
       frames_(config.max_frames > 0 ? std::min(config.max_frames, dataset.size()) : dataset.size()),
       start_(Clock::now()),
       loader_([this] { load_all(); }) {}
@@ -21,7 +26,12 @@ FrameSource::~FrameSource() {
 void FrameSource::load_all() {
   try {
     for (std::size_t i = 0; i < frames_; ++i) {
-      SourcedFrame item{i, dataset_.load(i), 0.0};
+      SourcedFrame item{i, dataset_.load(i), {}, 0.0, 0.0};
+      const auto filter_start = Clock::now();
+      // The chain hands out a new buffer while the previous result is still held.
+      item.filtered_depth = filter_ ? filters_.apply(item.frame.depth_m) : item.frame.depth_m;
+      item.filter_ms =
+          std::chrono::duration<double, std::milli>(Clock::now() - filter_start).count();
       Clock::time_point due = Clock::now();
       if (config_.realtime) {
         due = start_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(

@@ -1,5 +1,7 @@
 #pragma once
-// Frames of a recording delivered to the run by a loader thread through a bounded queue.
+// Frames of a recording delivered to the run by a loader thread through a bounded queue. The
+// loader also runs the depth filters (in frame order, every frame, as the temporal filter
+// needs), so that filtering overlaps with tracking.
 // Offline, every frame arrives (the loader waits for room). Live (realtime), each frame is
 // released at its time stamp as a camera would deliver it, and when the run has fallen
 // behind, the oldest waiting frame is dropped, as a camera driver's queue does.
@@ -11,6 +13,7 @@
 #include <optional>
 #include <thread>
 
+#include "minemap/depth/filters.hpp"
 #include "minemap/io/tum_dataset.hpp"
 
 namespace minemap::pipeline {
@@ -22,14 +25,17 @@ struct FrameSourceConfig {
 };
 
 struct SourcedFrame {
-  std::size_t index = 0;  // in the recording
-  io::RgbdFrame frame;
+  std::size_t index = 0;   // in the recording
+  io::RgbdFrame frame;     // as recorded
+  cv::Mat filtered_depth;  // CV_32FC1 metres, through the filters
+  double filter_ms = 0.0;
   double late_ms = 0.0;  // realtime: how long after its due time the run took it
 };
 
 class FrameSource {
  public:
-  FrameSource(const io::TumDataset& dataset, FrameSourceConfig config);
+  FrameSource(const io::TumDataset& dataset, FrameSourceConfig config,
+              std::vector<depth::FilterStage> filters);
   ~FrameSource();
   FrameSource(const FrameSource&) = delete;
   FrameSource& operator=(const FrameSource&) = delete;
@@ -45,6 +51,8 @@ class FrameSource {
 
   const io::TumDataset& dataset_;
   FrameSourceConfig config_;
+  depth::DepthFilterChain filters_;  // used by the loader thread only
+  bool filter_ = false;
   std::size_t frames_ = 0;
   Clock::time_point start_;
   mutable std::mutex mutex_;

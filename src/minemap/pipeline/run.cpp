@@ -39,14 +39,15 @@ class Run {
   Run(const RunConfig& config, const RunTruth& truth)
       : config_(config),
         truth_(truth),
-        filters_(config.filters),
         slam_(config.rig.color_camera(), slam_config(config)),
         dense_(config.rig.depth_camera, config.dense),
         occupancy_(config.rig.depth_camera, config.occupancy) {}
 
   void process(SourcedFrame sourced) {
-    const cv::Mat filtered =
-        timer_.time("depth filters", [&] { return filters_.apply(sourced.frame.depth_m); });
+    // Filtered on the loader thread (FrameSource), overlapping with tracking.
+    timer_.add("depth filters", std::chrono::duration_cast<StageTimer::Clock::duration>(
+                                    std::chrono::duration<double, std::milli>(sourced.filter_ms)));
+    const cv::Mat& filtered = sourced.filtered_depth;
     const std::size_t anchors_before = slam_.anchors().size();
     const slam::FrameReport report =
         timer_.time("slam", [&] { return slam_.process(sourced.frame); });
@@ -146,7 +147,6 @@ class Run {
   const RunConfig& config_;
   const RunTruth& truth_;
   StageTimer timer_;
-  depth::DepthFilterChain filters_;
   slam::SlamSystem slam_;
   DenseMap dense_;
   PoseFollowingMap occupancy_;
@@ -184,7 +184,7 @@ RunResult run_recording(const RunConfig& config) {
                                            : " (ground truth: scored against it)");
 
   Run run(config, truth);
-  FrameSource source(dataset, {config.realtime, 3, config.max_frames});
+  FrameSource source(dataset, {config.realtime, 3, config.max_frames}, config.filters);
   std::size_t frames = 0;
   while (std::optional<SourcedFrame> frame = source.next()) {
     run.process(std::move(*frame));

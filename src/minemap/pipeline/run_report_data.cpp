@@ -93,12 +93,24 @@ report::Table evaluation_table(const json& e) {
   return t;
 }
 
-std::vector<Eigen::Vector3f> occupied_centres(const occupancy::OccupancyMap& map) {
+// Occupied voxel centres below the cut (the roof would hide the roadway from above).
+std::vector<Eigen::Vector3f> occupied_centres(const occupancy::OccupancyMap& map, double below_z) {
   std::vector<Eigen::Vector3f> centres;
   for (const occupancy::Leaf& leaf : map.leaves(occupancy::VoxelState::kOccupied)) {
-    if (leaf.level == 0) centres.push_back(leaf.center(map.resolution()).cast<float>());
+    const Eigen::Vector3d c = leaf.center(map.resolution());
+    if (leaf.level == 0 && c.z() < below_z) centres.push_back(c.cast<float>());
   }
   return centres;
+}
+
+PointCloud below(const PointCloud& cloud, double z) {
+  PointCloud out;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (cloud.points[i].z() >= z) continue;
+    out.points.push_back(cloud.points[i]);
+    if (cloud.has_colors()) out.colors.push_back(cloud.colors[i]);
+  }
+  return out;
 }
 
 }  // namespace
@@ -141,8 +153,15 @@ report::RunReport build_report(const RunInputs& in, const RunProducts& p, const 
                         "not, and the planned path",
                         read_bytes(feasible_png)});
   }
-  r.dense_cloud = cloud::voxel_downsample(dense, 0.08);
-  r.occupied_voxels = occupied_centres(map);
+  // The 3D view leaves out what lies more than 1.2 m above the camera (the roof), so that
+  // the roadway is seen from above; the files hold everything.
+  const double cut_z = camera_z + 1.2;
+  r.view_note = fmt::format(
+      "Points and voxels above z = {:.2f} m (1.2 m over the camera) are left out so that the "
+      "roof does not hide the roadway; dense.ply and the maps hold everything.",
+      cut_z);
+  r.dense_cloud = below(cloud::voxel_downsample(dense, 0.08), cut_z);
+  r.occupied_voxels = occupied_centres(map, cut_z);
   r.voxel_size_m = map.resolution();
   for (const feasible::PathPose& pose : path) r.path.emplace_back(pose.x, pose.y, pose.z + 0.1);
   r.run_json = summary;

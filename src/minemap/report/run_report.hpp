@@ -59,6 +59,7 @@ struct RunReport {
   std::vector<Eigen::Vector3f> occupied_voxels;
   double voxel_size_m = 0.05;
   std::vector<Eigen::Vector3d> path;
+  std::string view_note;  // shown under the 3D view (what the caller left out of it)
 
   nlohmann::json run_json;  // run.json, shown folded at the end
 };

@@ -184,7 +184,8 @@ std::string viewer_section(const RunReport& r, const ViewerLimits& limits) {
       << " cm, voxels coloured by height. Coordinates are relative to ("
       << html::fixed(origin[0].get<double>(), 3) << ", " << html::fixed(origin[1].get<double>(), 3)
       << ", " << html::fixed(origin[2].get<double>(), 3)
-      << ") m in the world frame, z up; the axes are x red, y green, z blue.</p>\n"
+      << ") m in the world frame, z up; the axes are x red, y green, z blue. "
+      << html::escape(r.view_note) << "</p>\n"
       << "<script id=\"viewer-data\" type=\"application/json\">" << script_safe(data.dump())
       << "</script>\n</section>\n";
   return out.str();
