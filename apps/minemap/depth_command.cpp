@@ -23,6 +23,7 @@
 #include "minemap/io/image_sequence.hpp"
 #include "minemap/io/staged_folder.hpp"
 #include "minemap/io/tum_dataset.hpp"
+#include "minemap/pipeline/stereo_recording.hpp"
 
 namespace minemap::app {
 
@@ -166,66 +167,23 @@ struct StereoOptions {
 };
 
 void run_stereo(const StereoOptions& o) {
-  const io::RigConfig rig = io::read_rig_config(o.rig);
-  if (!rig.stereo)
+  pipeline::StereoRecordingConfig config;
+  config.left = o.left;
+  config.right = o.right;
+  config.times = o.times;
+  config.fps = o.fps;
+  config.rig = io::read_rig_config(o.rig);
+  if (!config.rig.stereo)
     throw InputError(at_file(o.rig, "key 'stereo' is missing: no stereo pair to rectify"));
-  const io::ImageSequence left_sequence = io::read_image_sequence(o.left, o.fps, o.times);
-  const std::vector<fs::path>& left = left_sequence.images;
-  const std::vector<fs::path> right = io::read_image_sequence(o.right, o.fps).images;
-  if (left.size() != right.size()) {
-    throw InputError(at_file(o.right, std::to_string(right.size()) + " images, but " + o.left +
-                                          " has " + std::to_string(left.size())));
-  }
-  spdlog::info("{} stereo pairs, times from {}", left.size(),
-               !o.times.empty() ? o.times
-               : left_sequence.timed_by_names
-                   ? std::string("the file names")
-                   : fmt::format("the frame numbers at {} frames/s", o.fps));
-  depth::DepthStreamConfig stream_config;
-  stream_config.stereo = o.config;
-  stream_config.filters = parse_chain(o.filters);
-  depth::DepthStream stream(*rig.stereo, stream_config);  // two frames in flight, in order
-  io::StagedFolder staged(o.out);  // moved into place once every frame is written
-  const fs::path& out = staged.path();
-  io::ensure_directory(out / "rgb");
-  io::ensure_directory(out / "depth");
-  std::ostringstream rgb_list, depth_list;
-  rgb_list << "# rectified left images\n# timestamp filename\n";
-  depth_list << "# depth from stereo, " << rig.depth_scale
-             << " units per metre\n# timestamp filename\n";
-  const auto start = std::chrono::steady_clock::now();
-  double valid = 0.0;
-  std::size_t next = 0;
-  const auto source = [&]() -> std::optional<depth::StereoInput> {
-    if (next == left.size()) return std::nullopt;
-    const std::size_t i = next++;
-    return depth::StereoInput{io::read_color_image(left[i]), io::read_color_image(right[i])};
-  };
-  const auto sink = [&](depth::DepthStreamResult r) {  // in frame order
-    const cv::Mat& depth_m = r.filtered_m;
-    valid += cv::countNonZero(depth_m) / static_cast<double>(depth_m.total());
-    const double t = left_sequence.timestamps_s[r.index];
-    const std::string name = cv::format("%.6f.png", t);
-    io::write_image(out / "rgb" / name, r.stereo.left_rectified);
-    io::write_image(out / "depth" / name, io::depth_to_u16(depth_m, rig.depth_scale));
-    rgb_list << cv::format("%.6f", t) << " rgb/" << name << "\n";
-    depth_list << cv::format("%.6f", t) << " depth/" << name << "\n";
-  };
-  stream.run(source, sink);
-  io::write_text_atomically(out / "rgb.txt", rgb_list.str());
-  io::write_text_atomically(out / "depth.txt", depth_list.str());
-  // The depth (and the RGB written beside it) is in the rectified left camera.
-  io::RigConfig depth_rig;
-  depth_rig.depth_camera = stream.depth_camera();
-  depth_rig.depth_scale = rig.depth_scale;
-  io::write_rig_config(recording_camera_file(out), depth_rig);
-  staged.commit();
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  config.stereo = o.config;
+  config.filters = parse_chain(o.filters);
+  config.out = o.out;
+  const pipeline::StereoRecordingResult r = pipeline::stereo_to_rgbd(config);
   spdlog::info(
-      "{} stereo pairs -> {} (baseline {:.4f} m, fx {:.2f}), {:.1f}% valid pixels, {:.1f} frames/s",
-      left.size(), o.out, stream.baseline_m(), stream.depth_camera().fx,
-      100.0 * valid / static_cast<double>(left.size()), static_cast<double>(left.size()) / seconds);
+      "{} stereo pairs (times from {}) -> {} (baseline {:.4f} m, fx {:.2f}), {:.1f}% valid "
+      "pixels, {:.1f} frames/s",
+      r.frames, r.timed_by, o.out, r.baseline_m, r.depth_camera.fx, 100.0 * r.valid_fraction,
+      static_cast<double>(r.frames) / r.seconds);
 }
 
 struct FilterCommandOptions {

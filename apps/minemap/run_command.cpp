@@ -14,7 +14,7 @@ namespace {
 struct RunOptions {
   std::string dataset, camera, vehicle, out;
   bool realtime = false, force = false, single_threaded = false, no_report = false;
-  bool check_map = false;
+  bool check_map = false, stereo = false;
   std::size_t max_frames = 0;
   int occupancy_every = 3;
   double resolution_m = 0.05;
@@ -37,6 +37,7 @@ void run(const RunOptions& o) {
   if (!o.vehicle.empty()) config.vehicle = io::read_vehicle_config(o.vehicle);
   config.write_report = !o.no_report;
   config.check_map = o.check_map;
+  config.stereo = o.stereo;
   (void)pipeline::run_recording(config);
 }
 
@@ -77,6 +78,9 @@ void add_run_command(CLI::App& root, Action& action) {
       ->check(CLI::IsMember({"default", "none"}));
   s->add_flag("--single-threaded", o->single_threaded,
               "Local mapping on the tracking thread (deterministic, slower)");
+  s->add_flag("--stereo", o->stereo,
+              "The dataset is a stereo recording (left/, right/, left.txt; camera.yaml with its "
+              "stereo pair): depth from our stereo matcher first, into stereo-depth/");
   s->add_flag("--no-report", o->no_report, "Skip report.html");
   s->add_flag("--check-map", o->check_map,
               "Also build the occupancy map from scratch with the final poses and report the "

@@ -5,7 +5,6 @@
 #include "minemap/pipeline/run.hpp"
 
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <fstream>
@@ -148,6 +147,35 @@ TEST(Run, WrongCameraSizeFailsNamingTheImage) {
     EXPECT_NE(std::string(e.what()).find(".png"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(fs::exists(out));
+}
+
+// A stereo recording goes through the depth stage first (our SGM) and then the same pipeline.
+TEST(Run, StereoRecordingThroughTheDepthStage) {
+  const fs::path rec = test::scratch_dir() / "stereo-recording";
+  sim::RecordingConfig recording_config;
+  recording_config.roadway.seed = 7;
+  recording_config.roadway.length_m = 12.0;
+  recording_config.motion.max_frames = 45;
+  recording_config.stereo = true;
+  recording_config.ir_pattern = true;
+  sim::write_recording(rec, recording_config);
+  fs::remove_all(rec / "depth");  // the depth must come from the stereo pair
+  fs::remove(rec / "depth.txt");
+  RunConfig config;
+  config.dataset = rec;
+  config.rig = io::read_rig_config(rec / "camera.yaml");
+  config.out = rec.parent_path() / "run";
+  config.stereo = true;
+  const RunResult result = run_recording(config);
+  EXPECT_TRUE(fs::exists(config.out / "stereo-depth" / "depth.txt"));
+  EXPECT_GE(result.tracked, 40u);
+  const nlohmann::json& e = result.summary["evaluation"];
+  EXPECT_LT(e["ape_se3_m"]["rmse"].get<double>(), 0.1);
+  // Scored like any run (the stereo depth itself is less accurate than the simulated RGB-D
+  // sensor's: measured 0.12 m mean distance to the surface here, see docs/run.md).
+  EXPECT_TRUE(e["dense"].contains("accuracy_mean_m"));
+  EXPECT_TRUE(e["occupancy"].contains("free_in_solid"));
+  EXPECT_TRUE(result.summary["timings"].contains("stereo depth"));
 }
 
 // Single-threaded SLAM is deterministic: the run's trajectory is exactly `minemap slam`'s

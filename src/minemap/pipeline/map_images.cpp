@@ -26,8 +26,11 @@ cv::Mat render_occupancy_slice(const occupancy::OccupancyMap& map, double z_m,
                                const std::string& title, int max_pixels) {
   if (extent.isEmpty()) return cv::Mat(64, 64, CV_8UC3, cv::Scalar(128, 128, 128));
   const double res = map.resolution();
-  const double scale = std::max(1.0, std::ceil(extent.sizes().maxCoeff() / res / max_pixels));
-  const double pixel_m = res * scale;
+  // Whole voxels per pixel for large maps, whole pixels per voxel (up to 6) for small ones.
+  const double voxels = extent.sizes().maxCoeff() / res;
+  const double pixel_m = voxels > max_pixels
+                             ? res * std::ceil(voxels / max_pixels)
+                             : res / std::clamp(std::floor(max_pixels / voxels), 1.0, 6.0);
   const int width = static_cast<int>(std::ceil(extent.sizes().x() / pixel_m));
   const int height = static_cast<int>(std::ceil(extent.sizes().y() / pixel_m));
   constexpr int kHeader = 28;

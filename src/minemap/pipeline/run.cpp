@@ -5,10 +5,12 @@
 #include <deque>
 
 #include "minemap/core/error.hpp"
+#include "minemap/io/trajectory_io.hpp"
 #include "minemap/pipeline/frame_source.hpp"
 #include "minemap/pipeline/run_evaluation.hpp"
 #include "minemap/pipeline/run_outputs.hpp"
 #include "minemap/pipeline/stage_timer.hpp"
+#include "minemap/pipeline/stereo_recording.hpp"
 
 namespace minemap::pipeline {
 
@@ -36,9 +38,10 @@ struct PendingFrame {
 // The run's state: every module by value, fed one frame at a time in order.
 class Run {
  public:
-  Run(const RunConfig& config, const RunTruth& truth)
+  Run(const RunConfig& config, const RunTruth& truth, StageTimer timer)
       : config_(config),
         truth_(truth),
+        timer_(std::move(timer)),
         slam_(config.rig.color_camera(), slam_config(config)),
         dense_(config.rig.depth_camera, config.dense),
         occupancy_(config.rig.depth_camera, config.occupancy) {}
@@ -167,23 +170,60 @@ void check_frame_size(const io::TumDataset& dataset, const io::RigConfig& rig) {
   }
 }
 
+// Stereo recordings: the depth stage into out/stereo-depth first; the run's config then reads
+// that folder with the depth camera the stage wrote.
+RunConfig with_stereo_depth(const RunConfig& config, StageTimer& timer) {
+  StereoRecordingConfig stereo;
+  stereo.left = config.dataset / "left";
+  stereo.right = config.dataset / "right";
+  if (fs::exists(config.dataset / "left.txt")) stereo.times = config.dataset / "left.txt";
+  stereo.rig = config.rig;
+  stereo.stereo = config.stereo_depth;
+  stereo.out = config.out / "stereo-depth";
+  const StereoRecordingResult r =
+      timer.time("stereo depth", [&] { return stereo_to_rgbd(stereo); });
+  spdlog::info("run: depth of {} stereo pairs ({:.1f} % valid pixels, {:.1f} frames/s) -> {}",
+               r.frames, 100.0 * r.valid_fraction, static_cast<double>(r.frames) / r.seconds,
+               stereo.out.string());
+  RunConfig rgbd = config;
+  rgbd.dataset = stereo.out;
+  rgbd.rig = io::read_rig_config(stereo.out / "camera.yaml");
+  rgbd.stereo = false;
+  return rgbd;
+}
+
+std::optional<Trajectory> groundtruth_of(const fs::path& folder) {
+  if (!fs::exists(folder / "groundtruth.txt")) return std::nullopt;
+  return io::read_tum_trajectory(folder / "groundtruth.txt");
+}
+
 }  // namespace
 
-RunResult run_recording(const RunConfig& config) {
+RunResult run_recording(const RunConfig& requested) {
   const auto start = StageTimer::Clock::now();
+  // Everything that can be checked before the long run is, before anything is written.
+  if (requested.vehicle) requested.vehicle->validate();
+  if (requested.stereo && !requested.rig.stereo) {
+    throw InputError(requested.dataset.string() +
+                     ": --stereo needs a rig with its stereo pair (key 'stereo')");
+  }
+  if (!requested.stereo) {
+    check_frame_size(io::TumDataset::open(requested.dataset, {0.02, requested.rig.depth_scale}),
+                     requested.rig);
+  }
+  prepare_run_folder(requested.out, requested.force);
+  StageTimer timer;
+  const RunConfig config = requested.stereo ? with_stereo_depth(requested, timer) : requested;
   const io::TumDataset dataset =
       io::TumDataset::open(config.dataset, {0.02, config.rig.depth_scale});
-  check_frame_size(dataset, config.rig);
-  if (config.vehicle) config.vehicle->validate();
-  prepare_run_folder(config.out, config.force);
-  const RunTruth truth = load_run_truth(config.dataset, dataset.groundtruth());
+  const RunTruth truth = load_run_truth(requested.dataset, groundtruth_of(requested.dataset));
   spdlog::info("run: {} frames of {} -> {}{}", dataset.size(), config.dataset.string(),
                config.out.string(),
                truth.has_world()           ? " (simulated world: scored against it)"
                : truth.groundtruth.empty() ? ""
                                            : " (ground truth: scored against it)");
 
-  Run run(config, truth);
+  Run run(config, truth, std::move(timer));
   FrameSource source(dataset, {config.realtime, 3, config.max_frames}, config.filters);
   std::size_t frames = 0;
   while (std::optional<SourcedFrame> frame = source.next()) {

@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "minemap/depth/filters.hpp"
+#include "minemap/depth/stereo_depth.hpp"
 #include "minemap/feasible/domain.hpp"
 #include "minemap/io/camera_config.hpp"
 #include "minemap/io/vehicle_config.hpp"
@@ -20,8 +21,14 @@
 namespace minemap::pipeline {
 
 struct RunConfig {
-  std::filesystem::path dataset;  // a TUM-layout RGB-D folder
+  std::filesystem::path dataset;  // a TUM-layout RGB-D folder, or stereo (below)
   io::RigConfig rig;              // its camera (the caller resolves --camera / camera.yaml)
+  // The dataset is a stereo recording (left/, right/, optional left.txt time list; rig with
+  // its stereo pair): the depth stage writes stereo-depth/ in out first (depth from our SGM,
+  // the rectified left image as colour), and the run goes on from there. Ground truth is
+  // still the dataset's (groundtruth.txt: poses of the left camera).
+  bool stereo = false;
+  depth::StereoDepthConfig stereo_depth;
   std::filesystem::path out;
   bool force = false;     // write into a folder that holds an earlier run's files
   bool realtime = false;  // frames at the pace of their time stamps; late ones dropped

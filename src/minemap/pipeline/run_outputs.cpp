@@ -21,7 +21,7 @@ using nlohmann::json;
 
 std::vector<fs::path> run_outputs() {
   return {"trajectory.txt", "keyframes.txt", "dense.ply",   "map.mmap", "map.bt",
-          "timings.json",   "run.json",      "report.html", "feasible"};
+          "timings.json",   "run.json",      "report.html", "feasible", "stereo-depth"};
 }
 
 void prepare_run_folder(const fs::path& out, bool force) {
