@@ -21,17 +21,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Tests run in the source folder (minemap_test's WORKING_DIRECTORY).
 io::VehicleConfig robot() {
-  io::VehicleConfig v;
-  v.name = "inspection-robot";
-  v.length_m = 1.8;
-  v.width_m = 1.2;
-  v.height_m = 1.4;
-  v.margin_m = 0.15;
-  v.ground_clearance_m = 0.25;
-  v.max_slope_deg = 20.0;
-  v.max_step_m = 0.25;
-  return v;
+  return io::read_vehicle_config("config/vehicles/inspection-robot.yaml");
 }
 
 // A 90-frame recording of a 12 m roadway, made once per test process (ctest runs each test
@@ -78,7 +70,10 @@ nlohmann::json read_json(const fs::path& file) {
 TEST(Run, SimulatedRoadwayEndToEnd) {
   const fs::path out = test::scratch_dir() / "run";
   const RunResult result = run_recording(run_config(out));
-  for (const fs::path& name : run_outputs()) EXPECT_TRUE(fs::exists(out / name)) << name;
+  for (const fs::path& name : run_outputs()) {
+    if (name != "stereo-depth") EXPECT_TRUE(fs::exists(out / name)) << name;
+  }
+  EXPECT_FALSE(fs::exists(out / "stereo-depth"));
   for (const char* name : {"feasible.png", "feasible.json", "feasible.pgm", "feasible.yaml"}) {
     EXPECT_TRUE(fs::exists(out / "feasible" / name)) << name;
   }

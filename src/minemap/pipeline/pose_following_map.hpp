@@ -29,13 +29,16 @@ struct PoseFollowingConfig {
   // Every stride-th pixel in u and v is integrated (2: 320x240 of a 640x480 camera; at the
   // occupancy range of 5 m such a pixel covers 2.2 cm, under half a 5 cm voxel).
   int depth_stride = 2;
-  // A keyframe's frames are placed once this many newer keyframes exist (or at finish()).
-  int settle_keyframes = 4;
+  // A keyframe's frames are placed once this many newer keyframes exist (or at finish()):
+  // local bundle adjustment keeps moving a keyframe while it is in the window of its newest
+  // covisible ones. With 4, the 100 m roadway re-placed 328 keyframes during the run
+  // (2569 frames integrated again for 718 placed).
+  int settle_keyframes = 8;
   // During the run, a placed keyframe that has moved more than this is re-placed (its
   // region rebuilt): bundle adjustment's late corrections and loop closures, not its
   // millimetre jitter.
-  double move_threshold_m = 0.01;
-  double move_threshold_deg = 0.25;
+  double move_threshold_m = 0.02;
+  double move_threshold_deg = 0.5;
   // At finish(), far finer thresholds: voxels on surfaces flip under any shift (measured on
   // a simulated roadway: 4 mm and 0.1 degrees on every keyframe changed 1.1 % of the
   // observed voxels, 0.8 mm and 0.015 degrees still 0.24 %), so the final map re-places
