@@ -71,7 +71,9 @@ TEST(Run, SimulatedRoadwayEndToEnd) {
   const fs::path out = test::scratch_dir() / "run";
   const RunResult result = run_recording(run_config(out));
   for (const fs::path& name : run_outputs()) {
-    if (name != "stereo-depth") EXPECT_TRUE(fs::exists(out / name)) << name;
+    if (name != "stereo-depth") {
+      EXPECT_TRUE(fs::exists(out / name)) << name;
+    }
   }
   EXPECT_FALSE(fs::exists(out / "stereo-depth"));
   for (const char* name : {"feasible.png", "feasible.json", "feasible.pgm", "feasible.yaml"}) {
