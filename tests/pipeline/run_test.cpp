@@ -9,9 +9,11 @@
 
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "minemap/core/error.hpp"
 #include "minemap/io/trajectory_io.hpp"
+#include "minemap/pipeline/frame_source.hpp"
 #include "minemap/sim/recording.hpp"
 #include "minemap/slam/system.hpp"
 #include "support/test_data.hpp"
@@ -65,6 +67,34 @@ RunConfig run_config(const fs::path& out) {
 nlohmann::json read_json(const fs::path& file) {
   std::ifstream in(file);
   return nlohmann::json::parse(in);
+}
+
+TEST(FrameSource, OfflineDeliversEveryFrameInOrderFiltered) {
+  const io::TumDataset dataset = io::TumDataset::open(recording());
+  FrameSource source(dataset, {false, 3, 20}, depth::default_chain());
+  std::size_t expected = 0;
+  while (std::optional<SourcedFrame> f = source.next()) {
+    EXPECT_EQ(f->index, expected++);
+    EXPECT_EQ(f->filtered_depth.size(), f->frame.depth_m.size());
+    EXPECT_GT(cv::countNonZero(f->filtered_depth), 0);
+  }
+  EXPECT_EQ(expected, 20u);
+  EXPECT_EQ(source.dropped(), 0u);
+}
+
+TEST(FrameSource, LiveDropsWhatASlowRunCannotTakeAndCountsIt) {
+  const io::TumDataset dataset = io::TumDataset::open(recording());
+  FrameSource source(dataset, {true, 2, 30}, {});
+  std::size_t delivered = 0, last = 0;
+  while (std::optional<SourcedFrame> f = source.next()) {
+    if (delivered++ > 0) {
+      EXPECT_GT(f->index, last);
+    }
+    last = f->index;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));  // a run at 10 frames/s
+  }
+  EXPECT_LT(delivered, 20u);
+  EXPECT_EQ(delivered + source.dropped(), 30u);
 }
 
 TEST(Run, SimulatedRoadwayEndToEnd) {

@@ -23,24 +23,33 @@ FrameSource::~FrameSource() {
   loader_.join();
 }
 
+FrameSource::Clock::time_point FrameSource::due(std::size_t i) const {
+  return start_ + std::chrono::duration_cast<Clock::duration>(
+                      std::chrono::duration<double>(dataset_.timestamp(i) - dataset_.timestamp(0)));
+}
+
 void FrameSource::load_all() {
   try {
     for (std::size_t i = 0; i < frames_; ++i) {
+      if (config_.realtime) {
+        // A camera does not wait: a frame whose successor is already due is gone.
+        if (i + 1 < frames_ && Clock::now() >= due(i + 1)) {
+          std::lock_guard lock(mutex_);
+          ++dropped_;
+          continue;
+        }
+        std::this_thread::sleep_until(due(i));
+      }
+      const Clock::time_point released = config_.realtime ? due(i) : Clock::now();
       SourcedFrame item{i, dataset_.load(i), {}, 0.0, 0.0};
       const auto filter_start = Clock::now();
       // The chain hands out a new buffer while the previous result is still held.
       item.filtered_depth = filter_ ? filters_.apply(item.frame.depth_m) : item.frame.depth_m;
       item.filter_ms =
           std::chrono::duration<double, std::milli>(Clock::now() - filter_start).count();
-      Clock::time_point due = Clock::now();
-      if (config_.realtime) {
-        due = start_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
-                           dataset_.timestamp(i) - dataset_.timestamp(0)));
-        std::this_thread::sleep_until(due);
-      }
       std::unique_lock lock(mutex_);
       if (config_.realtime) {
-        if (queue_.size() >= config_.capacity) {
+        if (queue_.size() >= config_.capacity) {  // the run is behind: the oldest goes
           queue_.pop_front();
           ++dropped_;
         }
@@ -48,7 +57,7 @@ void FrameSource::load_all() {
         changed_.wait(lock, [&] { return stop_ || queue_.size() < config_.capacity; });
       }
       if (stop_) return;
-      queue_.emplace_back(std::move(item), due);
+      queue_.emplace_back(std::move(item), released);
       changed_.notify_all();
     }
   } catch (...) {

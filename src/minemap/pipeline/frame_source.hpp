@@ -1,7 +1,9 @@
 #pragma once
 // Frames of a recording delivered to the run by a loader thread through a bounded queue. The
 // loader also runs the depth filters (in frame order, every frame, as the temporal filter
-// needs), so that filtering overlaps with tracking.
+// needs), so that filtering overlaps with tracking. Live, a frame whose successor is already
+// due when the loader gets to it is dropped, as a camera delivers at its rate whether or not
+// anyone keeps up (the depth filters then see only the frames the run gets).
 // Offline, every frame arrives (the loader waits for room). Live (realtime), each frame is
 // released at its time stamp as a camera would deliver it, and when the run has fallen
 // behind, the oldest waiting frame is dropped, as a camera driver's queue does.
@@ -48,6 +50,7 @@ class FrameSource {
  private:
   using Clock = std::chrono::steady_clock;
   void load_all();
+  [[nodiscard]] Clock::time_point due(std::size_t frame) const;  // realtime release time
 
   const io::TumDataset& dataset_;
   FrameSourceConfig config_;
