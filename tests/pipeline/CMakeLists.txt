@@ -1,2 +1,3 @@
 minemap_test(pipeline_tests SOURCES pose_following_map_test.cpp DEPS minemap::pipeline)
-minemap_test(pipeline_run_tests SOURCES run_test.cpp DEPS minemap::pipeline TIMEOUT 900)
+minemap_test(pipeline_run_tests SOURCES run_test.cpp DEPS minemap::pipeline opencv_imgcodecs
+  TIMEOUT 900)

@@ -8,7 +8,11 @@
 #include <unistd.h>
 
 #include <fstream>
+#include <iostream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <regex>
 #include <thread>
 
 #include "minemap/core/error.hpp"
@@ -16,6 +20,7 @@
 #include "minemap/pipeline/frame_source.hpp"
 #include "minemap/sim/recording.hpp"
 #include "minemap/slam/system.hpp"
+#include "report/headless_chromium.hpp"
 #include "support/test_data.hpp"
 
 namespace minemap::pipeline {
@@ -67,6 +72,34 @@ RunConfig run_config(const fs::path& out) {
 nlohmann::json read_json(const fs::path& file) {
   std::ifstream in(file);
   return nlohmann::json::parse(in);
+}
+
+// The run's own report.html in headless chromium: the 3D view rendered a frame with no
+// script error, and its pixels are not the empty background.
+void expect_report_renders(const fs::path& out) {
+  const auto chromium = test::find_chromium();
+  if (!chromium) {
+    if (test::running_in_ci()) FAIL() << "CI=true but chromium is not installed";
+    std::cout << "chromium not found: the run's report is not opened in a browser\n";
+    return;
+  }
+  const test::BrowserRun b = test::run_headless_chromium(
+      *chromium, out / "report.html", out / "shot.png", out, 1280, 1400, std::chrono::seconds(90));
+  ASSERT_FALSE(b.timed_out) << b.log;
+  EXPECT_EQ(b.exit_code, 0) << b.log;
+  EXPECT_NE(b.dom.find("<body data-status=\"ok\""), std::string::npos) << "no 3D frame";
+  EXPECT_EQ(b.dom.find("data-errors="), std::string::npos) << "a script error";
+  std::smatch m;
+  ASSERT_TRUE(
+      std::regex_search(b.dom, m, std::regex(R"re(data-view-rect="(\d+),(\d+),(\d+),(\d+)")re")));
+  const cv::Rect rect(std::stoi(m[1]), std::stoi(m[2]), std::stoi(m[3]), std::stoi(m[4]));
+  const cv::Mat shot = cv::imread((out / "shot.png").string(), cv::IMREAD_COLOR);
+  ASSERT_EQ(rect & cv::Rect(0, 0, shot.cols, shot.rows), rect);
+  cv::Mat gray;
+  cv::cvtColor(shot(rect), gray, cv::COLOR_BGR2GRAY);
+  cv::Scalar mean, deviation;
+  cv::meanStdDev(gray, mean, deviation);
+  EXPECT_GT(deviation[0], 10.0) << "the 3D view is blank or one colour";
 }
 
 TEST(FrameSource, OfflineDeliversEveryFrameInOrderFiltered) {
@@ -130,6 +163,7 @@ TEST(Run, SimulatedRoadwayEndToEnd) {
   const nlohmann::json timings = read_json(out / "timings.json");
   EXPECT_GT(timings["slam"]["calls"].get<int>(), 0);
   EXPECT_GE(timings["slam"]["p95_ms"].get<double>(), timings["slam"]["median_ms"].get<double>());
+  expect_report_renders(out);
 }
 
 TEST(Run, RefusesAFolderWithAnEarlierRunUnlessForcedAndKeepsForeignFiles) {
