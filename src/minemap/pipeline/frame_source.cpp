@@ -43,8 +43,12 @@ void FrameSource::load_all() {
       const Clock::time_point released = config_.realtime ? due(i) : Clock::now();
       SourcedFrame item{i, dataset_.load(i), {}, 0.0, 0.0};
       const auto filter_start = Clock::now();
-      // The chain hands out a new buffer while the previous result is still held.
-      item.filtered_depth = filter_ ? filters_.apply(item.frame.depth_m) : item.frame.depth_m;
+      // The chain hands out a new buffer while the previous result is still held. It runs in
+      // the loader's own one-thread arena, so that its parallel loops neither wait for nor run
+      // the tracking thread's tasks.
+      item.filtered_depth = filter_
+                                ? arena_.execute([&] { return filters_.apply(item.frame.depth_m); })
+                                : item.frame.depth_m;
       item.filter_ms =
           std::chrono::duration<double, std::milli>(Clock::now() - filter_start).count();
       std::unique_lock lock(mutex_);

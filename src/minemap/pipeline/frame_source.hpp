@@ -8,6 +8,8 @@
 // released at its time stamp as a camera would deliver it, and when the run has fallen
 // behind, the oldest waiting frame is dropped, as a camera driver's queue does.
 
+#include <tbb/task_arena.h>
+
 #include <condition_variable>
 #include <deque>
 #include <exception>
@@ -55,6 +57,7 @@ class FrameSource {
   const io::TumDataset& dataset_;
   FrameSourceConfig config_;
   depth::DepthFilterChain filters_;  // used by the loader thread only
+  tbb::task_arena arena_{1};         // the loader's, for the filters
   bool filter_ = false;
   std::size_t frames_ = 0;
   Clock::time_point start_;
