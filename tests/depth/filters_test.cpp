@@ -123,6 +123,38 @@ TEST(DepthFilters, TemporalAveragesNoiseAndPersistsMissingPixels) {
   EXPECT_FLOAT_EQ(filter.apply(missing).at<float>(3, 3), 0.0f);
 }
 
+// The median of the valid pixels of each (image-clipped) window, by brute force.
+float reference_median(const cv::Mat& d, int y, int x, int half) {
+  if (d.at<float>(y, x) <= 0.0f) return 0.0f;
+  std::vector<float> valid;
+  for (int yy = std::max(0, y - half); yy <= std::min(d.rows - 1, y + half); ++yy) {
+    for (int xx = std::max(0, x - half); xx <= std::min(d.cols - 1, x + half); ++xx) {
+      if (d.at<float>(yy, xx) > 0.0f) valid.push_back(d.at<float>(yy, xx));
+    }
+  }
+  std::sort(valid.begin(), valid.end());
+  return valid[valid.size() / 2];
+}
+
+TEST(DepthFilters, MedianNextToHolesIsTheMedianOfTheValidPixels) {
+  std::mt19937 random(3);
+  std::uniform_real_distribution<float> depth(0.5f, 8.0f);
+  std::bernoulli_distribution hole(0.25);
+  cv::Mat d(47, 61, CV_32FC1);
+  for (int y = 0; y < d.rows; ++y) {
+    for (int x = 0; x < d.cols; ++x) d.at<float>(y, x) = hole(random) ? 0.0f : depth(random);
+  }
+  for (int kernel : {3, 5}) {
+    const cv::Mat m = median_filter(d, MedianConfig{kernel});
+    for (int y = 0; y < d.rows; ++y) {
+      for (int x = 0; x < d.cols; ++x) {
+        ASSERT_EQ(m.at<float>(y, x), reference_median(d, y, x, kernel / 2))
+            << "kernel " << kernel << " at " << x << "," << y;
+      }
+    }
+  }
+}
+
 // The per-stage effect on the three conditions, printed for docs/depth.md.
 TEST(DepthFilters, ChainImprovesAccuracyAndFillOnSimulatedConditions) {
   const cv::Mat truth = scene_truth();

@@ -127,6 +127,11 @@ void median_into(const cv::Mat& depth_m, cv::Mat& out, FilterWorkspace& ws,
   cv::compare(depth_m, 0.0, ws.mask, cv::CMP_LE);
   cv::dilate(ws.mask, ws.near_hole, cv::Mat(), cv::Point(-1, -1), half, cv::BORDER_CONSTANT,
              cv::Scalar(255));
+  // Zeros (no reading) around the image, so that every window is whole: the valid values of
+  // a clipped window and of the padded one are the same.
+  cv::copyMakeBorder(depth_m, ws.padded_depth, half, half, half, half, cv::BORDER_CONSTANT,
+                     cv::Scalar(0.0));
+  const int kernel = config.kernel;
   tbb::parallel_for(0, depth_m.rows, [&](int y) {
     std::array<float, 25> window{};
     float* o = out.ptr<float>(y);
@@ -138,15 +143,17 @@ void median_into(const cv::Mat& depth_m, cv::Mat& out, FilterWorkspace& ws,
         o[x] = 0.0f;
         continue;
       }
-      int count = 0;
-      for (int yy = std::max(0, y - half); yy <= std::min(depth_m.rows - 1, y + half); ++yy) {
-        const float* row = depth_m.ptr<float>(yy);
-        for (int xx = std::max(0, x - half); xx <= std::min(depth_m.cols - 1, x + half); ++xx) {
-          if (row[xx] > 0.0f) window[static_cast<std::size_t>(count++)] = row[xx];
+      std::size_t count = 0;  // the window's valid values, gathered without branches
+      for (int dy = 0; dy < kernel; ++dy) {
+        const float* row = ws.padded_depth.ptr<float>(y + dy) + x;
+        for (int dx = 0; dx < kernel; ++dx) {
+          window[count] = row[dx];
+          count += row[dx] > 0.0f ? 1 : 0;
         }
       }
-      std::nth_element(window.begin(), window.begin() + count / 2, window.begin() + count);
-      o[x] = window[static_cast<std::size_t>(count / 2)];
+      const auto middle = window.begin() + static_cast<std::ptrdiff_t>(count / 2);
+      std::nth_element(window.begin(), middle, window.begin() + static_cast<std::ptrdiff_t>(count));
+      o[x] = *middle;
     }
   });
 }
