@@ -3,8 +3,17 @@
 BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 DEMO_OUT ?= demo-output
+# make fuzz: seconds per harness.
+FUZZ_SECONDS ?= 20
+# make asan: ctest labels left out; `heavy` marks end-to-end tests too slow under ASan (see
+# tests/CMakeLists.txt), `slow` those left out of make test.
+ASAN_EXCLUDE ?= slow|heavy
+# make tsan: the tests that run threads (threaded SLAM and its mapping stage, parallel occupancy
+# integration, the depth stream, parallel rendering, concurrent atomic writers).
+TSAN_TARGETS = slam_tests slam_threaded_tests occupancy_tests depth_tests sim_tests io_tests
+TSAN_TESTS = MappingStage|ThreadedTeardown|DepthStream|Integration\.DeterministicWithAnyNumberOfThreads|ImagesDoNotDependOnTheThreadCount|WritersOnManyThreads
 
-.PHONY: all deps configure build test test-all demo bench asan format clean
+.PHONY: all deps configure build test test-all demo bench asan tsan fuzz format clean
 
 all: build
 
@@ -32,10 +41,21 @@ bench: build
 asan: deps
 	@cmake --preset debug-asan >/dev/null
 	@cmake --build build-asan -j $(JOBS)
-	@cd build-asan && ctest --output-on-failure -j $(JOBS) -LE slow
+	@cd build-asan && ctest --output-on-failure -j $(JOBS) -LE '$(ASAN_EXCLUDE)'
+
+tsan: deps
+	@cmake --preset debug-tsan >/dev/null
+	@cmake --build build-tsan -j $(JOBS) --target $(TSAN_TARGETS)
+	@cd build-tsan && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
+		ctest --output-on-failure -j $(JOBS) -R '$(TSAN_TESTS)'
+
+fuzz: deps
+	@CC=clang-14 CXX=clang++-14 cmake --preset fuzz >/dev/null
+	@cmake --build build-fuzz -j $(JOBS) --target minemap_fuzzers
+	@FUZZ_SECONDS=$(FUZZ_SECONDS) scripts/run-fuzzers.sh build-fuzz
 
 format:
 	@git ls-files '*.cpp' '*.hpp' | xargs clang-format -i
 
 clean:
-	@rm -rf $(BUILD_DIR) build-asan
+	@rm -rf $(BUILD_DIR) build-asan build-tsan build-fuzz

@@ -1,15 +1,31 @@
 # Helpers that give every minemap target the same standard, warnings and sanitizers.
 
 # -Wrestrict is off: GCC 12 reports false positives inside libstdc++ string concatenation.
-set(MINEMAP_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Werror -Wno-restrict)
+set(MINEMAP_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Werror)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  list(APPEND MINEMAP_WARNINGS -Wno-restrict)
+endif()
 set(MINEMAP_SANITIZER_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer
                             -fno-sanitize-recover=undefined)
+# Libraries linked into libFuzzer harnesses: coverage instrumentation without libFuzzer's main.
+set(MINEMAP_FUZZ_LIBRARY_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                               -fno-sanitize-recover=undefined)
+set(MINEMAP_TSAN_FLAGS -fsanitize=thread -fno-omit-frame-pointer)
+
+# The sanitizer flags of this build (MINEMAP_SANITIZE, MINEMAP_FUZZ or MINEMAP_TSAN), or none.
+if(MINEMAP_FUZZ)
+  set(MINEMAP_ACTIVE_SANITIZER_FLAGS ${MINEMAP_FUZZ_LIBRARY_FLAGS})
+elseif(MINEMAP_TSAN)
+  set(MINEMAP_ACTIVE_SANITIZER_FLAGS ${MINEMAP_TSAN_FLAGS})
+elseif(MINEMAP_SANITIZE)
+  set(MINEMAP_ACTIVE_SANITIZER_FLAGS ${MINEMAP_SANITIZER_FLAGS})
+endif()
 
 function(minemap_target_defaults target)
   target_compile_options(${target} PRIVATE ${MINEMAP_WARNINGS})
-  if(MINEMAP_SANITIZE)
-    target_compile_options(${target} PRIVATE ${MINEMAP_SANITIZER_FLAGS})
-    target_link_options(${target} PRIVATE ${MINEMAP_SANITIZER_FLAGS})
+  if(MINEMAP_ACTIVE_SANITIZER_FLAGS)
+    target_compile_options(${target} PRIVATE ${MINEMAP_ACTIVE_SANITIZER_FLAGS})
+    target_link_options(${target} PRIVATE ${MINEMAP_ACTIVE_SANITIZER_FLAGS})
   endif()
 endfunction()
 
@@ -23,8 +39,8 @@ function(minemap_module name)
     target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR}/src)
     target_link_libraries(${target} PUBLIC ${ARG_DEPS})
     minemap_target_defaults(${target})
-    if(MINEMAP_SANITIZE)
-      target_link_options(${target} INTERFACE ${MINEMAP_SANITIZER_FLAGS})
+    if(MINEMAP_ACTIVE_SANITIZER_FLAGS)
+      target_link_options(${target} INTERFACE ${MINEMAP_ACTIVE_SANITIZER_FLAGS})
     endif()
   else()
     add_library(${target} INTERFACE)

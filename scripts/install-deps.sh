@@ -19,6 +19,7 @@ packages=(
   libnanoflann-dev
   libdynamicedt3d-dev
   libpng-dev zlib1g-dev
+  clang-14 libclang-rt-14-dev  # make fuzz: clang++-14 and the libFuzzer runtime
 )
 
 missing=()

@@ -1,5 +1,9 @@
 # One folder per pipeline stage, in pipeline order; each builds minemap::<folder>.
-foreach(module core geometry io cloud eval report sim calib depth slam occupancy feasible pipeline)
+set(modules core geometry io cloud eval report sim calib depth slam occupancy feasible pipeline)
+if(MINEMAP_FUZZ)  # the parsers' modules and what they stand on
+  set(modules core geometry io cloud sim occupancy feasible)
+endif()
+foreach(module ${modules})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

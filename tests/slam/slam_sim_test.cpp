@@ -81,17 +81,6 @@ TEST_F(SimulatedRoadway, ThreadedModeTracksEveryFrameWithinTheApeBound) {
   EXPECT_GE(keyframes, 5u);
 }
 
-TEST_F(SimulatedRoadway, DestroyingAThreadedSystemMidRunDoesNotHang) {
-  const io::TumDataset data = dataset();
-  SlamConfig config;
-  config.threaded = true;
-  {
-    SlamSystem system(camera(), config);
-    for (std::size_t i = 0; i < 40; ++i) (void)system.process(data.load(i));
-  }  // no finish(): the destructor stops and joins the mapping thread
-  SUCCEED();
-}
-
 TEST_F(SimulatedRoadway, DefaultModeIsDeterministic) {
   const io::TumDataset data = dataset();
   std::vector<Trajectory> runs;

@@ -42,7 +42,7 @@ bool MappingStage::accepts_keyframe() const {
 
 bool MappingStage::job_waiting() const {
   const std::lock_guard lock(mutex_);
-  return !queue_.empty();
+  return !queue_.empty() || stop_;
 }
 
 std::uint64_t MappingStage::push(KeyframeJob job) {

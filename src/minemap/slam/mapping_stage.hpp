@@ -119,6 +119,7 @@ class MappingStage {
   // Copies the map for tracking and publishes it with the record of a keyframe it is the
   // first to hold; returns the milliseconds the copy took.
   double publish(const KeyframeRecord* delivered, bool job_done);
+  // A keyframe is queued, or the stage is being destroyed: either ends refinement early.
   [[nodiscard]] bool job_waiting() const;
   void rethrow_locked() const;
 

@@ -88,6 +88,8 @@ class SlamSystem {
   [[nodiscard]] bool threaded() const { return config_.threaded; }
   // Threaded mode: what the mapping stage did with each keyframe delivered so far.
   [[nodiscard]] const std::vector<KeyframeRecord>& mapping_records() const { return records_; }
+  // Threaded mode: keyframes handed to the mapping stage so far (mapped or still queued).
+  [[nodiscard]] std::uint64_t keyframes_sent() const { return jobs_pushed_; }
   [[nodiscard]] const KeyframeIndex& keyframe_index() const { return index_; }
 
   // Every frame with a pose (tracked or relocalized), expressed through its reference
