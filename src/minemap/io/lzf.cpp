@@ -13,10 +13,14 @@ namespace minemap::io {
 
 std::vector<unsigned char> lzf_decompress(std::span<const unsigned char> input,
                                           std::size_t expected_size) {
+  auto corrupt = [] { return InputError("LZF data is corrupt"); };
+  // No input byte expands to more than 88 (a 3-byte back-reference copies 264): a larger
+  // expected size is a corrupt header, not an allocation to make.
+  constexpr std::size_t kMaxExpansion = 88;
+  if (expected_size / kMaxExpansion > input.size()) throw corrupt();
   std::vector<unsigned char> out;
   out.reserve(expected_size);
   std::size_t i = 0;
-  auto corrupt = [] { return InputError("LZF data is corrupt"); };
   while (i < input.size()) {
     const unsigned ctrl = input[i++];
     if (ctrl < 32) {

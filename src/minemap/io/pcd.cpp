@@ -1,9 +1,11 @@
 #include "minemap/io/pcd.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <sstream>
 #include <string_view>
 
@@ -117,6 +119,14 @@ PcdHeader parse_pcd_header(const std::vector<unsigned char>& bytes, const fs::pa
     if (types[i].size() != 1) throw InputError(at_file(file, "bad PCD TYPE '" + types[i] + "'"));
     f.type = pcd_type(types[i][0], to_size(sizes[i], file, 0), file);
     f.count = counts.empty() ? 1 : to_size(counts[i], file, 0);
+    if (f.count == 0 || f.count > 65536) {
+      throw InputError(at_file(file, "PCD field '" + f.name + "' has COUNT " +
+                                         std::to_string(f.count) + " (1 to 65536 accepted)"));
+    }
+    if ((f.name == "rgb" || f.name == "rgba") && f.bytes() < 4) {
+      throw InputError(at_file(file, "PCD field '" + f.name + "' has " + std::to_string(f.bytes()) +
+                                         " bytes (4 expected)"));
+    }
     f.offset = header.record_bytes;
     header.record_bytes += f.bytes();
   }
@@ -202,8 +212,11 @@ void read_ascii_body(const PcdHeader& h, const std::vector<unsigned char>& bytes
           if (h.fields[f].type == ScalarType::kFloat32) {
             const float as_float = static_cast<float>(v);
             std::memcpy(&rgb_bits, &as_float, 4);
-          } else {
+          } else if (v >= 0.0 && v <= 4294967295.0) {
             rgb_bits = static_cast<std::uint32_t>(v);
+          } else {
+            throw InputError(at_file(file, "point " + std::to_string(r) + ": rgb value '" + token +
+                                               "' is not a 32-bit colour"));
           }
         }
         const int slot_of[7] = {slots.x, slots.y, slots.z, -1, slots.nx, slots.ny, slots.nz};
@@ -225,11 +238,18 @@ PointCloud read_pcd(const fs::path& file) {
   if (slots.x < 0 || slots.y < 0 || slots.z < 0) {
     throw InputError(at_file(file, "PCD file lacks an x, y or z field"));
   }
+  // Every point takes at least a byte (ascii) or a record: POINTS beyond that is not reserved.
   PointCloud cloud;
-  cloud.reserve(h.points, slots.rgb >= 0, slots.has_normals());
+  cloud.reserve(std::min(h.points, bytes.size()), slots.rgb >= 0, slots.has_normals());
   if (h.data == "ascii") {
     read_ascii_body(h, bytes, file, cloud);
-  } else if (h.data == "binary") {
+    return cloud;
+  }
+  if (h.points > std::numeric_limits<std::size_t>::max() / h.record_bytes) {
+    throw InputError(at_file(file, "PCD POINTS " + std::to_string(h.points) + " x " +
+                                       std::to_string(h.record_bytes) + " bytes overflows"));
+  }
+  if (h.data == "binary") {
     ByteCursor cursor(bytes, h.body_offset, file);
     read_binary_body(h, cursor.take(h.points * h.record_bytes, "PCD points"), false, cloud, file);
   } else {

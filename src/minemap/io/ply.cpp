@@ -1,5 +1,6 @@
 #include "minemap/io/ply.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -140,6 +141,25 @@ struct VertexLayout {
   [[nodiscard]] bool has_normals() const { return nx >= 0 && ny >= 0 && nz >= 0; }
 };
 
+// A colour value as a byte; refuses one outside [0, 255] (or not a number).
+std::uint8_t colour_channel(double value, const fs::path& file, std::size_t index) {
+  if (!(value >= 0.0 && value <= 255.0)) {
+    throw InputError(at_file(file, "vertex " + std::to_string(index) + ": colour value " +
+                                       std::to_string(value) + " is outside [0, 255]"));
+  }
+  return static_cast<std::uint8_t>(value);
+}
+
+// A list's length as read from the file: a whole number no larger than `limit`.
+std::size_t list_length(double count, std::size_t limit, const std::string& element,
+                        const fs::path& file) {
+  if (!(count >= 0.0 && count <= static_cast<double>(limit)) || count != std::floor(count)) {
+    throw InputError(at_file(file, element + ": list length " + std::to_string(count) +
+                                       " is negative, fractional or beyond the file"));
+  }
+  return static_cast<std::size_t>(count);
+}
+
 // Refuses a vertex whose position is not finite or beyond kMaxCoordinateM.
 void store_vertex(const std::vector<double>& values, const VertexLayout& layout, PointCloud& cloud,
                   const fs::path& file, std::size_t index) {
@@ -151,9 +171,9 @@ void store_vertex(const std::vector<double>& values, const VertexLayout& layout,
   }
   cloud.points.emplace_back(values[layout.x], values[layout.y], values[layout.z]);
   if (layout.has_colors()) {
-    cloud.colors.push_back({static_cast<std::uint8_t>(values[layout.red]),
-                            static_cast<std::uint8_t>(values[layout.green]),
-                            static_cast<std::uint8_t>(values[layout.blue])});
+    cloud.colors.push_back({colour_channel(values[layout.red], file, index),
+                            colour_channel(values[layout.green], file, index),
+                            colour_channel(values[layout.blue], file, index)});
   }
   if (layout.has_normals()) {
     cloud.normals.emplace_back(values[layout.nx], values[layout.ny], values[layout.nz]);
@@ -163,16 +183,19 @@ void store_vertex(const std::vector<double>& values, const VertexLayout& layout,
 // Reads (or skips, when out is null) one element's records from a binary body.
 void read_binary_element(ByteCursor& cursor, const PlyElement& element, PointCloud* out,
                          const fs::path& file) {
+  if (element.properties.empty()) return;  // records of nothing: no bytes to read
   const VertexLayout layout = VertexLayout::of(element);
   std::vector<double> values(element.properties.size(), 0.0);
   for (std::size_t r = 0; r < element.count; ++r) {
     for (std::size_t p = 0; p < element.properties.size(); ++p) {
       const PlyProperty& property = element.properties[p];
       if (property.list_count_type) {
-        const auto count = static_cast<std::size_t>(
+        const double stored =
             load_scalar(cursor.take(scalar_size(*property.list_count_type), "a list"),
-                        *property.list_count_type));
-        cursor.take(count * scalar_size(property.type), "a list");
+                        *property.list_count_type);
+        const std::size_t item = scalar_size(property.type);
+        cursor.take(list_length(stored, cursor.remaining() / item, element.name, file) * item,
+                    "a list");
         continue;
       }
       values[p] =
@@ -184,14 +207,19 @@ void read_binary_element(ByteCursor& cursor, const PlyElement& element, PointClo
 
 void read_ascii_element(std::istringstream& body, const PlyElement& element, PointCloud* out,
                         const fs::path& file) {
+  if (element.properties.empty()) return;  // records of nothing: no bytes to read
   const VertexLayout layout = VertexLayout::of(element);
   std::vector<double> values(element.properties.size(), 0.0);
   for (std::size_t r = 0; r < element.count; ++r) {
     for (std::size_t p = 0; p < element.properties.size(); ++p) {
       if (element.properties[p].list_count_type) {
-        std::size_t count = 0;
+        double count = -1.0;
         body >> count;
-        for (std::size_t i = 0; i < count; ++i) body >> values[p];
+        const std::size_t length =
+            body ? list_length(count, static_cast<std::size_t>(body.rdbuf()->in_avail()),
+                               element.name, file)
+                 : 0;
+        for (std::size_t i = 0; i < length && body; ++i) body >> values[p];
       } else if (std::string token; body >> token) {
         // from_chars, not >>: it reads "nan" and "inf", which the check then names.
         const auto [end, error] =
@@ -226,7 +254,8 @@ PointCloud read_ply(const fs::path& file) {
     throw InputError(at_file(file, "PLY vertex element lacks x, y or z"));
   }
   PointCloud cloud;
-  cloud.reserve(vertex->count, layout.has_colors(), layout.has_normals());
+  // Every vertex takes at least a byte: a count beyond the file's size is not reserved for.
+  cloud.reserve(std::min(vertex->count, bytes.size()), layout.has_colors(), layout.has_normals());
   if (header.ascii) {
     std::istringstream body(
         std::string(bytes.begin() + static_cast<long>(header.body_offset), bytes.end()));

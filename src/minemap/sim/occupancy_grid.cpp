@@ -109,6 +109,14 @@ OccupancyGrid read_occupancy_grid(const std::filesystem::path& file) {
   if (!have_size || (grid.size.array() <= 0).any() || !(grid.resolution_m > 0.0)) {
     throw InputError(at_file(file, "header lacks a positive size or resolution"));
   }
+  // As many voxels as ground_truth_occupancy writes at most; more is a corrupt header (and
+  // the product of three ints could overflow).
+  constexpr double kMaxVoxels = 1e9;
+  if (grid.size.cast<double>().prod() > kMaxVoxels) {
+    throw InputError(at_file(file, "size " + std::to_string(grid.size.x()) + " x " +
+                                       std::to_string(grid.size.y()) + " x " +
+                                       std::to_string(grid.size.z()) + " exceeds 1e9 voxels"));
+  }
   const std::size_t total = static_cast<std::size_t>(grid.size.x()) *
                             static_cast<std::size_t>(grid.size.y()) *
                             static_cast<std::size_t>(grid.size.z());
