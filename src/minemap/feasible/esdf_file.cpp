@@ -6,6 +6,7 @@
 #include "minemap/core/error.hpp"
 #include "minemap/io/atomic_file.hpp"
 #include "minemap/io/binary_buffer.hpp"
+#include "minemap/occupancy/block_limits.hpp"
 
 namespace minemap::feasible {
 
@@ -76,6 +77,10 @@ DistanceField load_distance_field(const std::filesystem::path& file) {
     k.x = io::get<std::int32_t>(cursor, "block");
     k.y = io::get<std::int32_t>(cursor, "block");
     k.z = io::get<std::int32_t>(cursor, "block");
+    if (!occupancy::storable_block(k)) {
+      throw InputError(at_file(
+          file, "block " + std::to_string(b) + " lies beyond +-2^20 blocks (corrupt coordinates)"));
+    }
     const unsigned char* raw = cursor.take(sizeof values, "block values");
     std::memcpy(values.data(), raw, sizeof values);
     field.set_block(k, values);

@@ -1,11 +1,13 @@
 #include "minemap/io/camera_config.hpp"
 
+#include <cmath>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
 #include "minemap/core/error.hpp"
 #include "minemap/io/atomic_file.hpp"
+#include "minemap/io/config_storage.hpp"
 
 namespace minemap::io {
 
@@ -51,6 +53,14 @@ class Reader {
     if (!n.isReal() && !n.isInt()) fail(key, "is not a number");
     return static_cast<double>(n);
   }
+  // An image size in pixels: a whole number from 1 to 65535.
+  [[nodiscard]] int pixels(const std::string& key) const {
+    const double v = number(key);
+    if (!(v >= 1.0 && v <= 65535.0) || v != std::floor(v)) {
+      fail(key, "is " + std::to_string(v) + ": must be a whole number of pixels, 1 to 65535");
+    }
+    return static_cast<int>(v);
+  }
   [[nodiscard]] std::vector<double> numbers(const std::string& key, std::size_t size) const {
     require(key);
     const cv::FileNode n = node_[key];
@@ -78,8 +88,8 @@ class Reader {
 
 PinholeCamera read_camera(const Reader& r) {
   PinholeCamera c;
-  c.width = static_cast<int>(r.number("width"));
-  c.height = static_cast<int>(r.number("height"));
+  c.width = r.pixels("width");
+  c.height = r.pixels("height");
   c.fx = r.number("fx");
   c.fy = r.number("fy");
   c.cx = r.number("cx");
@@ -134,12 +144,7 @@ RigConfig read_rig_config(const fs::path& file) {
     throw InputError(at_file(file, "camera configuration must end in .yaml, .yml or .json"));
   }
   cv::FileStorage storage;
-  try {
-    storage.open(file.string(), cv::FileStorage::READ);
-  } catch (const cv::Exception& e) {
-    throw InputError(at_file(file, "cannot parse camera configuration: " + e.err));
-  }
-  if (!storage.isOpened()) throw InputError(at_file(file, "cannot parse camera configuration"));
+  open_config_storage(storage, file, "camera configuration");
   const Reader root(file, storage.root(), "");
   RigConfig rig;
   rig.depth_camera = read_camera(root.child("depth_camera"));

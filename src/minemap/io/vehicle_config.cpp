@@ -8,6 +8,7 @@
 
 #include "minemap/core/error.hpp"
 #include "minemap/io/atomic_file.hpp"
+#include "minemap/io/config_storage.hpp"
 
 namespace minemap::io {
 
@@ -70,12 +71,8 @@ VehicleConfig read_vehicle_config(const fs::path& file) {
     throw InputError(at_file(file, "vehicle file must end in .yaml, .yml or .json"));
   }
   cv::FileStorage storage;
-  try {
-    storage.open(file.string(), cv::FileStorage::READ);
-  } catch (const cv::Exception& e) {
-    throw InputError(at_file(file, "cannot parse vehicle file: " + e.err));
-  }
-  if (!storage.isOpened() || !storage.root().isMap()) {
+  open_config_storage(storage, file, "vehicle file");
+  if (!storage.root().isMap()) {
     throw InputError(at_file(file, "cannot parse vehicle file (expected a map of keys)"));
   }
   const cv::FileNode root = storage.root();

@@ -7,6 +7,7 @@
 #include "minemap/io/atomic_file.hpp"
 #include "minemap/io/binary_buffer.hpp"
 #include "minemap/io/lzf.hpp"
+#include "minemap/occupancy/block_limits.hpp"
 
 namespace minemap::occupancy {
 
@@ -84,6 +85,10 @@ void decode_blocks(const std::vector<unsigned char>& payload, std::uint64_t coun
     b.block.x = get<std::int32_t>(cursor, "block coordinates");
     b.block.y = get<std::int32_t>(cursor, "block coordinates");
     b.block.z = get<std::int32_t>(cursor, "block coordinates");
+    if (!storable_block(b.block)) {
+      throw InputError(at_file(
+          file, "block " + std::to_string(i) + " lies beyond +-2^20 blocks (corrupt coordinates)"));
+    }
     const auto kinds = get<std::uint16_t>(cursor, "child kinds");
     for (int c = 0; c < kBlockChildren; ++c) {
       const int kind = (kinds >> (2 * c)) & 3;
