@@ -50,10 +50,12 @@ function(minemap_module name)
   add_library(minemap::${name} ALIAS ${target})
 endfunction()
 
-# minemap_test(<name> SOURCES ... DEPS ... [LABELS ...]) adds one GoogleTest executable
-# whose tests are registered one by one with ctest.
+# minemap_test(<name> SOURCES ... DEPS ... [LABELS ...] [HEAVY <gtest pattern> ...]) adds one
+# GoogleTest executable whose tests are registered one by one with ctest. Tests matching a HEAVY
+# pattern (gtest wildcards, "Suite.*") get the label `heavy` as well: they run in make test but
+# take minutes under AddressSanitizer, so make asan leaves them out.
 function(minemap_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS;HEAVY" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} minemap_test_support GTest::gtest_main)
   minemap_target_defaults(${name})
@@ -64,8 +66,23 @@ function(minemap_test name)
   if(ARG_LABELS)
     list(APPEND properties LABELS "${ARG_LABELS}")
   endif()
+  if(NOT ARG_HEAVY)
+    gtest_discover_tests(${name}
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+      PROPERTIES ${properties}
+      DISCOVERY_TIMEOUT 60)
+    return()
+  endif()
+  list(JOIN ARG_HEAVY ":" heavy_filter)
+  set(heavy_labels ${ARG_LABELS} heavy)
   gtest_discover_tests(${name}
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    TEST_FILTER "-${heavy_filter}"
     PROPERTIES ${properties}
+    DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name}
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    TEST_FILTER "${heavy_filter}"
+    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${heavy_labels}"
     DISCOVERY_TIMEOUT 60)
 endfunction()

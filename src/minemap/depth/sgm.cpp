@@ -79,6 +79,25 @@ struct Interval {
   std::vector<short> v, lo, hi;
 };
 
+// 16 bytes from any address, widened to int16 lanes. A plain function, not a lambda: GCC's
+// UBSan build (Debug) called an always-inline function's capturing lambda through a closure
+// pointer it reported as misaligned (sgm.cpp "member access within misaligned address").
+MINEMAP_INLINE V16 widen16(const unsigned char* p) {
+  using U16 = unsigned char __attribute__((vector_size(16)));
+  U16 bytes;
+  std::memcpy(&bytes, p, sizeof bytes);
+  return __builtin_convertvector(bytes, V16);
+}
+
+// Column x of a row of width w, one at a time (the ends and what the vector loop leaves).
+MINEMAP_INLINE void interval_at(const unsigned char* row, int w, int x, Interval& out) {
+  const int v = row[x];
+  const int left = x > 0 ? (v + row[x - 1]) / 2 : v, right = x < w - 1 ? (v + row[x + 1]) / 2 : v;
+  out.v[static_cast<std::size_t>(x)] = static_cast<short>(v);
+  out.lo[static_cast<std::size_t>(x)] = static_cast<short>(std::min({v, left, right}));
+  out.hi[static_cast<std::size_t>(x)] = static_cast<short>(std::max({v, left, right}));
+}
+
 MINEMAP_INLINE void intervals(const unsigned char* row, int w, int pad, bool reversed,
                               Interval& out) {
   const auto n = static_cast<std::size_t>(w + pad + kLanes);
@@ -86,28 +105,16 @@ MINEMAP_INLINE void intervals(const unsigned char* row, int w, int pad, bool rev
   out.lo.resize(n);
   out.hi.resize(n);
   // By column first (16 interior columns at a time), then reversed in place where asked.
-  using U16 = unsigned char __attribute__((vector_size(16)));
-  const auto at = [&](int x) {
-    U16 bytes;
-    std::memcpy(&bytes, row + x, sizeof bytes);
-    return __builtin_convertvector(bytes, V16);
-  };
-  const auto scalar = [&](int x) {
-    const int v = row[x];
-    const int left = x > 0 ? (v + row[x - 1]) / 2 : v, right = x < w - 1 ? (v + row[x + 1]) / 2 : v;
-    out.v[static_cast<std::size_t>(x)] = static_cast<short>(v);
-    out.lo[static_cast<std::size_t>(x)] = static_cast<short>(std::min({v, left, right}));
-    out.hi[static_cast<std::size_t>(x)] = static_cast<short>(std::max({v, left, right}));
-  };
   int x = 1;
-  scalar(0);
+  interval_at(row, w, 0, out);
   for (; x + kLanes + 1 <= w; x += kLanes) {
-    const V16 v = at(x), left = (v + at(x - 1)) >> 1, right = (v + at(x + 1)) >> 1;
+    const V16 v = widen16(row + x), left = (v + widen16(row + x - 1)) >> 1,
+              right = (v + widen16(row + x + 1)) >> 1;
     store(&out.v[static_cast<std::size_t>(x)], v);
     store(&out.lo[static_cast<std::size_t>(x)], vmin(v, vmin(left, right)));
     store(&out.hi[static_cast<std::size_t>(x)], vmax(v, vmax(left, right)));
   }
-  for (; x < w; ++x) scalar(x);
+  for (; x < w; ++x) interval_at(row, w, x, out);
   for (std::size_t i = static_cast<std::size_t>(w); i < n; ++i) {  // beyond the last column
     out.v[i] = out.v[i - 1];
     out.lo[i] = out.lo[i - 1];
@@ -187,13 +194,11 @@ MINEMAP_INLINE short path_start(const short* c, short* out, int groups) {
 MINEMAP_INLINE void block_row(const Frame& f, const unsigned char* const images[4], int y,
                               RowIntervals& r, short* pixel_cost, short* out) {
   const int half = f.block / 2, first = std::max(0, f.x0 - half), groups = f.disparities / kLanes;
-  const auto row = [&](int image) {
-    return images[image] + static_cast<std::size_t>(y) * static_cast<std::size_t>(f.width);
-  };
-  intervals(row(0), f.width, f.disparities, false, r.left_filtered);
-  intervals(row(1), f.width, f.disparities, false, r.left_raw);
-  intervals(row(2), f.width, f.disparities, true, r.right_filtered);
-  intervals(row(3), f.width, f.disparities, true, r.right_raw);
+  const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(f.width);
+  intervals(images[0] + row, f.width, f.disparities, false, r.left_filtered);
+  intervals(images[1] + row, f.width, f.disparities, false, r.left_raw);
+  intervals(images[2] + row, f.width, f.disparities, true, r.right_filtered);
+  intervals(images[3] + row, f.width, f.disparities, true, r.right_raw);
   pixel_costs(f, r, first, pixel_cost);
   const int d = f.disparities;
   // A running sum along the row: add the column entering the block, drop the one leaving.
@@ -280,31 +285,38 @@ MINEMAP_INLINE void prepare(const Frame& f, SemiGlobalMatcher::Workspace& ws) {
 }
 
 // The running vertical block sum for row y (ring of hsum rows; rows mirrored... clamped).
+// The block-row sum buffer that virtual row (may be negative) cycles through.
+MINEMAP_INLINE short* hsum_slot(const Frame& f, SemiGlobalMatcher::Workspace& ws, std::size_t row,
+                                int virtual_row) {
+  return ws.hsum.data() +
+         static_cast<std::size_t>(((virtual_row % f.block) + f.block) % f.block) * row;
+}
+
 MINEMAP_INLINE void advance_cost(const Frame& f, const unsigned char* const images[4], int y,
                                  bool start, RowIntervals& r, SemiGlobalMatcher::Workspace& ws) {
   const int half = f.block / 2;
   const std::size_t row =
       static_cast<std::size_t>(f.valid) * static_cast<std::size_t>(f.disparities);
-  const auto slot = [&](int virtual_row) {
-    return ws.hsum.data() +
-           static_cast<std::size_t>(((virtual_row % f.block) + f.block) % f.block) * row;
-  };
-  const auto source = [&](int virtual_row) { return std::clamp(virtual_row, 0, f.height - 1); };
   if (start) {
     std::fill(ws.cost.begin(), ws.cost.end(), short{0});
     for (int k = -half; k <= half; ++k) {
-      short* h = slot(y + k);
-      block_row(f, images, source(y + k), r, ws.pixel_cost.data(), h);
+      short* h = hsum_slot(f, ws, row, y + k);
+      block_row(f, images, std::clamp(y + k, 0, f.height - 1), r, ws.pixel_cost.data(), h);
       short* cost = ws.cost.data();
       for (std::size_t i = 0; i < row; i += kLanes) store(cost + i, load(cost + i) + load(h + i));
     }
     return;
   }
-  short* h = slot(y + half);  // holds row y - half - 1, which leaves the block
+  short* h = hsum_slot(f, ws, row, y + half);  // holds row y - half - 1, which leaves the block
   short* cost = ws.cost.data();
   for (std::size_t i = 0; i < row; i += kLanes) store(cost + i, load(cost + i) - load(h + i));
-  block_row(f, images, source(y + half), r, ws.pixel_cost.data(), h);
+  block_row(f, images, std::clamp(y + half, 0, f.height - 1), r, ws.pixel_cost.data(), h);
   for (std::size_t i = 0; i < row; i += kLanes) store(cost + i, load(cost + i) + load(h + i));
+}
+
+// Pixel i's run in a path buffer of `stride` shorts per pixel.
+MINEMAP_INLINE short* path_at(std::vector<short>& buffer, int i, int stride) {
+  return buffer.data() + static_cast<std::size_t>(i) * static_cast<std::size_t>(stride) + kPad;
 }
 
 // Left to right: the left, up, up-left and up-right paths of row y; their sum into ws.sum.
@@ -312,9 +324,6 @@ MINEMAP_INLINE void forward_sweep(const Frame& f, const SgmConfig& c, bool first
                                   SemiGlobalMatcher::Workspace& ws) {
   const int groups = f.disparities / kLanes, prev = 1 - cur, stride = f.stride;
   const V16 p1 = splat(c.p1), p2 = splat(c.p2);
-  const auto at = [&](std::vector<short>& buffer, int i) {
-    return buffer.data() + static_cast<std::size_t>(i) * static_cast<std::size_t>(stride) + kPad;
-  };
   short min_lr = 0;
   for (int i = 0; i < f.valid; ++i) {
     const std::size_t offset =
@@ -324,27 +333,27 @@ MINEMAP_INLINE void forward_sweep(const Frame& f, const SgmConfig& c, bool first
     const short* lr_prev = ws.path_lr.data() + ((i + 1) & 1) * stride + kPad;
     min_lr = i == 0 ? path_start(cost, lr, groups)
                     : path_step(cost, lr_prev, min_lr, lr, groups, p1, p2);
-    short* up = at(ws.path_up[cur], i);
+    short* up = path_at(ws.path_up[cur], i, stride);
     const auto ui = static_cast<std::size_t>(i);
     ws.min_up[cur][ui] = first_row ? path_start(cost, up, groups)
-                                   : path_step(cost, at(ws.path_up[prev], i), ws.min_up[prev][ui],
-                                               up, groups, p1, p2);
+                                   : path_step(cost, path_at(ws.path_up[prev], i, stride),
+                                               ws.min_up[prev][ui], up, groups, p1, p2);
     short* sum = ws.sum.data() + offset;
     if (!c.diagonal_paths) {
       for (int o = 0; o < groups * kLanes; o += kLanes) store(sum + o, load(lr + o) + load(up + o));
       continue;
     }
-    short* upleft = at(ws.path_upleft[cur], i);
-    short* upright = at(ws.path_upright[cur], i);
+    short* upleft = path_at(ws.path_upleft[cur], i, stride);
+    short* upright = path_at(ws.path_upright[cur], i, stride);
     ws.min_upleft[cur][ui] = first_row || i == 0
                                  ? path_start(cost, upleft, groups)
-                                 : path_step(cost, at(ws.path_upleft[prev], i - 1),
+                                 : path_step(cost, path_at(ws.path_upleft[prev], i - 1, stride),
                                              ws.min_upleft[prev][ui - 1], upleft, groups, p1, p2);
     ws.min_upright[cur][ui] =
         first_row || i == f.valid - 1
             ? path_start(cost, upright, groups)
-            : path_step(cost, at(ws.path_upright[prev], i + 1), ws.min_upright[prev][ui + 1],
-                        upright, groups, p1, p2);
+            : path_step(cost, path_at(ws.path_upright[prev], i + 1, stride),
+                        ws.min_upright[prev][ui + 1], upright, groups, p1, p2);
     for (int g = 0; g < groups; ++g) {
       const int o = g * kLanes;
       store(sum + o, load(lr + o) + load(up + o) + load(upleft + o) + load(upright + o));

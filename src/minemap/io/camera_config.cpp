@@ -45,6 +45,8 @@ class Reader {
   [[nodiscard]] bool has(const std::string& key) const { return !node_[key].empty(); }
   [[nodiscard]] Reader child(const std::string& key) const {
     require(key);
+    // OpenCV asserts (throws) on a key looked up in a node that is not a map.
+    if (!node_[key].isMap()) fail(key, "is not a map of keys");
     return Reader(file_, node_[key], prefix_ + key + ".");
   }
   [[nodiscard]] double number(const std::string& key) const {
@@ -136,16 +138,7 @@ bool is_config_extension(const fs::path& file) {
   return e == ".yaml" || e == ".yml" || e == ".json";
 }
 
-}  // namespace
-
-RigConfig read_rig_config(const fs::path& file) {
-  if (!fs::exists(file)) throw InputError(at_file(file, "camera configuration not found"));
-  if (!is_config_extension(file)) {
-    throw InputError(at_file(file, "camera configuration must end in .yaml, .yml or .json"));
-  }
-  cv::FileStorage storage;
-  open_config_storage(storage, file, "camera configuration");
-  const Reader root(file, storage.root(), "");
+RigConfig read_rig(const Reader& root, const fs::path& file) {
   RigConfig rig;
   rig.depth_camera = read_camera(root.child("depth_camera"));
   if (root.has("depth_scale")) rig.depth_scale = root.number("depth_scale");
@@ -173,6 +166,25 @@ RigConfig read_rig_config(const fs::path& file) {
                    read_transform(stereo.child("right_from_left"), file, "stereo.right_from_left")};
   }
   return rig;
+}
+
+}  // namespace
+
+RigConfig read_rig_config(const fs::path& file) {
+  if (!fs::exists(file)) throw InputError(at_file(file, "camera configuration not found"));
+  if (!is_config_extension(file)) {
+    throw InputError(at_file(file, "camera configuration must end in .yaml, .yml or .json"));
+  }
+  cv::FileStorage storage;
+  open_config_storage(storage, file, "camera configuration");
+  if (!storage.root().isMap()) {
+    throw InputError(at_file(file, "camera configuration is not a map of keys"));
+  }
+  try {
+    return read_rig(Reader(file, storage.root(), ""), file);
+  } catch (const cv::Exception& e) {  // OpenCV's own checks of a malformed node
+    throw InputError(at_file(file, "cannot read camera configuration: " + e.err));
+  }
 }
 
 void write_rig_config(const fs::path& file, const RigConfig& rig) {
