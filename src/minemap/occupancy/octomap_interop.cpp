@@ -172,6 +172,19 @@ OccupancyMap from_octree(const octomap::OcTree& tree, OccupancyConfig base) {
   base.free_threshold = base.occupied_threshold = tree.getOccupancyThres();
   OccupancyMap map(base);
   const unsigned max_depth = tree.getTreeDepth();
+  // A leaf near the root is a cube of up to 2^16 voxels a side: a corrupt (or far too coarse)
+  // file's would fill memory block by block. 2^20 blocks of 8^3 voxels: a 100 m x 4.5 m x
+  // 3.6 m roadway at 5 cm fills at most ~25,000.
+  constexpr double kMaxImportBlocks = 1048576.0;
+  double blocks = 0.0;
+  for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
+    const int level = static_cast<int>(max_depth - it.getDepth());
+    blocks += level > 3 ? std::pow(8.0, level - 3) : 1.0;
+  }
+  if (blocks > kMaxImportBlocks) {
+    throw InputError("the OctoMap's leaves would fill " + std::to_string(blocks) +
+                     " blocks of 8^3 voxels (more than 2^20): corrupt or far too coarse");
+  }
   for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
     const octomap::OcTreeKey key = it.getIndexKey();
     const VoxelKey lo{key[0] - kOctomapKeyOffset, key[1] - kOctomapKeyOffset,
@@ -197,6 +210,20 @@ void write_octomap_ot(const std::filesystem::path& file, const OccupancyMap& map
   });
 }
 
+namespace {
+
+// from_octree, its errors naming the file.
+OccupancyMap from_octree_of(const std::filesystem::path& file, const octomap::OcTree& tree,
+                            const OccupancyConfig& base) {
+  try {
+    return from_octree(tree, base);
+  } catch (const InputError& e) {
+    throw InputError(at_file(file, e.what()));
+  }
+}
+
+}  // namespace
+
 OccupancyMap read_octomap(const std::filesystem::path& file, OccupancyConfig base) {
   if (!std::filesystem::is_regular_file(file)) throw InputError(at_file(file, "file not found"));
   std::ifstream in(file, std::ios::binary);
@@ -207,7 +234,7 @@ OccupancyMap read_octomap(const std::filesystem::path& file, OccupancyConfig bas
     check_octomap_file(file, true);
     octomap::OcTree tree(0.1);
     if (!tree.readBinary(in)) throw InputError(at_file(file, "not a readable OctoMap .bt file"));
-    return from_octree(tree, base);
+    return from_octree_of(file, tree, base);
   }
   if (first_line.rfind("# Octomap OcTree file", 0) == 0) {
     check_octomap_file(file, false);
@@ -215,7 +242,7 @@ OccupancyMap read_octomap(const std::filesystem::path& file, OccupancyConfig bas
     auto* octree = dynamic_cast<octomap::OcTree*>(tree.get());
     if (!octree)
       throw InputError(at_file(file, "not a readable OctoMap .ot file holding an OcTree"));
-    return from_octree(*octree, base);
+    return from_octree_of(file, *octree, base);
   }
   throw InputError(at_file(file, "not an OctoMap file (no '# Octomap OcTree' header)"));
 }
