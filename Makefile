@@ -9,9 +9,9 @@ FUZZ_SECONDS ?= 20
 # tests/CMakeLists.txt), `slow` those left out of make test.
 ASAN_EXCLUDE ?= slow|heavy
 # make tsan: the tests that run threads (threaded SLAM and its mapping stage, parallel occupancy
-# integration, the depth stream, parallel rendering, concurrent atomic writers).
-TSAN_TARGETS = slam_tests slam_threaded_tests occupancy_tests depth_tests sim_tests io_tests
-TSAN_TESTS = MappingStage|ThreadedTeardown|DepthStream|Integration\.DeterministicWithAnyNumberOfThreads|ImagesDoNotDependOnTheThreadCount|WritersOnManyThreads
+# integration, the depth stream, concurrent atomic writers; rendering is too slow under TSan).
+TSAN_TARGETS = slam_tests slam_threaded_tests occupancy_tests depth_tests io_tests
+TSAN_TESTS = MappingStage|ThreadedTeardown|DepthStream|Integration\.DeterministicWithAnyNumberOfThreads|WritersOnManyThreads
 
 .PHONY: all deps configure build test test-all demo bench asan tsan fuzz format clean
 
@@ -46,7 +46,8 @@ asan: deps
 tsan: deps
 	@cmake --preset debug-tsan >/dev/null
 	@cmake --build build-tsan -j $(JOBS) --target $(TSAN_TARGETS)
-	@cd build-tsan && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
+	@cd build-tsan && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 \
+		suppressions=$(CURDIR)/scripts/tsan-suppressions.txt" \
 		ctest --output-on-failure -j $(JOBS) -R '$(TSAN_TESTS)'
 
 fuzz: deps

@@ -12,10 +12,10 @@ minemap_test(slam_sim_tests
   DEPS minemap::slam minemap::sim minemap::eval
   LABELS slow
   TIMEOUT 600)
-# Not slow: a 40-frame recording. Labelled for the ThreadSanitizer suite (make tsan).
+# Not slow: 40 frames of fr1_xyz. Labelled for the ThreadSanitizer suite (make tsan).
 minemap_test(slam_threaded_tests
   SOURCES slam_threaded_test.cpp
-  DEPS minemap::slam minemap::sim
+  DEPS minemap::slam
   LABELS threaded
   TIMEOUT 300)
 # In make test (not slow: under 60 s on 2 cores); `heavy`: left out of make asan.

@@ -1,8 +1,8 @@
-// The threaded SLAM system's teardown on a short simulated roadway: destroying it mid-run,
-// with keyframes still queued for the mapping thread, returns within a time limit.
+// The threaded SLAM system's teardown on TUM fr1_xyz (../shared/data; no rendering, so that
+// it stays quick under ThreadSanitizer): destroying it mid-run, with keyframes still queued for
+// the mapping thread, returns within a time limit.
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
@@ -12,32 +12,13 @@
 
 #include "minemap/io/camera_config.hpp"
 #include "minemap/io/tum_dataset.hpp"
-#include "minemap/sim/recording.hpp"
 #include "minemap/slam/system.hpp"
+#include "support/test_data.hpp"
 
 namespace minemap::slam {
 namespace {
 
-namespace fs = std::filesystem;
-
-constexpr std::size_t kFrames = 40;  // 1.3 s at 30 Hz on a clear roadway
-
-class ThreadedTeardown : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    // ctest runs every test in its own process, possibly at once: one folder per process.
-    dir_ = fs::temp_directory_path() / "minemap-tests" /
-           ("ThreadedTeardown-" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    sim::RecordingConfig config;
-    config.roadway.length_m = 12.0;
-    config.motion.max_frames = static_cast<int>(kFrames);
-    (void)sim::write_recording(dir_, config);
-  }
-  static void TearDownTestSuite() { fs::remove_all(dir_); }
-  static fs::path dir_;
-};
-fs::path ThreadedTeardown::dir_;
+constexpr std::size_t kFrames = 40;  // 1.3 s of fr1_xyz at 30 Hz
 
 // Keyframes pile up for the mapping thread: tracking never waits for it, asks for a keyframe
 // as often as it may, and none is declined for a full queue.
@@ -52,12 +33,13 @@ SlamConfig queueing_config() {
   return config;
 }
 
-TEST_F(ThreadedTeardown, DestroyingAThreadedSystemMidRunDoesNotHang) {
-  const io::TumDataset data = io::TumDataset::open(dir_);
-  ASSERT_EQ(data.size(), kFrames);
+TEST(ThreadedTeardown, DestroyingAThreadedSystemMidRunDoesNotHang) {
+  MINEMAP_REQUIRE_DATA(folder, "tum_rgbd_freiburg1_xyz");
+  const io::TumDataset data = io::TumDataset::open(folder);
+  ASSERT_GE(data.size(), kFrames);
   std::vector<io::RgbdFrame> frames;
-  for (std::size_t i = 0; i < data.size(); ++i) frames.push_back(data.load(i));
-  const PinholeCamera camera = io::read_rig_config(dir_ / "camera.yaml").color_camera();
+  for (std::size_t i = 0; i < kFrames; ++i) frames.push_back(data.load(i));
+  const PinholeCamera camera = io::tum_freiburg1_rig().color_camera();
 
   auto system = std::make_unique<SlamSystem>(camera, queueing_config());
   for (const io::RgbdFrame& frame : frames) (void)system->process(frame);

@@ -19,6 +19,13 @@ constexpr int kPad = 16;  // path buffers: kPad sentinel lanes before and after 
 constexpr short kSentinel = 0x7000;
 
 #define MINEMAP_INLINE [[gnu::always_inline]] inline
+// An AVX2 and a default clone, picked at load time by an ifunc resolver. ThreadSanitizer's
+// runtime is not up yet when resolvers run (its build crashed at start): it gets the default.
+#if defined(__SANITIZE_THREAD__)
+#define MINEMAP_CLONES
+#else
+#define MINEMAP_CLONES __attribute__((target_clones("avx2", "default")))
+#endif
 
 MINEMAP_INLINE V16 load(const short* p) {
   V16 v;
@@ -418,9 +425,9 @@ MINEMAP_INLINE void check_row(const Frame& f, const SgmConfig& c,
   }
 }
 
-__attribute__((target_clones("avx2", "default"))) void sweep_stripe(
-    const Frame& f, const SgmConfig& c, const unsigned char* const images[4], Rows rows,
-    SemiGlobalMatcher::Workspace& ws, cv::Mat& disparity) {
+MINEMAP_CLONES void sweep_stripe(const Frame& f, const SgmConfig& c,
+                                 const unsigned char* const images[4], Rows rows,
+                                 SemiGlobalMatcher::Workspace& ws, cv::Mat& disparity) {
   prepare(f, ws);
   RowIntervals r;
   for (int y = rows.begin; y < rows.end; ++y) {
