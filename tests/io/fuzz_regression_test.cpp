@@ -1,6 +1,6 @@
 // Every input a fuzz harness (fuzz/) crashed on, fed again the way that harness feeds it:
-// each must now end in a clean InputError. The inputs are the harnesses' own files, one folder
-// per harness under tests/data/fuzz-regressions/.
+// each must now end in a clean InputError (or, for a well-formed "valid-*" file, read). The inputs
+// are the harnesses' own files, one folder per harness under tests/data/fuzz-regressions/.
 
 #include <gtest/gtest.h>
 
@@ -82,7 +82,12 @@ TEST(FuzzRegressions, EveryInputThatCrashedAHarnessEndsInAnInputError) {
     const std::string harness = folder.path().filename().string();
     for (const auto& entry : fs::directory_iterator(folder.path())) {
       SCOPED_TRACE(entry.path().string());
-      EXPECT_THROW(feed(harness, bytes_of(entry.path()), dir), InputError);
+      // "valid-*": a well-formed file that used to hang or crash the reader; it must now read.
+      if (entry.path().filename().string().starts_with("valid-")) {
+        EXPECT_NO_THROW(feed(harness, bytes_of(entry.path()), dir));
+      } else {
+        EXPECT_THROW(feed(harness, bytes_of(entry.path()), dir), InputError);
+      }
       ++inputs;
     }
   }
