@@ -1,4 +1,4 @@
-// The threaded SLAM system's teardown on TUM fr1_xyz (../shared/data; no rendering, so that
+// The threaded SLAM system's teardown on TUM fr1_rpy (../shared/data; no rendering, so that
 // it stays quick under ThreadSanitizer): destroying it mid-run, with keyframes still queued for
 // the mapping thread, returns within a time limit.
 
@@ -18,7 +18,7 @@
 namespace minemap::slam {
 namespace {
 
-constexpr std::size_t kFrames = 40;  // 1.3 s of fr1_xyz at 30 Hz
+constexpr std::size_t kFrames = 40;  // 1.3 s of fr1_rpy at 30 Hz
 
 // Keyframes pile up for the mapping thread: tracking never waits for it, asks for a keyframe
 // as often as it may, and none is declined for a full queue.
@@ -34,7 +34,7 @@ SlamConfig queueing_config() {
 }
 
 TEST(ThreadedTeardown, DestroyingAThreadedSystemMidRunDoesNotHang) {
-  MINEMAP_REQUIRE_DATA(folder, "tum_rgbd_freiburg1_xyz");
+  MINEMAP_REQUIRE_DATA(folder, "tum_rgbd_freiburg1_rpy");
   const io::TumDataset data = io::TumDataset::open(folder);
   ASSERT_GE(data.size(), kFrames);
   std::vector<io::RgbdFrame> frames;
