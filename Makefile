@@ -5,13 +5,15 @@ JOBS ?= $(shell nproc)
 DEMO_OUT ?= demo-output
 # make fuzz: seconds per harness.
 FUZZ_SECONDS ?= 20
-# make asan: ctest labels left out; `heavy` marks end-to-end tests too slow under ASan (see
-# tests/CMakeLists.txt), `slow` those left out of make test.
+# make asan: ctest labels left out; `heavy` marks tests that take minutes under ASan (rendering:
+# SimRender.*, SimRecording.*, one SimWorld test; the quick simulated SLAM check), set with
+# minemap_test(... HEAVY ...) in cmake/MinemapTargets.cmake; `slow`: left out of make test.
 ASAN_EXCLUDE ?= slow|heavy
-# make tsan: the tests that run threads (threaded SLAM and its mapping stage, parallel occupancy
-# integration, the depth stream, concurrent atomic writers; rendering is too slow under TSan).
+# make tsan: the tests that run threads (threaded SLAM teardown and its mapping stage, parallel
+# occupancy integration, the depth stream's error path, concurrent atomic writers). Rendering and
+# DepthStream.FramesInFlight... (SGM at -O0) take over 5 minutes under TSan: left out.
 TSAN_TARGETS = slam_tests slam_threaded_tests occupancy_tests depth_tests io_tests
-TSAN_TESTS = MappingStage|ThreadedTeardown|DepthStream|Integration\.DeterministicWithAnyNumberOfThreads|WritersOnManyThreads
+TSAN_TESTS = MappingStage|ThreadedTeardown|DepthStream.SourceErrors|Integration\.DeterministicWithAnyNumberOfThreads|WritersOnManyThreads
 
 .PHONY: all deps configure build test test-all demo bench asan tsan fuzz format clean
 

@@ -86,9 +86,10 @@ struct Interval {
   std::vector<short> v, lo, hi;
 };
 
-// 16 bytes from any address, widened to int16 lanes. A plain function, not a lambda: GCC's
-// UBSan build (Debug) called an always-inline function's capturing lambda through a closure
-// pointer it reported as misaligned (sgm.cpp "member access within misaligned address").
+// 16 bytes from any address, widened to int16 lanes. The kernels below use always-inline
+// functions, never lambdas: a lambda is not cloned with sweep_stripe (target_clones), so at -O0
+// (make asan) the AVX2 clone called a default-target lambda with the other ABI for 32-byte
+// vectors, and UBSan / ASan saw garbage pointers ("misaligned address", SEGV in load).
 MINEMAP_INLINE V16 widen16(const unsigned char* p) {
   using U16 = unsigned char __attribute__((vector_size(16)));
   U16 bytes;
@@ -145,14 +146,16 @@ struct RowIntervals {
 
 // Pixel costs of row y for columns first .. width - 1, all disparities: BT on the filtered
 // image plus a quarter of BT on the intensities.
+// Birchfield-Tomasi dissimilarity of 16 disparities: u (u0, u1 its interval) against v.
+MINEMAP_INLINE V16 bt(V16 u, V16 u0, V16 u1, const short* v, const short* v0, const short* v1) {
+  const V16 vv = load(v), vl = load(v0), vh = load(v1);
+  const V16 c0 = vmax(vmax(u - vh, vl - u), V16{});
+  const V16 c1 = vmax(vmax(vv - u1, u0 - vv), V16{});
+  return vmin(c0, c1);
+}
+
 MINEMAP_INLINE void pixel_costs(const Frame& f, const RowIntervals& r, int first, short* cost) {
   const int groups = f.disparities / kLanes;
-  const auto bt = [](V16 u, V16 u0, V16 u1, const short* v, const short* v0, const short* v1) {
-    const V16 vv = load(v), vl = load(v0), vh = load(v1);
-    const V16 c0 = vmax(vmax(u - vh, vl - u), V16{});
-    const V16 c1 = vmax(vmax(vv - u1, u0 - vv), V16{});
-    return vmin(c0, c1);
-  };
   const Interval &lf = r.left_filtered, &lr = r.left_raw, &rf = r.right_filtered, &rr = r.right_raw;
   for (int x = first; x < f.width; ++x) {
     const auto xi = static_cast<std::size_t>(x);
