@@ -52,13 +52,16 @@ int nesting_after(std::string_view line, int depth, const fs::path& file, std::s
       --depth;
     }
   }
+  if (quote) throw InputError(at_line(file, number, "a quoted value does not end on its line"));
   return depth;
 }
 
 void check_config_text(const std::vector<unsigned char>& bytes, const fs::path& file) {
   const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-  if (text.find('\0') != std::string_view::npos)
-    throw InputError(at_file(file, "holds a NUL byte: not a text configuration"));
+  for (const char c : text) {
+    if (static_cast<unsigned char>(c) < 0x20 && c != '\n' && c != '\r' && c != '\t')
+      throw InputError(at_file(file, "holds a control character: not a text configuration"));
+  }
   const bool yaml = is_yaml(file);
   int depth = 0;
   std::size_t number = 0, start = 0;
@@ -78,6 +81,7 @@ void check_config_text(const std::vector<unsigned char>& bytes, const fs::path& 
     }
     depth = nesting_after(line, depth, file, number);
   }
+  if (depth > 0) throw InputError(at_file(file, "a '[' or '{' is never closed"));
 }
 
 }  // namespace

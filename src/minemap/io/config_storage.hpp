@@ -1,8 +1,9 @@
 #pragma once
 // Opening a YAML or JSON configuration with OpenCV's FileStorage, guarded: its parser throws
 // std::length_error on some corrupt files, recurses without bound on deep nesting and loops
-// forever on a YAML line that is no "key: value" after an indented map (found fuzzing), so such
-// files are refused, as InputError naming file and line, before it sees them.
+// forever on a YAML line that is no "key: value" after an indented map, on an unclosed "{" and
+// on unterminated quotes (found fuzzing), so such files are refused, as InputError naming file
+// and line, before it sees them. A heuristic guard: fuzzing may find further parser loops.
 
 #include <filesystem>
 #include <opencv2/core.hpp>
