@@ -32,6 +32,15 @@ bool plain_yaml_line(std::string_view body) {
   return body.find(':') != std::string_view::npos;
 }
 
+// A quote at i starts a quoted value only where a value starts (an apostrophe inside a plain
+// value such as O'Brien does not).
+bool opens_value(std::string_view line, std::size_t i) {
+  const std::size_t before = line.find_last_not_of(" \t", i == 0 ? 0 : i - 1);
+  if (i == 0 || before == std::string_view::npos) return true;
+  const char c = line[before];
+  return c == ':' || c == '-' || c == '[' || c == '{' || c == ',';
+}
+
 // Updates the flow nesting depth with one line (quotes and comments skipped).
 int nesting_after(std::string_view line, int depth, const fs::path& file, std::size_t number) {
   char quote = 0;
@@ -39,7 +48,7 @@ int nesting_after(std::string_view line, int depth, const fs::path& file, std::s
     const char c = line[i];
     if (quote) {
       if (c == quote) quote = 0;
-    } else if (c == '"' || c == '\'') {
+    } else if ((c == '"' || c == '\'') && opens_value(line, i)) {
       quote = c;
     } else if (c == '#' && (i == 0 || line[i - 1] == ' ' || line[i - 1] == '\t')) {
       break;
