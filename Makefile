@@ -6,7 +6,8 @@ DEMO_OUT ?= demo-output
 # make fuzz: seconds per harness.
 FUZZ_SECONDS ?= 20
 # make asan: ctest labels left out; `heavy` marks tests that take minutes under ASan (rendering:
-# SimRender.*, SimRecording.*, one SimWorld test; the quick simulated SLAM check), set with
+# SimRender.*, SimRecording.*, ScanMode.*, SimCourse.*, one SimWorld test; the quick simulated
+# SLAM check), set with
 # minemap_test(... HEAVY ...) in cmake/MinemapTargets.cmake; `slow`: left out of make test.
 ASAN_EXCLUDE ?= slow|heavy
 # make tsan: the tests that run threads (threaded SLAM teardown and its mapping stage, parallel

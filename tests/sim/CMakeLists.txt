@@ -2,6 +2,7 @@ minemap_test(sim_tests SOURCES world_test.cpp render_test.cpp recording_test.cpp
   fast_math_test.cpp course_test.cpp
   DEPS minemap::sim
   # 25 s to 5 min each under ASan (Debug, load 11); seconds in Release.
-  HEAVY SimRender.* SimRecording.* SimWorld.GeneratedRoadwaysCastOntoTheirDistanceZeroLevel)
+  HEAVY SimRender.* SimRecording.* ScanMode.* SimCourse.*
+        SimWorld.GeneratedRoadwaysCastOntoTheirDistanceZeroLevel)
 minemap_test(sim_cli_tests SOURCES sim_cli_test.cpp DEPS minemap::io nlohmann_json::nlohmann_json)
 add_dependencies(sim_cli_tests minemap)
