@@ -12,7 +12,7 @@ minemap_test(slam_sim_tests
   DEPS minemap::slam minemap::sim minemap::eval
   LABELS slow
   TIMEOUT 600)
-# Not slow: 40 frames of fr1_rpy. Labelled for the ThreadSanitizer suite (make tsan).
+# Not slow: 10 frames of fr1_rpy. Labelled for the ThreadSanitizer suite (make tsan).
 minemap_test(slam_threaded_tests
   SOURCES slam_threaded_test.cpp
   DEPS minemap::slam

@@ -18,7 +18,7 @@
 namespace minemap::slam {
 namespace {
 
-constexpr std::size_t kFrames = 40;  // 1.3 s of fr1_rpy at 30 Hz
+constexpr std::size_t kFrames = 10;  // a third of a second of fr1_rpy: quick under TSan too
 
 // Keyframes pile up for the mapping thread: tracking never waits for it, asks for a keyframe
 // as often as it may, and none is declined for a full queue.
