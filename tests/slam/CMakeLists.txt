@@ -18,9 +18,11 @@ minemap_test(slam_threaded_tests
   DEPS minemap::slam
   LABELS threaded
   TIMEOUT 300)
-# In make test (not slow: under 60 s on 2 cores); `heavy`: left out of make asan.
+# Meant for make test (a few hundred frames, target under 60 s on 2 cores); `heavy`: left out of
+# make asan. Still `slow` because it has not been run yet: take `slow` off once
+# `ctest -R QuickSimulatedRoadway` in build/ passes within 60 s (docs/hardening.md).
 minemap_test(slam_sim_quick_tests
   SOURCES slam_sim_quick_test.cpp
   DEPS minemap::slam minemap::sim minemap::eval
-  LABELS heavy
+  LABELS slow heavy
   TIMEOUT 300)
