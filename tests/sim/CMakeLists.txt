@@ -4,5 +4,8 @@ minemap_test(sim_tests SOURCES world_test.cpp render_test.cpp recording_test.cpp
   # 25 s to 5 min each under ASan (Debug, load 11); seconds in Release.
   HEAVY SimRender.* SimRecording.* ScanMode.* SimCourse.*
         SimWorld.GeneratedRoadwaysCastOntoTheirDistanceZeroLevel)
-minemap_test(sim_cli_tests SOURCES sim_cli_test.cpp DEPS minemap::io nlohmann_json::nlohmann_json)
+minemap_test(sim_cli_tests SOURCES sim_cli_test.cpp DEPS minemap::io nlohmann_json::nlohmann_json
+  # Recordings through the ASan CLI: past the 300 s limit under ASan (load 11).
+  HEAVY SimCli.EveryPresetMakesAShortRecording SimCli.HandheldUnevenDustyWithOccupancy
+        SimCli.FeasiblePresetListsTheCourseInTheMetadata)
 add_dependencies(sim_cli_tests minemap)
