@@ -1,15 +1,31 @@
 # Helpers that give every minemap target the same standard, warnings and sanitizers.
 
 # -Wrestrict is off: GCC 12 reports false positives inside libstdc++ string concatenation.
-set(MINEMAP_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Werror -Wno-restrict)
+set(MINEMAP_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Werror)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  list(APPEND MINEMAP_WARNINGS -Wno-restrict)
+endif()
 set(MINEMAP_SANITIZER_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer
                             -fno-sanitize-recover=undefined)
+# Libraries linked into libFuzzer harnesses: coverage instrumentation without libFuzzer's main.
+set(MINEMAP_FUZZ_LIBRARY_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                               -fno-sanitize-recover=undefined)
+set(MINEMAP_TSAN_FLAGS -fsanitize=thread -fno-omit-frame-pointer)
+
+# The sanitizer flags of this build (MINEMAP_SANITIZE, MINEMAP_FUZZ or MINEMAP_TSAN), or none.
+if(MINEMAP_FUZZ)
+  set(MINEMAP_ACTIVE_SANITIZER_FLAGS ${MINEMAP_FUZZ_LIBRARY_FLAGS})
+elseif(MINEMAP_TSAN)
+  set(MINEMAP_ACTIVE_SANITIZER_FLAGS ${MINEMAP_TSAN_FLAGS})
+elseif(MINEMAP_SANITIZE)
+  set(MINEMAP_ACTIVE_SANITIZER_FLAGS ${MINEMAP_SANITIZER_FLAGS})
+endif()
 
 function(minemap_target_defaults target)
   target_compile_options(${target} PRIVATE ${MINEMAP_WARNINGS})
-  if(MINEMAP_SANITIZE)
-    target_compile_options(${target} PRIVATE ${MINEMAP_SANITIZER_FLAGS})
-    target_link_options(${target} PRIVATE ${MINEMAP_SANITIZER_FLAGS})
+  if(MINEMAP_ACTIVE_SANITIZER_FLAGS)
+    target_compile_options(${target} PRIVATE ${MINEMAP_ACTIVE_SANITIZER_FLAGS})
+    target_link_options(${target} PRIVATE ${MINEMAP_ACTIVE_SANITIZER_FLAGS})
   endif()
 endfunction()
 
@@ -23,8 +39,8 @@ function(minemap_module name)
     target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR}/src)
     target_link_libraries(${target} PUBLIC ${ARG_DEPS})
     minemap_target_defaults(${target})
-    if(MINEMAP_SANITIZE)
-      target_link_options(${target} INTERFACE ${MINEMAP_SANITIZER_FLAGS})
+    if(MINEMAP_ACTIVE_SANITIZER_FLAGS)
+      target_link_options(${target} INTERFACE ${MINEMAP_ACTIVE_SANITIZER_FLAGS})
     endif()
   else()
     add_library(${target} INTERFACE)
@@ -34,10 +50,12 @@ function(minemap_module name)
   add_library(minemap::${name} ALIAS ${target})
 endfunction()
 
-# minemap_test(<name> SOURCES ... DEPS ... [LABELS ...]) adds one GoogleTest executable
-# whose tests are registered one by one with ctest.
+# minemap_test(<name> SOURCES ... DEPS ... [LABELS ...] [HEAVY <gtest pattern> ...]) adds one
+# GoogleTest executable whose tests are registered one by one with ctest. Tests matching a HEAVY
+# pattern (gtest wildcards, "Suite.*") get the label `heavy` as well: they run in make test but
+# take minutes under AddressSanitizer, so make asan leaves them out.
 function(minemap_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS;HEAVY" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} minemap_test_support GTest::gtest_main)
   minemap_target_defaults(${name})
@@ -48,8 +66,23 @@ function(minemap_test name)
   if(ARG_LABELS)
     list(APPEND properties LABELS "${ARG_LABELS}")
   endif()
+  if(NOT ARG_HEAVY)
+    gtest_discover_tests(${name}
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+      PROPERTIES ${properties}
+      DISCOVERY_TIMEOUT 60)
+    return()
+  endif()
+  list(JOIN ARG_HEAVY ":" heavy_filter)
+  set(heavy_labels ${ARG_LABELS} heavy)
   gtest_discover_tests(${name}
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    TEST_FILTER "-${heavy_filter}"
     PROPERTIES ${properties}
+    DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name}
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    TEST_FILTER "${heavy_filter}"
+    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${heavy_labels}"
     DISCOVERY_TIMEOUT 60)
 endfunction()

@@ -19,7 +19,8 @@ packages=(
   libnanoflann-dev
   libdynamicedt3d-dev
   libpng-dev zlib1g-dev
-  chromium libjs-three
+  chromium libjs-three          # report.html: its browser test and the bundled three.js
+  clang-14 libclang-rt-14-dev  # make fuzz: clang++-14 and the libFuzzer runtime
 )
 
 missing=()

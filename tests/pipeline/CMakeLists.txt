@@ -1,3 +1,5 @@
 minemap_test(pipeline_tests SOURCES pose_following_map_test.cpp DEPS minemap::pipeline)
+# Each of these renders a simulated recording and runs SLAM on it: minutes under ASan.
 minemap_test(pipeline_run_tests SOURCES run_test.cpp DEPS minemap::pipeline opencv_imgcodecs
-  TIMEOUT 900)
+  TIMEOUT 900
+  HEAVY Run.* FrameSource.*)

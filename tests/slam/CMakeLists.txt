@@ -12,3 +12,17 @@ minemap_test(slam_sim_tests
   DEPS minemap::slam minemap::sim minemap::eval
   LABELS slow
   TIMEOUT 600)
+# Not slow: 10 frames of fr1_rpy. Labelled for the ThreadSanitizer suite (make tsan).
+minemap_test(slam_threaded_tests
+  SOURCES slam_threaded_test.cpp
+  DEPS minemap::slam
+  LABELS threaded
+  TIMEOUT 300)
+# Meant for make test (a few hundred frames, target under 60 s on 2 cores); `heavy`: left out of
+# make asan. Still `slow` because it has not been run yet: take `slow` off once
+# `ctest -R QuickSimulatedRoadway` in build/ passes within 60 s (docs/hardening.md).
+minemap_test(slam_sim_quick_tests
+  SOURCES slam_sim_quick_test.cpp
+  DEPS minemap::slam minemap::sim minemap::eval
+  LABELS slow heavy
+  TIMEOUT 300)

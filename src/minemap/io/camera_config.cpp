@@ -1,11 +1,13 @@
 #include "minemap/io/camera_config.hpp"
 
+#include <cmath>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
 #include "minemap/core/error.hpp"
 #include "minemap/io/atomic_file.hpp"
+#include "minemap/io/config_storage.hpp"
 
 namespace minemap::io {
 
@@ -43,6 +45,8 @@ class Reader {
   [[nodiscard]] bool has(const std::string& key) const { return !node_[key].empty(); }
   [[nodiscard]] Reader child(const std::string& key) const {
     require(key);
+    // OpenCV asserts (throws) on a key looked up in a node that is not a map.
+    if (!node_[key].isMap()) fail(key, "is not a map of keys");
     return Reader(file_, node_[key], prefix_ + key + ".");
   }
   [[nodiscard]] double number(const std::string& key) const {
@@ -50,6 +54,14 @@ class Reader {
     const cv::FileNode n = node_[key];
     if (!n.isReal() && !n.isInt()) fail(key, "is not a number");
     return static_cast<double>(n);
+  }
+  // An image size in pixels: a whole number from 1 to 65535.
+  [[nodiscard]] int pixels(const std::string& key) const {
+    const double v = number(key);
+    if (!(v >= 1.0 && v <= 65535.0) || v != std::floor(v)) {
+      fail(key, "is " + std::to_string(v) + ": must be a whole number of pixels, 1 to 65535");
+    }
+    return static_cast<int>(v);
   }
   [[nodiscard]] std::vector<double> numbers(const std::string& key, std::size_t size) const {
     require(key);
@@ -78,8 +90,8 @@ class Reader {
 
 PinholeCamera read_camera(const Reader& r) {
   PinholeCamera c;
-  c.width = static_cast<int>(r.number("width"));
-  c.height = static_cast<int>(r.number("height"));
+  c.width = r.pixels("width");
+  c.height = r.pixels("height");
   c.fx = r.number("fx");
   c.fy = r.number("fy");
   c.cx = r.number("cx");
@@ -126,21 +138,7 @@ bool is_config_extension(const fs::path& file) {
   return e == ".yaml" || e == ".yml" || e == ".json";
 }
 
-}  // namespace
-
-RigConfig read_rig_config(const fs::path& file) {
-  if (!fs::exists(file)) throw InputError(at_file(file, "camera configuration not found"));
-  if (!is_config_extension(file)) {
-    throw InputError(at_file(file, "camera configuration must end in .yaml, .yml or .json"));
-  }
-  cv::FileStorage storage;
-  try {
-    storage.open(file.string(), cv::FileStorage::READ);
-  } catch (const cv::Exception& e) {
-    throw InputError(at_file(file, "cannot parse camera configuration: " + e.err));
-  }
-  if (!storage.isOpened()) throw InputError(at_file(file, "cannot parse camera configuration"));
-  const Reader root(file, storage.root(), "");
+RigConfig read_rig(const Reader& root, const fs::path& file) {
   RigConfig rig;
   rig.depth_camera = read_camera(root.child("depth_camera"));
   if (root.has("depth_scale")) rig.depth_scale = root.number("depth_scale");
@@ -168,6 +166,25 @@ RigConfig read_rig_config(const fs::path& file) {
                    read_transform(stereo.child("right_from_left"), file, "stereo.right_from_left")};
   }
   return rig;
+}
+
+}  // namespace
+
+RigConfig read_rig_config(const fs::path& file) {
+  if (!fs::exists(file)) throw InputError(at_file(file, "camera configuration not found"));
+  if (!is_config_extension(file)) {
+    throw InputError(at_file(file, "camera configuration must end in .yaml, .yml or .json"));
+  }
+  cv::FileStorage storage;
+  open_config_storage(storage, file, "camera configuration");
+  if (!storage.root().isMap()) {
+    throw InputError(at_file(file, "camera configuration is not a map of keys"));
+  }
+  try {
+    return read_rig(Reader(file, storage.root(), ""), file);
+  } catch (const cv::Exception& e) {  // OpenCV's own checks of a malformed node
+    throw InputError(at_file(file, "cannot read camera configuration: " + e.err));
+  }
 }
 
 void write_rig_config(const fs::path& file, const RigConfig& rig) {
