@@ -1,7 +1,9 @@
 minemap_test(feasible_tests
   SOURCES distance_field_test.cpp floor_footprint_test.cpp planner_test.cpp
   DEPS minemap::feasible)
-minemap_test(feasible_course_tests SOURCES course_test.cpp DEPS minemap::pipeline TIMEOUT 600)
+# Each renders and maps the 55 m feasibility course: minutes in Release, hours under ASan.
+minemap_test(feasible_course_tests SOURCES course_test.cpp DEPS minemap::pipeline TIMEOUT 600
+  HEAVY FeasibleCourse.*)
 minemap_test(feasible_cli_tests SOURCES feasible_cli_test.cpp
   DEPS minemap::feasible nlohmann_json::nlohmann_json)
 add_dependencies(feasible_cli_tests minemap)

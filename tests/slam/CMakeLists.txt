@@ -6,7 +6,8 @@ minemap_test(slam_tests
 minemap_test(slam_e2e_tests
   SOURCES slam_e2e_test.cpp
   DEPS minemap::slam minemap::eval nlohmann_json::nlohmann_json
-  TIMEOUT 600)
+  TIMEOUT 600
+  HEAVY SlamEndToEnd.*)
 minemap_test(slam_sim_tests
   SOURCES slam_sim_test.cpp
   DEPS minemap::slam minemap::sim minemap::eval
