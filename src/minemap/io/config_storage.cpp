@@ -61,7 +61,7 @@ int nesting_after(std::string_view line, int depth, const fs::path& file, std::s
       --depth;
     }
   }
-  if (quote) throw InputError(at_line(file, number, "a quoted value does not end on its line"));
+  if (quote) throw InputError(at_line(file, number, "cannot parse: a quoted value does not end on its line"));
   return depth;
 }
 
@@ -69,7 +69,7 @@ void check_config_text(const std::vector<unsigned char>& bytes, const fs::path& 
   const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
   for (const char c : text) {
     if (static_cast<unsigned char>(c) < 0x20 && c != '\n' && c != '\r' && c != '\t')
-      throw InputError(at_file(file, "holds a control character: not a text configuration"));
+      throw InputError(at_file(file, "cannot parse: holds a control character (not a text configuration)"));
   }
   const bool yaml = is_yaml(file);
   int depth = 0;
@@ -83,14 +83,14 @@ void check_config_text(const std::vector<unsigned char>& bytes, const fs::path& 
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     const std::size_t indent = std::min(line.find_first_not_of(" \t"), line.size());
     if (yaml && indent > kMaxIndent)
-      throw InputError(at_line(file, number, "indented deeper than 128 columns"));
+      throw InputError(at_line(file, number, "cannot parse: indented deeper than 128 columns"));
     if (yaml && depth == 0 && !plain_yaml_line(line.substr(indent))) {
       throw InputError(
-          at_line(file, number, "expected 'key: value', not '" + std::string(line) + "'"));
+          at_line(file, number, "cannot parse: expected 'key: value', not '" + std::string(line) + "'"));
     }
     depth = nesting_after(line, depth, file, number);
   }
-  if (depth > 0) throw InputError(at_file(file, "a '[' or '{' is never closed"));
+  if (depth > 0) throw InputError(at_file(file, "cannot parse: a '[' or '{' is never closed"));
 }
 
 }  // namespace
