@@ -106,12 +106,6 @@ json map_json(const occupancy::OccupancyMap& map, const PoseFollowingMap& follow
 
 }  // namespace
 
-report::RunReport build_report(const RunInputs& in, const RunProducts& p, const json& summary,
-                               const TrajectoryScores* scores, const PointCloud& dense,
-                               const occupancy::OccupancyMap& map,
-                               const std::vector<feasible::PathPose>& path,
-                               const std::vector<report::StageTiming>& timings);
-
 RunResult write_run_outputs(const RunInputs& in, const RunProducts& p, StageTimer& timer) {
   const fs::path& out = in.config.out;
   if (p.trajectory.empty()) {

@@ -2,6 +2,7 @@
 // The files of a run: the folder check, every output written atomically, the figures of
 // run.json and timings.json, and the report page.
 
+#include "minemap/feasible/planner.hpp"
 #include "minemap/io/tum_dataset.hpp"
 #include "minemap/pipeline/run.hpp"
 #include "minemap/pipeline/run_evaluation.hpp"
@@ -32,6 +33,12 @@ struct RunProducts {
   std::size_t lost = 0;
   std::vector<double> late_ms;
 };
+
+// What report.html shows, gathered from the run (run_report_data.cpp).
+[[nodiscard]] report::RunReport build_report(
+    const RunInputs& in, const RunProducts& p, const nlohmann::json& summary,
+    const TrajectoryScores* scores, const PointCloud& dense, const occupancy::OccupancyMap& map,
+    const std::vector<feasible::PathPose>& path, const std::vector<report::StageTiming>& timings);
 
 RunResult write_run_outputs(const RunInputs& inputs, const RunProducts& products,
                             StageTimer& timer);
