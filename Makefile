@@ -5,18 +5,19 @@ JOBS ?= $(shell nproc)
 DEMO_OUT ?= demo-output
 # make fuzz: seconds per harness.
 FUZZ_SECONDS ?= 20
-# make asan: ctest labels left out; `heavy` marks tests that take minutes under ASan (rendering:
-# SimRender.*, SimRecording.*, ScanMode.*, SimCourse.*, one SimWorld test; the quick simulated
-# SLAM check), set with
-# minemap_test(... HEAVY ...) in cmake/MinemapTargets.cmake; `slow`: left out of make test.
-ASAN_EXCLUDE ?= slow|heavy
+# make asan: the whole suite (every test make test runs) under AddressSanitizer + UBSan at -O1.
+# `heavy` marks the tests that take minutes there (rendering, SLAM end to end, the run); they
+# stay in: make asan ASAN_EXCLUDE='slow|heavy' leaves them out for a quick pass.
+ASAN_EXCLUDE ?= slow
 # make tsan: the tests that run threads (threaded SLAM teardown and its mapping stage, parallel
-# occupancy integration, the depth stream's error path, concurrent atomic writers). Rendering and
-# DepthStream.FramesInFlight... (SGM at -O0) take over 5 minutes under TSan: left out.
-TSAN_TARGETS = slam_tests slam_threaded_tests occupancy_tests depth_tests io_tests
-TSAN_TESTS = MappingStage|ThreadedTeardown|DepthStream.SourceErrors|Integration\.DeterministicWithAnyNumberOfThreads|WritersOnManyThreads
+# occupancy integration, the depth stream, concurrent atomic writers, the run's frame loader and
+# a whole threaded run).
+TSAN_TARGETS = slam_tests slam_threaded_tests occupancy_tests depth_tests io_tests pipeline_run_tests
+TSAN_TESTS = MappingStage|ThreadedTeardown|DepthStream|Integration\.DeterministicWithAnyNumberOfThreads|WritersOnManyThreads|FrameSource|Run\.SimulatedRoadwayEndToEnd
+# make soak: the long simulated roadway through SLAM and the occupancy map (bench/soak_roadway.cpp).
+SOAK_LENGTH_M ?= 2000
 
-.PHONY: all deps configure build test test-all demo bench asan tsan fuzz format clean
+.PHONY: all deps configure build test test-all demo bench soak asan tsan fuzz format clean
 
 all: build
 
@@ -41,13 +42,17 @@ demo: build
 bench: build
 	@scripts/run-benchmarks.sh $(BUILD_DIR)
 
+soak: build
+	@mkdir -p $(BUILD_DIR)/bench-results
+	@$(BUILD_DIR)/bin/soak_roadway --length $(SOAK_LENGTH_M) --json $(BUILD_DIR)/bench-results/soak.json
+
 asan: deps
-	@cmake --preset debug-asan >/dev/null
+	@cmake --preset asan >/dev/null
 	@cmake --build build-asan -j $(JOBS)
 	@cd build-asan && ctest --output-on-failure -j $(JOBS) -LE '$(ASAN_EXCLUDE)'
 
 tsan: deps
-	@cmake --preset debug-tsan >/dev/null
+	@cmake --preset tsan >/dev/null
 	@cmake --build build-tsan -j $(JOBS) --target $(TSAN_TARGETS)
 	@cd build-tsan && \
 		TSAN_OPTIONS="halt_on_error=1 suppressions=$(CURDIR)/scripts/tsan-suppressions.txt" \

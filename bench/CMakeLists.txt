@@ -22,3 +22,12 @@ target_include_directories(bench_feasible SYSTEM PRIVATE ${DYNAMICEDT3D_INCLUDE_
 target_compile_definitions(bench_feasible PRIVATE MINEMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 minemap_bench(bench_pipeline SOURCES bench_pipeline.cpp DEPS minemap::pipeline)
 target_compile_definitions(bench_pipeline PRIVATE MINEMAP_BENCH_DATA_DIR="${CMAKE_BINARY_DIR}/bench-data")
+# The soak (make soak): not a Google Benchmark (run-benchmarks.sh runs bench_* only). Linked with
+# LeakSanitizer in builds without another sanitizer: a leak fails the run when it exits.
+add_executable(soak_roadway soak_roadway.cpp)
+target_link_libraries(soak_roadway PRIVATE minemap::slam minemap::sim minemap::eval
+                                           minemap::occupancy minemap::cloud)
+minemap_target_defaults(soak_roadway)
+if(NOT MINEMAP_ACTIVE_SANITIZER_FLAGS)
+  target_link_options(soak_roadway PRIVATE -fsanitize=leak)
+endif()

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <iostream>
+
 #include "minemap/eval/trajectory_metrics.hpp"
 #include "minemap/io/camera_config.hpp"
 #include "minemap/io/tum_dataset.hpp"
@@ -54,6 +56,7 @@ TEST(QuickSimulatedRoadway, DefaultModeTracksEveryFrameWithinTheApeBound) {
   ape.alignment = eval::Alignment::kSe3;
   const double rmse = eval::compute_ape(*data.groundtruth(), trajectory, ape).statistics.rmse;
   RecordProperty("ape_rmse_m", std::to_string(rmse));
+  std::cout << "APE " << rmse << " m RMSE on " << length << " m of path\n";
   // The default mode gives 0.15 % of the path on the clear 100 m roadway (docs/slam.md);
   // 0.5 % leaves room for a different seed and a shorter run.
   EXPECT_LT(rmse, 0.005 * length) << "APE " << rmse << " m on " << length << " m";
