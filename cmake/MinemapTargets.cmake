@@ -13,12 +13,19 @@ set(MINEMAP_FUZZ_LIBRARY_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-
 set(MINEMAP_TSAN_FLAGS -fsanitize=thread -fno-omit-frame-pointer)
 
 # The sanitizer flags of this build (MINEMAP_SANITIZE, MINEMAP_FUZZ or MINEMAP_TSAN), or none.
+
 if(MINEMAP_FUZZ)
   set(MINEMAP_ACTIVE_SANITIZER_FLAGS ${MINEMAP_FUZZ_LIBRARY_FLAGS})
 elseif(MINEMAP_TSAN)
   set(MINEMAP_ACTIVE_SANITIZER_FLAGS ${MINEMAP_TSAN_FLAGS})
 elseif(MINEMAP_SANITIZE)
   set(MINEMAP_ACTIVE_SANITIZER_FLAGS ${MINEMAP_SANITIZER_FLAGS})
+endif()
+# GCC 12's -Wmaybe-uninitialized is unreliable with sanitizer instrumentation at -O1: false
+# positives inside libstdc++'s std::regex (the report tests). Off for tests in those builds.
+set(MINEMAP_TEST_WARNINGS)
+if(MINEMAP_ACTIVE_SANITIZER_FLAGS AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set(MINEMAP_TEST_WARNINGS -Wno-maybe-uninitialized)
 endif()
 
 function(minemap_target_defaults target)
@@ -59,6 +66,7 @@ function(minemap_test name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} minemap_test_support GTest::gtest_main)
   minemap_target_defaults(${name})
+  target_compile_options(${name} PRIVATE ${MINEMAP_TEST_WARNINGS})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()

@@ -7,7 +7,7 @@
 
 #include "minemap/core/error.hpp"
 #include "minemap/io/atomic_file.hpp"
-#include "minemap/io/config_storage.hpp"
+#include "minemap/io/config_document.hpp"
 
 namespace minemap::io {
 
@@ -39,21 +39,20 @@ namespace {
 // Reading with a path of keys for messages: "<file>: key 'rgb_camera.fx' ...".
 class Reader {
  public:
-  Reader(const fs::path& file, cv::FileNode node, std::string prefix)
+  Reader(const fs::path& file, const nlohmann::json& node, std::string prefix)
       : file_(file), node_(node), prefix_(std::move(prefix)) {}
 
-  [[nodiscard]] bool has(const std::string& key) const { return !node_[key].empty(); }
+  [[nodiscard]] bool has(const std::string& key) const {
+    return node_.contains(key) && !node_[key].is_null();
+  }
   [[nodiscard]] Reader child(const std::string& key) const {
     require(key);
-    // OpenCV asserts (throws) on a key looked up in a node that is not a map.
-    if (!node_[key].isMap()) fail(key, "is not a map of keys");
+    if (!node_[key].is_object()) fail(key, "is not a map of keys");
     return Reader(file_, node_[key], prefix_ + key + ".");
   }
   [[nodiscard]] double number(const std::string& key) const {
     require(key);
-    const cv::FileNode n = node_[key];
-    if (!n.isReal() && !n.isInt()) fail(key, "is not a number");
-    return static_cast<double>(n);
+    return finite(key, node_[key]);
   }
   // An image size in pixels: a whole number from 1 to 65535.
   [[nodiscard]] int pixels(const std::string& key) const {
@@ -65,26 +64,29 @@ class Reader {
   }
   [[nodiscard]] std::vector<double> numbers(const std::string& key, std::size_t size) const {
     require(key);
-    const cv::FileNode n = node_[key];
-    if (!n.isSeq() || n.size() != size)
+    const nlohmann::json& n = node_[key];
+    if (!n.is_array() || n.size() != size)
       fail(key, "must be a list of " + std::to_string(size) + " numbers");
     std::vector<double> values;
-    for (const cv::FileNode& item : n) {
-      if (!item.isReal() && !item.isInt()) fail(key, "holds a non-number");
-      values.push_back(static_cast<double>(item));
-    }
+    for (const nlohmann::json& item : n) values.push_back(finite(key, item));
     return values;
   }
 
  private:
+  double finite(const std::string& key, const nlohmann::json& n) const {
+    if (!n.is_number()) fail(key, "is not a number");
+    const double v = n.get<double>();
+    if (!std::isfinite(v)) fail(key, "is not a finite number");
+    return v;
+  }
   void require(const std::string& key) const {
-    if (node_[key].empty()) fail(key, "is missing");
+    if (!has(key)) fail(key, "is missing");
   }
   [[noreturn]] void fail(const std::string& key, const std::string& what) const {
     throw InputError(at_file(file_, "key '" + prefix_ + key + "' " + what));
   }
   const fs::path& file_;
-  cv::FileNode node_;
+  const nlohmann::json& node_;
   std::string prefix_;
 };
 
@@ -175,16 +177,11 @@ RigConfig read_rig_config(const fs::path& file) {
   if (!is_config_extension(file)) {
     throw InputError(at_file(file, "camera configuration must end in .yaml, .yml or .json"));
   }
-  cv::FileStorage storage;
-  open_config_storage(storage, file, "camera configuration");
-  if (!storage.root().isMap()) {
+  const nlohmann::json root = read_config_document(file, "camera configuration");
+  if (!root.is_object()) {
     throw InputError(at_file(file, "camera configuration is not a map of keys"));
   }
-  try {
-    return read_rig(Reader(file, storage.root(), ""), file);
-  } catch (const cv::Exception& e) {  // OpenCV's own checks of a malformed node
-    throw InputError(at_file(file, "cannot read camera configuration: " + e.err));
-  }
+  return read_rig(Reader(file, root, ""), file);
 }
 
 void write_rig_config(const fs::path& file, const RigConfig& rig) {

@@ -8,7 +8,7 @@
 
 #include "minemap/core/error.hpp"
 #include "minemap/io/atomic_file.hpp"
-#include "minemap/io/config_storage.hpp"
+#include "minemap/io/config_document.hpp"
 
 namespace minemap::io {
 
@@ -70,33 +70,32 @@ VehicleConfig read_vehicle_config(const fs::path& file) {
   if (extension != ".yaml" && extension != ".yml" && extension != ".json") {
     throw InputError(at_file(file, "vehicle file must end in .yaml, .yml or .json"));
   }
-  cv::FileStorage storage;
-  open_config_storage(storage, file, "vehicle file");
-  if (!storage.root().isMap()) {
+  const nlohmann::json root = read_config_document(file, "vehicle file");
+  if (!root.is_object()) {
     throw InputError(at_file(file, "cannot parse vehicle file (expected a map of keys)"));
   }
-  const cv::FileNode root = storage.root();
   std::set<std::string> known{"name"};
   for (const NumberKey& k : kNumberKeys) known.insert(k.name);
-  for (const std::string& key : root.keys()) {
-    if (!known.contains(key)) throw InputError(at_file(file, "unknown key '" + key + "'"));
+  for (const auto& item : root.items()) {
+    if (!known.contains(item.key()))
+      throw InputError(at_file(file, "unknown key '" + item.key() + "'"));
   }
   VehicleConfig vehicle;
-  if (!root["name"].empty()) {
-    if (!root["name"].isString()) throw InputError(at_file(file, "key 'name' is not a string"));
-    vehicle.name = static_cast<std::string>(root["name"]);
+  if (root.contains("name") && !root["name"].is_null()) {
+    if (!root["name"].is_string()) throw InputError(at_file(file, "key 'name' is not a string"));
+    vehicle.name = root["name"].get<std::string>();
   }
   for (const NumberKey& k : kNumberKeys) {
-    const cv::FileNode n = root[k.name];
-    if (n.empty()) {
+    if (!root.contains(k.name) || root[k.name].is_null()) {
       if (k.required)
         throw InputError(at_file(file, std::string("key '") + k.name + "' is missing"));
       continue;
     }
-    if (!n.isReal() && !n.isInt()) {
+    const nlohmann::json& n = root[k.name];
+    if (!n.is_number() || !std::isfinite(n.get<double>())) {
       throw InputError(at_file(file, std::string("key '") + k.name + "' is not a number"));
     }
-    vehicle.*k.field = static_cast<double>(n);
+    vehicle.*k.field = n.get<double>();
   }
   try {
     vehicle.validate();
