@@ -41,6 +41,8 @@ struct SimOptions {
   bool out_and_back = false;
   int frames = 0;
   int motion_blur = 1;
+  double readout_s = 0.0;
+  double depth_delay_s = 0.0;
   bool stereo = false;
   bool ir_pattern = false;
   double occupancy_m = 0.0;
@@ -85,6 +87,8 @@ sim::RecordingConfig recording_config(const SimOptions& o, const CLI::App& cmd) 
                                           : sim::Lighting::kLit;
   c.render.texture_contrast = o.texture_contrast;
   c.render.motion_blur_samples = o.motion_blur;
+  c.render.color_readout_s = o.readout_s;
+  c.render.depth_delay_s = o.depth_delay_s;
   c.stereo = o.stereo || o.ir_pattern;
   c.ir_pattern = o.ir_pattern;
   c.occupancy_resolution_m = o.occupancy_m;
@@ -250,6 +254,18 @@ void add_sim_command(CLI::App& root, Action& action) {
   cmd->add_option("--frames", o->frames, "At most this many frames (0: whole route)")
       ->capture_default_str();
   cmd->add_option("--motion-blur", o->motion_blur, "RGB samples per frame for motion blur (1: off)")
+      ->capture_default_str();
+  cmd->add_option("--readout", o->readout_s,
+                  "Rolling shutter of the colour camera: seconds from the first row's exposure "
+                  "to the last's, row v at (v - rows/2)/rows x readout after the frame's stamp, "
+                  "each row rendered at its own pose (0: global shutter; TUM fr1's Kinect: "
+                  "0.024); camera.yaml's color_readout_s says it")
+      ->capture_default_str();
+  cmd->add_option("--depth-delay", o->depth_delay_s,
+                  "Depth (and stereo pair) taken this many seconds after the colour image, at "
+                  "the pose of that time, depth.txt stamped so (0: synchronized; TUM fr1: up to "
+                  "0.017); camera.yaml then says depth_synchronized: 0. Keep it under half a "
+                  "frame interval, or depth.txt associates with the next colour frame")
       ->capture_default_str();
   cmd->add_flag("--stereo", o->stereo, "Also write the rectified mono pair (left/, right/)");
   cmd->add_flag("--ir-pattern", o->ir_pattern, "Project the IR dot pattern on the stereo pair");

@@ -36,6 +36,7 @@ struct SlamOptions {
   bool no_dust_filter = false;
   std::size_t min_keyframe_gap = slam::TrackingConfig{}.min_frames_between_keyframes;
   double readout_s = -1.0;  // unset: the rig's color_readout_s
+  double max_keyframe_rotation_deg = slam::TrackingConfig{}.max_keyframe_rotation_deg;
 };
 
 // How the run kept pace with the recording's clock (--realtime).
@@ -162,6 +163,7 @@ void run_slam(const SlamOptions& o) {
   config.local_mapping.triangulate = !o.no_triangulation;
   config.rgbd.dust_filter.enabled = !o.no_dust_filter;
   config.tracking.min_frames_between_keyframes = o.min_keyframe_gap;
+  config.tracking.max_keyframe_rotation_deg = o.max_keyframe_rotation_deg;
   config.rolling_shutter_readout_s = o.readout_s >= 0.0 ? o.readout_s : rig.color_readout_s;
   slam::SlamSystem system(rig.color_camera(), config);
   const std::size_t frames =
@@ -248,6 +250,12 @@ void add_slam_command(CLI::App& root, Action& action) {
                   "Frames after a keyframe during which only a badly tracked frame makes "
                   "another (emulates busy local mapping; 0: every frame may)")
       ->capture_default_str();
+  sub->add_option("--max-keyframe-rotation", options->max_keyframe_rotation_deg,
+                  "A frame turned more than this many degrees since the previous one makes a "
+                  "keyframe only when tracking is critical (blur, misregistered depth); the "
+                  "next slower frame makes it instead (0: no limit)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 180.0));
   sub->add_option("--readout", options->readout_s,
                   "Rolling-shutter readout of the colour camera, first to last row [s]; "
                   "default: the camera's color_readout_s (tum-fr1: 0.024; 0: global shutter)")

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -186,7 +187,8 @@ void prepare_output_folder(const fs::path& out, bool overwrite) {
 }
 
 RecordingSummary write_frame_sequence(const fs::path& out, const Trajectory& trajectory,
-                                      bool stereo, const FrameRenderFn& render) {
+                                      bool stereo, const FrameRenderFn& render,
+                                      const SensorTiming& timing) {
   for (const char* sub : {"rgb", "depth"}) io::ensure_directory(out / sub);
   if (stereo) {
     for (const char* sub : {"left", "right"}) io::ensure_directory(out / sub);
@@ -210,10 +212,11 @@ RecordingSummary write_frame_sequence(const fs::path& out, const Trajectory& tra
   std::string left = "# timestamp filename\n", right = left;
   for (std::size_t i = 0; i < trajectory.size(); ++i) {
     const std::string t = stamp(trajectory[i].timestamp_s);
+    const std::string td = stamp(trajectory[i].timestamp_s + timing.depth_delay_s);
     rgb += t + " rgb/" + frame_name(i) + "\n";
-    depth += t + " depth/" + frame_name(i) + "\n";
-    left += t + " left/" + frame_name(i) + "\n";
-    right += t + " right/" + frame_name(i) + "\n";
+    depth += td + " depth/" + frame_name(i) + "\n";
+    left += td + " left/" + frame_name(i) + "\n";
+    right += td + " right/" + frame_name(i) + "\n";
     if (i > 0) {
       summary.path_length_m += (trajectory[i].world_from_camera.translation() -
                                 trajectory[i - 1].world_from_camera.translation())
@@ -227,32 +230,66 @@ RecordingSummary write_frame_sequence(const fs::path& out, const Trajectory& tra
     io::write_text_atomically(out / "right.txt", right);
   }
   io::write_tum_trajectory(out / "groundtruth.txt", trajectory);
-  io::write_rig_config(out / "camera.yaml", oak_rig(stereo));
+  io::RigConfig rig = oak_rig(stereo);
+  rig.color_readout_s = timing.color_readout_s;
+  rig.depth_synchronized = timing.depth_delay_s == 0.0;
+  io::write_rig_config(out / "camera.yaml", rig);
   summary.duration_s = trajectory.empty() ? 0.0 : trajectory.back().timestamp_s;
   return summary;
 }
 
+namespace {
+
+// The pose at any time t by interpolating the trajectory (extrapolating its end segments).
+RigMotion interpolated_motion(const Trajectory& trajectory) {
+  return [&trajectory](double t) {
+    if (trajectory.size() < 2) return trajectory.front().world_from_camera;
+    const auto after =
+        std::upper_bound(trajectory.begin() + 1, trajectory.end() - 1, t,
+                         [](double time, const StampedPose& p) { return time < p.timestamp_s; });
+    const StampedPose& b = *after;
+    const StampedPose& a = *(after - 1);
+    return interpolate(a.world_from_camera, b.world_from_camera,
+                       (t - a.timestamp_s) / (b.timestamp_s - a.timestamp_s));
+  };
+}
+
+}  // namespace
+
 RecordingSummary write_frames(const fs::path& out, const World& world, const Trajectory& trajectory,
-                              const RecordingConfig& config) {
+                              const RecordingConfig& config, const RigMotion& motion) {
   const Renderer renderer(oak_rgb_camera(), config.render);
   const io::StereoPair stereo = oak_stereo_pair();
   const Rigid3d rgb_from_left;  // the left mono camera sits at the rig origin
-  return write_frame_sequence(out, trajectory, config.stereo, [&](std::size_t i) {
-    const Rigid3d& pose = trajectory[i].world_from_camera;
-    const Rigid3d* previous = i > 0 ? &trajectory[i - 1].world_from_camera : nullptr;
-    RenderedFrame frame = renderer.render(world, pose, i, previous);
-    FrameImages images{frame.rgb, frame.depth_m, {}, {}};
-    if (config.stereo) {
-      const Rigid3d left = pose * rgb_from_left;
-      const Rigid3d right = left * stereo.right_from_left.inverse();
-      const Rigid3d projector = interpolate(left, right, 0.5);
-      images.left =
-          renderer.render_mono(world, stereo.left, left, projector, config.ir_pattern, i, 101);
-      images.right =
-          renderer.render_mono(world, stereo.right, right, projector, config.ir_pattern, i, 102);
-    }
-    return images;
-  });
+  const SensorTiming timing{config.render.color_readout_s, config.render.depth_delay_s};
+  const bool timed = timing.color_readout_s > 0.0 || timing.depth_delay_s > 0.0;
+  const RigMotion pose_at = motion ? motion : interpolated_motion(trajectory);
+  return write_frame_sequence(
+      out, trajectory, config.stereo,
+      [&](std::size_t i) {
+        const double t = trajectory[i].timestamp_s;
+        const Rigid3d* previous = i > 0 ? &trajectory[i - 1].world_from_camera : nullptr;
+        const RenderedFrame frame =
+            timed ? renderer.render(
+                        world, [&](double dt) { return pose_at(t + dt); }, i,
+                        previous ? t - trajectory[i - 1].timestamp_s : 0.0)
+                  : renderer.render(world, trajectory[i].world_from_camera, i, previous);
+        FrameImages images{frame.rgb, frame.depth_m, {}, {}};
+        if (config.stereo) {
+          // The stereo pair is the depth sensor: it is exposed with the depth image.
+          const Rigid3d pose =
+              timed ? pose_at(t + timing.depth_delay_s) : trajectory[i].world_from_camera;
+          const Rigid3d left = pose * rgb_from_left;
+          const Rigid3d right = left * stereo.right_from_left.inverse();
+          const Rigid3d projector = interpolate(left, right, 0.5);
+          images.left =
+              renderer.render_mono(world, stereo.left, left, projector, config.ir_pattern, i, 101);
+          images.right = renderer.render_mono(world, stereo.right, right, projector,
+                                              config.ir_pattern, i, 102);
+        }
+        return images;
+      },
+      timing);
 }
 
 RecordingSummary write_recording(const fs::path& out, const RecordingConfig& config) {
@@ -262,10 +299,11 @@ RecordingSummary write_recording(const fs::path& out, const RecordingConfig& con
   RigMotionConfig motion = config.motion;
   motion.seed = config.roadway.seed;
   const Trajectory trajectory = rig_trajectory(roadway.route_xy, roadway.closed_route, motion);
+  const RigMotion pose_at = rig_motion(roadway.route_xy, roadway.closed_route, motion);
   spdlog::info("sim: {} roadway, {:.0f} m of network, {} cells, {} obstacles; {} frames",
                roadway.summary.section, roadway.summary.network_length_m, roadway.summary.cells,
                roadway.summary.obstacles, trajectory.size());
-  const RecordingSummary summary = write_frames(out, roadway.world, trajectory, config);
+  const RecordingSummary summary = write_frames(out, roadway.world, trajectory, config, pose_at);
   spdlog::info("sim: {} frames rendered and written in {:.1f} s ({:.1f} frames/s)", summary.frames,
                summary.render_seconds, summary.frames / std::max(summary.render_seconds, 1e-9));
   if (config.occupancy_resolution_m > 0.0) {
@@ -276,6 +314,13 @@ RecordingSummary write_recording(const fs::path& out, const RecordingConfig& con
   }
   nlohmann::json meta = metadata(config, roadway, summary);
   if (config.roadway.feasibility_course) meta["course"] = course_json(roadway);
+  // Only when set, so that recordings of synchronized global-shutter cameras stay as before.
+  if (config.render.color_readout_s > 0.0) {
+    meta["rig"]["color_readout_s"] = config.render.color_readout_s;
+  }
+  if (config.render.depth_delay_s > 0.0) {
+    meta["depth_sensor"]["depth_delay_s"] = config.render.depth_delay_s;
+  }
   io::write_text_atomically(out / "metadata.json", meta.dump(2) + "\n");
   return summary;
 }

@@ -56,15 +56,28 @@ struct FrameImages {
 // Renders frame i; called concurrently for different frames.
 using FrameRenderFn = std::function<FrameImages(std::size_t frame)>;
 
+// When the images of a frame were taken, as RenderConfig has it: the colour camera's
+// rolling-shutter readout, and the delay of the depth image (and the stereo pair) after
+// the colour image's time stamp.
+struct SensorTiming {
+  double color_readout_s = 0.0;
+  double depth_delay_s = 0.0;
+};
+
 // Renders every pose of the trajectory (in parallel) and writes the TUM layout,
-// groundtruth.txt and camera.yaml (the OAK rig); metadata is the caller's.
+// groundtruth.txt and camera.yaml (the OAK rig, with timing's readout, and
+// depth_synchronized unless there is a depth delay; depth.txt, left.txt and right.txt
+// stamped that delay after rgb.txt); metadata is the caller's.
 RecordingSummary write_frame_sequence(const std::filesystem::path& out,
                                       const Trajectory& trajectory, bool stereo,
-                                      const FrameRenderFn& render);
+                                      const FrameRenderFn& render, const SensorTiming& timing = {});
 
 // The frames of a given world and trajectory (used by write_recording and the
-// real-mine mode); metadata is the caller's.
+// real-mine mode); metadata is the caller's. motion is the pose at any time (rig_motion),
+// needed for a rolling shutter or depth delay (config.render); without one the trajectory
+// is interpolated (and extrapolated by its end segments).
 RecordingSummary write_frames(const std::filesystem::path& out, const World& world,
-                              const Trajectory& trajectory, const RecordingConfig& config);
+                              const Trajectory& trajectory, const RecordingConfig& config,
+                              const RigMotion& motion = {});
 
 }  // namespace minemap::sim

@@ -273,6 +273,12 @@ void RenderConfig::validate() const {
     throw InputError("sim: motion blur samples " + std::to_string(motion_blur_samples) +
                      " outside [1, 16]");
   }
+  if (!(color_readout_s >= 0.0 && color_readout_s < 1.0)) {
+    throw InputError("sim: colour readout " + num(color_readout_s) + " s outside [0, 1)");
+  }
+  if (!(depth_delay_s >= 0.0 && depth_delay_s < 1.0)) {
+    throw InputError("sim: depth delay " + num(depth_delay_s) + " s outside [0, 1)");
+  }
   if (!(depth.max_range_m > depth.min_range_m && depth.min_range_m >= 0.0)) {
     throw InputError("sim: depth range [" + num(depth.min_range_m) + ", " + num(depth.max_range_m) +
                      "] m is empty");
@@ -465,39 +471,62 @@ void for_each_tile(const PinholeCamera& camera, Body&& body) {
 
 }  // namespace
 
-RenderedFrame Renderer::render(const World& world, const Rigid3d& world_from_camera,
-                               std::uint64_t frame_index,
-                               const Rigid3d* previous_world_from_camera) const {
-  const int samples = previous_world_from_camera ? config_.motion_blur_samples : 1;
-  std::vector<FrameContext> contexts;
-  for (int k = 0; k < samples; ++k) {
-    const Rigid3d pose =
-        k == 0 ? world_from_camera
-               : interpolate(world_from_camera, *previous_world_from_camera, 0.5 * k / samples);
-    contexts.push_back(frame_context(world, pose));
+namespace {
+
+// What one frame is exposed at: contexts[k][r] is motion-blur sample k's frame context for
+// row r when per_row (a rolling shutter), else contexts[k][0] holds for every row.
+struct Exposure {
+  std::vector<std::vector<FrameContext>> contexts;
+  bool per_row = false;
+  [[nodiscard]] const FrameContext& at(std::size_t k, int v) const {
+    return contexts[k][per_row ? static_cast<std::size_t>(v) : 0];
   }
-  RenderedFrame frame;
-  frame.rgb.create(camera_.height, camera_.width, CV_8UC3);
-  frame.depth_m.create(camera_.height, camera_.width, CV_32FC1);
-  frame.ideal_depth_m.create(camera_.height, camera_.width, CV_32FC1);
-  const ToneTable tone(read_noise(config_.lighting));
-  const std::uint64_t key = frame_key(config_.seed, frame_index);
-  for_each_tile(camera_, [&](const Tile& tile, auto& hits, auto& candidates) {
-    std::array<Eigen::Vector3f, kTileSize * kTileSize> sum;
-    for (int k = 0; k < samples; ++k) {
-      const FrameContext& ctx = contexts[static_cast<std::size_t>(k)];
-      trace_tile(world, camera_, ctx, tile, hits, candidates);
-      const Shader shader{world, camera_, config_, ctx, texture_, key};
-      std::size_t i = 0;
-      for (int v = tile.v0; v < tile.v1; ++v) {
-        auto* depth = frame.depth_m.ptr<float>(v);
-        auto* ideal = frame.ideal_depth_m.ptr<float>(v);
-        for (int u = tile.u0; u < tile.u1; ++u, ++i) {
-          Eigen::Vector3f color;
-          shader.pixel(hits[i], u, v, k == 0, color, ideal + u, depth + u);
-          sum[i] = k == 0 ? color : Eigen::Vector3f(sum[i] + color);
-        }
+};
+
+struct FrameShading {
+  const World& world;
+  const PinholeCamera& camera;
+  const RenderConfig& config;
+  const NoiseTable& texture;
+  std::uint64_t key;
+};
+
+// Traces and shades sample k over the tile (per row with a rolling shutter); k == 0 also
+// writes the depth images.
+void shade_sample(const FrameShading& f, const Exposure& exposure, std::size_t k, const Tile& tile,
+                  std::vector<PixelHit>& hits, std::vector<int>& candidates, RenderedFrame& frame,
+                  Eigen::Vector3f* sum) {
+  const int bands = exposure.per_row ? tile.v1 - tile.v0 : 1;
+  for (int b = 0; b < bands; ++b) {
+    const Tile part =
+        exposure.per_row ? Tile{tile.u0, tile.u1, tile.v0 + b, tile.v0 + b + 1} : tile;
+    const FrameContext& ctx = exposure.at(k, part.v0);
+    trace_tile(f.world, f.camera, ctx, part, hits, candidates);
+    const Shader shader{f.world, f.camera, f.config, ctx, f.texture, f.key};
+    std::size_t i = 0, s = static_cast<std::size_t>((part.v0 - tile.v0) * tile.width());
+    for (int v = part.v0; v < part.v1; ++v) {
+      auto* depth = frame.depth_m.ptr<float>(v);
+      auto* ideal = frame.ideal_depth_m.ptr<float>(v);
+      for (int u = part.u0; u < part.u1; ++u, ++i, ++s) {
+        Eigen::Vector3f color;
+        shader.pixel(hits[i], u, v, k == 0, color, ideal + u, depth + u);
+        sum[s] = k == 0 ? color : Eigen::Vector3f(sum[s] + color);
       }
+    }
+  }
+}
+
+RenderedFrame render_exposure(const FrameShading& f, const Exposure& exposure) {
+  const std::size_t samples = exposure.contexts.size();
+  RenderedFrame frame;
+  frame.rgb.create(f.camera.height, f.camera.width, CV_8UC3);
+  frame.depth_m.create(f.camera.height, f.camera.width, CV_32FC1);
+  frame.ideal_depth_m.create(f.camera.height, f.camera.width, CV_32FC1);
+  const ToneTable tone(read_noise(f.config.lighting));
+  for_each_tile(f.camera, [&](const Tile& tile, auto& hits, auto& candidates) {
+    std::array<Eigen::Vector3f, kTileSize * kTileSize> sum;
+    for (std::size_t k = 0; k < samples; ++k) {
+      shade_sample(f, exposure, k, tile, hits, candidates, frame, sum.data());
     }
     std::size_t i = 0;
     for (int v = tile.v0; v < tile.v1; ++v) {
@@ -505,7 +534,7 @@ RenderedFrame Renderer::render(const World& world, const Rigid3d& world_from_cam
       for (int u = tile.u0; u < tile.u1; ++u, ++i) {
         const Eigen::Vector3f mean = sum[i] / static_cast<float>(samples);
         const std::uint64_t noise =
-            pixel_draw(key, kColorNoiseStream, static_cast<std::uint64_t>(v) * 65536u + u);
+            pixel_draw(f.key, kColorNoiseStream, static_cast<std::uint64_t>(v) * 65536u + u);
         for (int c = 0; c < 3; ++c) {
           const std::size_t t = tone.index(mean[c]);
           const float noisy = tone.value(t) + tone.sigma(t) * triangular_noise(noise >> (20 * c));
@@ -514,6 +543,54 @@ RenderedFrame Renderer::render(const World& world, const Rigid3d& world_from_cam
       }
     }
   });
+  return frame;
+}
+
+}  // namespace
+
+RenderedFrame Renderer::render(const World& world, const Rigid3d& world_from_camera,
+                               std::uint64_t frame_index,
+                               const Rigid3d* previous_world_from_camera) const {
+  const int samples = previous_world_from_camera ? config_.motion_blur_samples : 1;
+  Exposure exposure;
+  for (int k = 0; k < samples; ++k) {
+    const Rigid3d pose =
+        k == 0 ? world_from_camera
+               : interpolate(world_from_camera, *previous_world_from_camera, 0.5 * k / samples);
+    exposure.contexts.push_back({frame_context(world, pose)});
+  }
+  return render_exposure({world, camera_, config_, texture_, frame_key(config_.seed, frame_index)},
+                         exposure);
+}
+
+RenderedFrame Renderer::render(const World& world, const PoseAt& pose_at, std::uint64_t frame_index,
+                               double frame_interval_s) const {
+  const bool rolling = config_.color_readout_s > 0.0;
+  if (!rolling && config_.depth_delay_s == 0.0) {
+    const Rigid3d previous = pose_at(-frame_interval_s);
+    return render(world, pose_at(0.0), frame_index, frame_interval_s > 0.0 ? &previous : nullptr);
+  }
+  const int samples = frame_interval_s > 0.0 ? config_.motion_blur_samples : 1;
+  const int rows = rolling ? camera_.height : 1;
+  Exposure colour{{}, rolling};
+  for (int k = 0; k < samples; ++k) {
+    std::vector<FrameContext>& row_contexts = colour.contexts.emplace_back();
+    for (int v = 0; v < rows; ++v) {
+      const double row_s =
+          rolling ? (v - 0.5 * camera_.height) / camera_.height * config_.color_readout_s : 0.0;
+      row_contexts.push_back(
+          frame_context(world, pose_at(row_s - 0.5 * k / samples * frame_interval_s)));
+    }
+  }
+  const FrameShading shading{world, camera_, config_, texture_,
+                             frame_key(config_.seed, frame_index)};
+  RenderedFrame frame = render_exposure(shading, colour);
+  // Depth is a global-shutter image of its own time; its noise draws are the frame's, as
+  // when it is taken with the colour image.
+  const RenderedFrame depth =
+      render_exposure(shading, {{{frame_context(world, pose_at(config_.depth_delay_s))}}, false});
+  frame.depth_m = depth.depth_m;
+  frame.ideal_depth_m = depth.ideal_depth_m;
   return frame;
 }
 

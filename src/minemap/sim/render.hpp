@@ -8,7 +8,9 @@
 
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "minemap/geometry/camera.hpp"
 #include "minemap/geometry/rigid3.hpp"
@@ -40,6 +42,13 @@ struct RenderConfig {
   // > 1: RGB averaged over poses spanning the second half of the frame interval.
   int motion_blur_samples = 1;
   DepthSensorConfig depth;
+  // Rolling shutter of the colour image: row v is exposed (v - rows/2)/rows x color_readout_s
+  // after the frame's time stamp, each row at its own pose (0: global shutter). Used by the
+  // render of a moving camera (PoseAt); depth stays a global-shutter image.
+  double color_readout_s = 0.0;
+  // The depth image is taken this long after the colour image, at the pose of that time
+  // (0: with it, as an OAK-D's; TUM fr1's Kinect: up to 17 ms). Used as color_readout_s is.
+  double depth_delay_s = 0.0;
   // Throws InputError naming the value at fault.
   void validate() const;
 };
@@ -61,6 +70,15 @@ class Renderer {
   [[nodiscard]] RenderedFrame render(const World& world, const Rigid3d& world_from_camera,
                                      std::uint64_t frame_index,
                                      const Rigid3d* previous_world_from_camera = nullptr) const;
+
+  // The camera's pose world_from_camera dt seconds after the frame's time stamp.
+  using PoseAt = std::function<Rigid3d(double dt_s)>;
+  // A frame of a moving camera: colour rows at their rolling-shutter times (one pose per
+  // row), depth and ideal depth at depth_delay_s; motion blur, when frame_interval_s > 0,
+  // as above (samples over the second half of the interval before each row's time). With
+  // color_readout_s = depth_delay_s = 0 it is render(pose_at(0), pose_at(-interval)).
+  [[nodiscard]] RenderedFrame render(const World& world, const PoseAt& pose_at,
+                                     std::uint64_t frame_index, double frame_interval_s) const;
 
   // A grey image of the world (a rectified stereo camera), with the IR dot
   // pattern projected from projector_world when ir_dots is set.

@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <sstream>
 
@@ -138,56 +139,88 @@ Eigen::Matrix3d body_from_optical() {
   return r;
 }
 
+namespace {
+
+// The rig's motion along the smoothed route as a function of time.
+class Motion {
+ public:
+  Motion(const std::vector<Eigen::Vector2d>& route_xy, bool closed, const RigMotionConfig& config)
+      : config_(config),
+        path_(route_xy, closed),
+        handheld_(config.mount == RigMount::kHandheld),
+        wobble_(config.seed, handheld_ ? std::array<Wobble::Channel, 5>{{{0.08, 0.1, 0.4},
+                                                                         {0.03, 1.6, 2.0},
+                                                                         {0.15, 0.15, 0.6},
+                                                                         {0.08, 0.3, 1.2},
+                                                                         {0.04, 0.5, 1.5}}}
+                                       : std::array<Wobble::Channel, 5>{{{0.12, 0.05, 0.2},
+                                                                         {0.015, 1.0, 3.0},
+                                                                         {0.03, 0.1, 0.5},
+                                                                         {0.02, 1.0, 2.5},
+                                                                         {0.015, 0.8, 2.0}}}) {
+    config.validate();
+    if (route_xy.size() < 2 || path_.length() < 4.0) {
+      throw InputError("sim: route of " + num(path_.length()) + " m is too short for a trajectory");
+    }
+    s_begin_ = closed ? 0.0 : 1.5;
+    s_end_ = closed ? path_.length() : path_.length() - 1.5;
+    drive_s_ = (s_end_ - s_begin_) / config.speed_mps;
+    turn_s_ = config.out_and_back ? std::numbers::pi / kTurnRate_radps : 0.0;
+    total_s_ = config.out_and_back ? 2.0 * drive_s_ + turn_s_ : drive_s_;
+  }
+
+  [[nodiscard]] double total_s() const { return total_s_; }
+
+  [[nodiscard]] Rigid3d pose(double t) const {
+    double s = 0.0, heading_offset = 0.0;
+    if (t <= drive_s_) {
+      s = s_begin_ + config_.speed_mps * t;
+    } else if (t <= drive_s_ + turn_s_) {
+      s = s_end_;
+      const double u = (t - drive_s_) / turn_s_;
+      heading_offset = std::numbers::pi * u * u * (3.0 - 2.0 * u);
+    } else {
+      s = s_end_ - config_.speed_mps * (t - drive_s_ - turn_s_);
+      heading_offset = std::numbers::pi;
+    }
+    const double heading = path_.heading(s) + heading_offset;
+    const Eigen::Vector2d left(-std::sin(heading), std::cos(heading));
+    const Eigen::Vector2d xy = path_.at(s) + wobble_.value(0, t) * left;
+    const Eigen::Matrix3d world_from_body =
+        (Eigen::AngleAxisd(heading + wobble_.value(2, t), Eigen::Vector3d::UnitZ()) *
+         Eigen::AngleAxisd(wobble_.value(3, t), Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(wobble_.value(4, t), Eigen::Vector3d::UnitX()))
+            .toRotationMatrix();
+    const double height = handheld_ ? 1.6 : 1.5;
+    return Rigid3d(Eigen::Quaterniond(world_from_body * body_from_optical()),
+                   Eigen::Vector3d(xy.x(), xy.y(), height + wobble_.value(1, t)));
+  }
+
+ private:
+  RigMotionConfig config_;
+  SmoothPath path_;
+  bool handheld_;
+  Wobble wobble_;
+  double s_begin_ = 0.0, s_end_ = 0.0, drive_s_ = 0.0, turn_s_ = 0.0, total_s_ = 0.0;
+};
+
+}  // namespace
+
+RigMotion rig_motion(const std::vector<Eigen::Vector2d>& route_xy, bool closed,
+                     const RigMotionConfig& config) {
+  auto motion = std::make_shared<const Motion>(route_xy, closed, config);
+  return [motion](double t) { return motion->pose(t); };
+}
+
 Trajectory rig_trajectory(const std::vector<Eigen::Vector2d>& route_xy, bool closed,
                           const RigMotionConfig& config) {
-  config.validate();
-  const SmoothPath path(route_xy, closed);
-  if (route_xy.size() < 2 || path.length() < 4.0) {
-    throw InputError("sim: route of " + num(path.length()) + " m is too short for a trajectory");
-  }
-  const bool handheld = config.mount == RigMount::kHandheld;
-  const Wobble wobble(config.seed, handheld ? std::array<Wobble::Channel, 5>{{{0.08, 0.1, 0.4},
-                                                                              {0.03, 1.6, 2.0},
-                                                                              {0.15, 0.15, 0.6},
-                                                                              {0.08, 0.3, 1.2},
-                                                                              {0.04, 0.5, 1.5}}}
-                                            : std::array<Wobble::Channel, 5>{{{0.12, 0.05, 0.2},
-                                                                              {0.015, 1.0, 3.0},
-                                                                              {0.03, 0.1, 0.5},
-                                                                              {0.02, 1.0, 2.5},
-                                                                              {0.015, 0.8, 2.0}}});
-  const double height = handheld ? 1.6 : 1.5;
-  const double s_begin = closed ? 0.0 : 1.5, s_end = closed ? path.length() : path.length() - 1.5;
-  const double drive_s = (s_end - s_begin) / config.speed_mps;
-  const double turn_s = config.out_and_back ? std::numbers::pi / kTurnRate_radps : 0.0;
-  const double total_s = config.out_and_back ? 2.0 * drive_s + turn_s : drive_s;
-  auto frames = static_cast<long>(std::floor(total_s * config.rate_hz)) + 1;
+  const Motion motion(route_xy, closed, config);
+  auto frames = static_cast<long>(std::floor(motion.total_s() * config.rate_hz)) + 1;
   if (config.max_frames > 0) frames = std::min<long>(frames, config.max_frames);
   Trajectory trajectory;
   for (long i = 0; i < frames; ++i) {
     const double t = static_cast<double>(i) / config.rate_hz;
-    double s = 0.0, heading_offset = 0.0;
-    if (t <= drive_s) {
-      s = s_begin + config.speed_mps * t;
-    } else if (t <= drive_s + turn_s) {
-      s = s_end;
-      const double u = (t - drive_s) / turn_s;
-      heading_offset = std::numbers::pi * u * u * (3.0 - 2.0 * u);
-    } else {
-      s = s_end - config.speed_mps * (t - drive_s - turn_s);
-      heading_offset = std::numbers::pi;
-    }
-    const double heading = path.heading(s) + heading_offset;
-    const Eigen::Vector2d left(-std::sin(heading), std::cos(heading));
-    const Eigen::Vector2d xy = path.at(s) + wobble.value(0, t) * left;
-    const Eigen::Matrix3d world_from_body =
-        (Eigen::AngleAxisd(heading + wobble.value(2, t), Eigen::Vector3d::UnitZ()) *
-         Eigen::AngleAxisd(wobble.value(3, t), Eigen::Vector3d::UnitY()) *
-         Eigen::AngleAxisd(wobble.value(4, t), Eigen::Vector3d::UnitX()))
-            .toRotationMatrix();
-    trajectory.push_back(
-        {t, Rigid3d(Eigen::Quaterniond(world_from_body * body_from_optical()),
-                    Eigen::Vector3d(xy.x(), xy.y(), height + wobble.value(1, t)))});
+    trajectory.push_back({t, motion.pose(t)});
   }
   return trajectory;
 }

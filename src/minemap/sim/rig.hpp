@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "minemap/geometry/camera.hpp"
@@ -35,6 +36,13 @@ struct RigMotionConfig {
 // Rotation from the optical frame (x right, y down, z forward) to the body frame
 // (x forward, y left, z up).
 [[nodiscard]] Eigen::Matrix3d body_from_optical();
+
+// The pose world_from_camera (optical frame) at any time t (s) of the motion rig_trajectory
+// samples; before 0 and after the route's end the route is held at its ends (the wobble
+// goes on). Used for what is exposed between frame times: rolling-shutter rows, delayed depth.
+using RigMotion = std::function<Rigid3d(double t_s)>;
+[[nodiscard]] RigMotion rig_motion(const std::vector<Eigen::Vector2d>& route_xy, bool closed,
+                                   const RigMotionConfig& config);
 
 // Poses world_from_camera (optical frame) at rate_hz along the route polyline
 // (floor level, z = 0). Throws InputError if the route is shorter than 4 m.
