@@ -1,0 +1,185 @@
+#!/usr/bin/env bash
+# Out-of-sample check of SLAM's tuned constants (issue 15, docs/slam.md "Out-of-sample check
+# of the tuned constants"): the keyframe gap (5), the keyframe rotation limit (3 degrees), the
+# stereo weight for unsynchronized depth (0.1) and the rolling-shutter readout (0.024 s) were
+# chosen on fr1_rpy and roadway seed 7. This renders recordings none of them was chosen on
+# (other seeds, both mounts, rolling-shutter and delayed-depth cameras), runs `minemap slam`
+# once per value of a sweep of one constant (the others at their defaults), scores each run
+# with `minemap eval ape --align se3` and prints one table.
+#
+# Usage: scripts/constants-study.sh DIR [GROUP...]
+#   DIR     where recordings (DIR/rec/NAME) and runs (DIR/run/NAME/CONSTANT=VALUE) go; what is
+#           there already is reused, so an interrupted study resumes.
+#   GROUP   keyframes, stereo, readout (default: all three)
+# Environment: MINEMAP (default build/bin/minemap), FRAMES (default 600), LENGTH (m, default
+# 35), SEEDS (default "21 22 23"), NICE (default "nice -n 5").
+# Output: the table on stdout, also DIR/results.tsv (tab-separated).
+set -euo pipefail
+
+if [[ $# -lt 1 || $1 == -h || $1 == --help ]]; then
+  sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'
+  exit 0
+fi
+dir=$1
+shift
+groups=("$@")
+[[ ${#groups[@]} -gt 0 ]] || groups=(keyframes stereo readout)
+minemap=${MINEMAP:-build/bin/minemap}
+frames=${FRAMES:-600}
+length=${LENGTH:-35}
+read -r -a seeds <<<"${SEEDS:-21 22 23}"
+read -r -a nice_cmd <<<"${NICE:-nice -n 5}"
+[[ -x $minemap ]] || {
+  echo "constants-study: $minemap not found (build the minemap target first)" >&2
+  exit 1
+}
+command -v jq >/dev/null || {
+  echo "constants-study: needs jq" >&2
+  exit 1
+}
+mkdir -p "$dir/rec" "$dir/run"
+results=$dir/results.tsv
+printf 'recording\tmax_turn_deg\tframes_over_2deg\tover_3deg\tover_5deg\n' >"$dir/turns.tsv"
+printf 'recording\tconstant\tvalue\tape_rmse_m\tpercent_of_path\ttracked\tframes\tkeyframes\tslam_s\n' \
+  >"$results"
+
+# record NAME SIM-ARGS...: renders DIR/rec/NAME unless it is there.
+record() {
+  local name=$1
+  shift
+  local out=$dir/rec/$name
+  [[ -f $out/metadata.json ]] && return 0
+  "${nice_cmd[@]}" "$minemap" -q sim roadway --length "$length" --frames "$frames" --force \
+    --out "$out" "$@"
+}
+
+# run NAME CONSTANT VALUE DEFAULT SLAM-ARGS...: one SLAM run and its row of the table; with
+# DEFAULT = 1 the value is the default, and the run is the recording's default run (one per
+# recording, shared by its sweeps: the defaults are deterministic).
+run() {
+  local name=$1 constant=$2 value=$3 is_default=$4
+  shift 4
+  local rec=$dir/rec/$name out=$dir/run/$name/$constant=$value
+  if [[ $is_default == 1 ]]; then
+    out=$dir/run/$name/default
+    set --
+  fi
+  if [[ ! -f $out/tracking.json ]]; then
+    local start=$SECONDS
+    if ! "${nice_cmd[@]}" "$minemap" -q slam --dataset "$rec" --camera "$rec/camera.yaml" \
+      --out "$out" "$@" >"$out.log" 2>&1; then
+      mkdir -p "$out"
+      echo "failed" >"$out/failed"
+    fi
+    echo $((SECONDS - start)) >"$out.seconds"
+  fi
+  local rmse=failed percent=- tracked=- total=- keyframes=-
+  if [[ -f $out/tracking.json ]]; then
+    rmse=$("$minemap" -q eval ape "$rec/groundtruth.txt" "$out/trajectory.txt" --align se3 \
+      --json | jq -r '.rmse')
+    local path
+    path=$(jq -r '.path_length_m' "$rec/metadata.json")
+    percent=$(awk -v r="$rmse" -v p="$path" 'BEGIN { printf "%.3f", 100 * r / p }')
+    rmse=$(awk -v r="$rmse" 'BEGIN { printf "%.4f", r }')
+    tracked=$(jq -r '(.summary.states.tracked // 0) + (.summary.states.relocalized // 0)' \
+      "$out/tracking.json")
+    total=$(jq -r '.summary.frames' "$out/tracking.json")
+    keyframes=$(jq -r '.summary.keyframes' "$out/tracking.json")
+  fi
+  [[ $is_default == 1 ]] && value="$value (default)"
+  printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$name" "$constant" "$value" "$rmse" "$percent" \
+    "$tracked" "$total" "$keyframes" "$(cat "$out.seconds" 2>/dev/null || echo -)" >>"$results"
+}
+
+mkdir_runs() { mkdir -p "$dir/run/$1"; }
+
+# turns NAME: how far the ground truth turns between frames (the rotation limit's input):
+# the largest turn and the frames turned more than 2, 3 and 5 degrees since the previous one.
+turns() {
+  awk -v name="$1" '!/^#/ && NF == 8 {
+      if (n++) {
+        d = qx * $5 + qy * $6 + qz * $7 + qw * $8
+        d = d < 0 ? -d : d
+        d = d > 1 ? 1 : d
+        a = 2 * atan2(sqrt(1 - d * d), d) * 180 / 3.14159265358979
+        if (a > max) max = a
+        if (a > 2) over2++
+        if (a > 3) over3++
+        if (a > 5) over5++
+      }
+      qx = $5; qy = $6; qz = $7; qw = $8
+    }
+    END { printf "%s\t%.2f\t%d\t%d\t%d\n", name, max, over2, over3, over5 }' \
+    "$dir/rec/$1/groundtruth.txt" >>"$dir/turns.tsv"
+}
+
+for group in "${groups[@]}"; do
+  case $group in
+    keyframes)
+      # Today's camera (global shutter, depth with colour): the gap and the rotation limit.
+      names=()
+      for seed in "${seeds[@]}"; do
+        record "clear-s$seed" --seed "$seed"
+        record "handheld-s$seed" --seed "$seed" --mount handheld
+        names+=("clear-s$seed" "handheld-s$seed")
+      done
+      record "dusty-s${seeds[0]}" --seed "${seeds[0]}" --preset dusty --dust 0.3
+      record "uneven-s${seeds[1]:-${seeds[0]}}" --seed "${seeds[1]:-${seeds[0]}}" --light uneven
+      record "weak-s${seeds[2]:-${seeds[0]}}" --seed "${seeds[2]:-${seeds[0]}}" \
+        --preset weak-texture
+      names+=("dusty-s${seeds[0]}" "uneven-s${seeds[1]:-${seeds[0]}}"
+        "weak-s${seeds[2]:-${seeds[0]}}")
+      for name in "${names[@]}"; do
+        mkdir_runs "$name"
+        turns "$name"
+        for gap in 0 3 5 8; do
+          run "$name" gap "$gap" "$([[ $gap == 5 ]] && echo 1 || echo 0)" --min-keyframe-gap "$gap"
+        done
+        for deg in 0 2 3 5; do
+          run "$name" rotation "$deg" "$([[ $deg == 3 ]] && echo 1 || echo 0)" \
+            --max-keyframe-rotation "$deg"
+        done
+      done
+      ;;
+    stereo)
+      # Depth taken after colour (TUM fr1: up to 17 ms, median 8 ms): the stereo weight.
+      for seed in "${seeds[@]:0:2}"; do
+        record "delay8-s$seed" --seed "$seed" --mount handheld --depth-delay 0.008
+        record "delay15-s$seed" --seed "$seed" --mount handheld --depth-delay 0.015
+        for name in "delay8-s$seed" "delay15-s$seed"; do
+          mkdir_runs "$name"
+          turns "$name"
+          for w in 0.03 0.1 0.3 1.0; do
+            run "$name" stereo_weight "$w" "$([[ $w == 0.1 ]] && echo 1 || echo 0)" \
+              --stereo-weight "$w"
+          done
+        done
+      done
+      ;;
+    readout)
+      # A rolling-shutter colour camera: the readout the correction assumes, against the truth.
+      for seed in "${seeds[@]:0:2}"; do
+        record "rs24-s$seed" --seed "$seed" --mount handheld --readout 0.024
+        record "rs33-s$seed" --seed "$seed" --mount handheld --readout 0.033
+        for name in "rs24-s$seed" "rs33-s$seed"; do
+          mkdir_runs "$name"
+          turns "$name"
+        done
+        for r in 0 0.012 0.024 0.036; do
+          run "rs24-s$seed" readout "$r" "$([[ $r == 0.024 ]] && echo 1 || echo 0)" --readout "$r"
+        done
+        for r in 0 0.0165 0.024 0.033 0.0495; do
+          run "rs33-s$seed" readout "$r" "$([[ $r == 0.033 ]] && echo 1 || echo 0)" --readout "$r"
+        done
+      done
+      ;;
+    *)
+      echo "constants-study: unknown group '$group' (keyframes, stereo, readout)" >&2
+      exit 1
+      ;;
+  esac
+done
+
+column -t -s $'\t' "$results"
+echo
+column -t -s $'\t' "$dir/turns.tsv"
