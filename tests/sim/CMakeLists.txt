@@ -7,5 +7,6 @@ minemap_test(sim_tests SOURCES world_test.cpp render_test.cpp recording_test.cpp
 minemap_test(sim_cli_tests SOURCES sim_cli_test.cpp DEPS minemap::io nlohmann_json::nlohmann_json
   # Recordings through the ASan CLI: past the 300 s limit under ASan (load 11).
   HEAVY SimCli.EveryPresetMakesAShortRecording SimCli.HandheldUnevenDustyWithOccupancy
-        SimCli.FeasiblePresetListsTheCourseInTheMetadata)
+        SimCli.FeasiblePresetListsTheCourseInTheMetadata
+        SimCli.RollingShutterAndDepthDelaySayItInCameraYaml)
 add_dependencies(sim_cli_tests minemap)

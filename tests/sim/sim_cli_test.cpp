@@ -6,6 +6,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "minemap/io/camera_config.hpp"
 #include "minemap/io/pcd.hpp"
 #include "minemap/io/tum_dataset.hpp"
 #include "support/cli.hpp"
@@ -69,6 +70,8 @@ TEST(SimCli, BadArgumentsGiveOneLineErrors) {
   expect_one_line_error("-q sim roadway --dust 1.5" + out, "dust density 1.5");
   expect_one_line_error("-q sim roadway --texture-contrast 2" + out, "texture contrast 2");
   expect_one_line_error("-q sim roadway --speed 0" + out, "speed 0");
+  expect_one_line_error("-q sim roadway --readout -0.01" + out, "colour readout -0.01 s");
+  expect_one_line_error("-q sim roadway --depth-delay 2" + out, "depth delay 2 s");
   expect_one_line_error("-q sim roadway --course --length 30" + out,
                         "length 30 m below the feasibility course's 54");
   expect_one_line_error("-q sim roadway --preset loop --course" + out,
@@ -80,6 +83,19 @@ TEST(SimCli, BadArgumentsGiveOneLineErrors) {
       run_cli("-q sim roadway --length 10 --frames 2 --force --out " + dir.string()).exit_code, 0);
   EXPECT_EQ(run_cli("sim roadway --light purple" + out).exit_code, 2);
   EXPECT_EQ(run_cli("sim roadway").exit_code, 2);
+}
+
+TEST(SimCli, RollingShutterAndDepthDelaySayItInCameraYaml) {
+  const auto dir = scratch_dir();
+  const CliResult r = run_cli(
+      "-q sim roadway --length 12 --frames 2 --readout 0.024 "
+      "--depth-delay 0.01 --out " +
+      dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const io::RigConfig rig = io::read_rig_config(dir / "camera.yaml");
+  EXPECT_DOUBLE_EQ(rig.color_readout_s, 0.024);
+  EXPECT_FALSE(rig.depth_synchronized);
+  EXPECT_EQ(io::TumDataset::open(dir).size(), 2u);
 }
 
 TEST(SimCli, ScanModeWritesATumRecording) {
