@@ -11,13 +11,15 @@
 #   DIR     where recordings (DIR/rec/NAME) and runs (DIR/run/NAME/CONSTANT=VALUE) go; what is
 #           there already is reused, so an interrupted study resumes.
 #   GROUP   keyframes, stereo, readout (default: all three)
-# Environment: MINEMAP (default build/bin/minemap), FRAMES (default 600), LENGTH (m, default
+# Environment: MINEMAP (default build/bin/minemap), FRAMES (default 400), LENGTH (m, default
 # 35), SEEDS (default "21 22 23"), NICE (default "nice -n 5").
-# Output: the table on stdout, also DIR/results.tsv (tab-separated).
+# Output: the table on stdout, also DIR/results-GROUPS.tsv (tab-separated; one file per set of
+# groups, so that two instances may run side by side on different groups), and the ground
+# truth's turns per frame (DIR/turns-GROUPS.tsv).
 set -euo pipefail
 
 if [[ $# -lt 1 || $1 == -h || $1 == --help ]]; then
-  sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,/^set -euo/p' "$0" | grep '^#' | sed 's/^# \{0,1\}//'
   exit 0
 fi
 dir=$1
@@ -25,7 +27,7 @@ shift
 groups=("$@")
 [[ ${#groups[@]} -gt 0 ]] || groups=(keyframes stereo readout)
 minemap=${MINEMAP:-build/bin/minemap}
-frames=${FRAMES:-600}
+frames=${FRAMES:-400}
 length=${LENGTH:-35}
 read -r -a seeds <<<"${SEEDS:-21 22 23}"
 read -r -a nice_cmd <<<"${NICE:-nice -n 5}"
@@ -38,8 +40,10 @@ command -v jq >/dev/null || {
   exit 1
 }
 mkdir -p "$dir/rec" "$dir/run"
-results=$dir/results.tsv
-printf 'recording\tmax_turn_deg\tframes_over_2deg\tover_3deg\tover_5deg\n' >"$dir/turns.tsv"
+tag=$(IFS=-; echo "${groups[*]}")
+results=$dir/results-$tag.tsv
+turns_file=$dir/turns-$tag.tsv
+printf 'recording\tmax_turn_deg\tframes_over_2deg\tover_3deg\tover_5deg\n' >"$turns_file"
 printf 'recording\tconstant\tvalue\tape_rmse_m\tpercent_of_path\ttracked\tframes\tkeyframes\tslam_s\n' \
   >"$results"
 
@@ -110,31 +114,40 @@ turns() {
       qx = $5; qy = $6; qz = $7; qw = $8
     }
     END { printf "%s\t%.2f\t%d\t%d\t%d\n", name, max, over2, over3, over5 }' \
-    "$dir/rec/$1/groundtruth.txt" >>"$dir/turns.tsv"
+    "$dir/rec/$1/groundtruth.txt" >>"$turns_file"
 }
+max_turn() { awk -v n="$1" -F '\t' '$1 == n { print $2; exit }' "$turns_file"; }
 
 for group in "${groups[@]}"; do
   case $group in
     keyframes)
-      # Today's camera (global shutter, depth with colour): the gap and the rotation limit.
+      # Today's camera (global shutter, depth with colour): the gap and the rotation limit,
+      # clear air on both mounts and two seeds, dust, uneven light and weak texture on a third.
       names=()
-      for seed in "${seeds[@]}"; do
+      for seed in "${seeds[@]:0:2}"; do
         record "clear-s$seed" --seed "$seed"
         record "handheld-s$seed" --seed "$seed" --mount handheld
         names+=("clear-s$seed" "handheld-s$seed")
       done
-      record "dusty-s${seeds[0]}" --seed "${seeds[0]}" --preset dusty --dust 0.3
-      record "uneven-s${seeds[1]:-${seeds[0]}}" --seed "${seeds[1]:-${seeds[0]}}" --light uneven
-      record "weak-s${seeds[2]:-${seeds[0]}}" --seed "${seeds[2]:-${seeds[0]}}" \
-        --preset weak-texture
-      names+=("dusty-s${seeds[0]}" "uneven-s${seeds[1]:-${seeds[0]}}"
-        "weak-s${seeds[2]:-${seeds[0]}}")
+      other=${seeds[2]:-${seeds[0]}}
+      record "dusty-s$other" --seed "$other" --preset dusty --dust 0.3
+      record "uneven-s$other" --seed "$other" --light uneven
+      record "weak-s$other" --seed "$other" --preset weak-texture
+      names+=("dusty-s$other" "uneven-s$other" "weak-s$other")
       for name in "${names[@]}"; do
         mkdir_runs "$name"
         turns "$name"
         for gap in 0 3 5 8; do
           run "$name" gap "$gap" "$([[ $gap == 5 ]] && echo 1 || echo 0)" --min-keyframe-gap "$gap"
         done
+        # The limit only acts on frames that turn more than it (SLAM's own estimate of the
+        # turn, within a fraction of a degree of the truth on a tracked frame): where no frame
+        # of the ground truth turns 1.5 degrees, every value of the sweep is the default run.
+        if awk -v m="$(max_turn "$name")" 'BEGIN { exit !(m < 1.5) }'; then
+          printf '%s\trotation\tinert: max turn %s deg/frame\t-\t-\t-\t-\t-\t-\n' "$name" \
+            "$(max_turn "$name")" >>"$results"
+          continue
+        fi
         for deg in 0 2 3 5; do
           run "$name" rotation "$deg" "$([[ $deg == 3 ]] && echo 1 || echo 0)" \
             --max-keyframe-rotation "$deg"
@@ -182,4 +195,4 @@ done
 
 column -t -s $'\t' "$results"
 echo
-column -t -s $'\t' "$dir/turns.tsv"
+column -t -s $'\t' "$turns_file"
