@@ -12,7 +12,9 @@
 #           there already is reused, so an interrupted study resumes.
 #   GROUP   keyframes, stereo, readout (default: all three)
 # Environment: MINEMAP (default build/bin/minemap), FRAMES (default 400), LENGTH (m, default
-# 35), SEEDS (default "21 22 23"), NICE (default "nice -n 5").
+# 35), SEEDS (default "21 22 23"; keyframes: clear and handheld on the first two, dust, uneven
+# light and weak texture on the third), STEREO_SEEDS and READOUT_SEEDS (default: the first
+# two of SEEDS), NICE (default "nice -n 5"), TABLE_ONLY=1 (run nothing, tabulate what is there).
 # Output: the table on stdout, also DIR/results-GROUPS.tsv (tab-separated; one file per set of
 # groups, so that two instances may run side by side on different groups), and the ground
 # truth's turns per frame (DIR/turns-GROUPS.tsv).
@@ -30,6 +32,9 @@ minemap=${MINEMAP:-build/bin/minemap}
 frames=${FRAMES:-400}
 length=${LENGTH:-35}
 read -r -a seeds <<<"${SEEDS:-21 22 23}"
+read -r -a stereo_seeds <<<"${STEREO_SEEDS:-${seeds[*]:0:2}}"
+read -r -a readout_seeds <<<"${READOUT_SEEDS:-${seeds[*]:0:2}}"
+table_only=${TABLE_ONLY:-0}
 read -r -a nice_cmd <<<"${NICE:-nice -n 5}"
 [[ -x $minemap ]] || {
   echo "constants-study: $minemap not found (build the minemap target first)" >&2
@@ -52,7 +57,7 @@ record() {
   local name=$1
   shift
   local out=$dir/rec/$name
-  [[ -f $out/metadata.json ]] && return 0
+  [[ -f $out/metadata.json || $table_only == 1 ]] && return 0
   "${nice_cmd[@]}" "$minemap" -q sim roadway --length "$length" --frames "$frames" --force \
     --out "$out" "$@"
 }
@@ -68,7 +73,7 @@ run() {
     out=$dir/run/$name/default
     set --
   fi
-  if [[ ! -f $out/tracking.json ]]; then
+  if [[ ! -f $out/tracking.json && $table_only != 1 ]]; then
     local start=$SECONDS
     if ! "${nice_cmd[@]}" "$minemap" -q slam --dataset "$rec" --camera "$rec/camera.yaml" \
       --out "$out" "$@" >"$out.log" 2>&1; then
@@ -78,6 +83,7 @@ run() {
     echo $((SECONDS - start)) >"$out.seconds"
   fi
   local rmse=failed percent=- tracked=- total=- keyframes=-
+  [[ $table_only == 1 && ! -f $out/tracking.json && ! -f $out/failed ]] && rmse="not run"
   if [[ -f $out/tracking.json ]]; then
     rmse=$("$minemap" -q eval ape "$rec/groundtruth.txt" "$out/trajectory.txt" --align se3 \
       --json | jq -r '.rmse')
@@ -114,7 +120,7 @@ turns() {
       qx = $5; qy = $6; qz = $7; qw = $8
     }
     END { printf "%s\t%.2f\t%d\t%d\t%d\n", name, max, over2, over3, over5 }' \
-    "$dir/rec/$1/groundtruth.txt" >>"$turns_file"
+    "$dir/rec/$1/groundtruth.txt" >>"$turns_file" 2>/dev/null || true
 }
 max_turn() { awk -v n="$1" -F '\t' '$1 == n { print $2; exit }' "$turns_file"; }
 
@@ -123,17 +129,17 @@ for group in "${groups[@]}"; do
     keyframes)
       # Today's camera (global shutter, depth with colour): the gap and the rotation limit,
       # clear air on both mounts and two seeds, dust, uneven light and weak texture on a third.
-      names=()
-      for seed in "${seeds[@]:0:2}"; do
+      first=${seeds[0]} second=${seeds[1]:-${seeds[0]}} other=${seeds[2]:-${seeds[0]}}
+      for seed in "$first" "$second"; do
         record "clear-s$seed" --seed "$seed"
         record "handheld-s$seed" --seed "$seed" --mount handheld
-        names+=("clear-s$seed" "handheld-s$seed")
       done
-      other=${seeds[2]:-${seeds[0]}}
       record "dusty-s$other" --seed "$other" --preset dusty --dust 0.3
       record "uneven-s$other" --seed "$other" --light uneven
       record "weak-s$other" --seed "$other" --preset weak-texture
-      names+=("dusty-s$other" "uneven-s$other" "weak-s$other")
+      # One of each kind first, the second seed last.
+      names=("clear-s$first" "handheld-s$first" "dusty-s$other" "uneven-s$other" "weak-s$other")
+      [[ $second == "$first" ]] || names+=("clear-s$second" "handheld-s$second")
       for name in "${names[@]}"; do
         mkdir_runs "$name"
         turns "$name"
@@ -156,7 +162,7 @@ for group in "${groups[@]}"; do
       ;;
     stereo)
       # Depth taken after colour (TUM fr1: up to 17 ms, median 8 ms): the stereo weight.
-      for seed in "${seeds[@]:0:2}"; do
+      for seed in "${stereo_seeds[@]}"; do
         record "delay8-s$seed" --seed "$seed" --mount handheld --depth-delay 0.008
         record "delay15-s$seed" --seed "$seed" --mount handheld --depth-delay 0.015
         for name in "delay8-s$seed" "delay15-s$seed"; do
@@ -171,7 +177,7 @@ for group in "${groups[@]}"; do
       ;;
     readout)
       # A rolling-shutter colour camera: the readout the correction assumes, against the truth.
-      for seed in "${seeds[@]:0:2}"; do
+      for seed in "${readout_seeds[@]}"; do
         record "rs24-s$seed" --seed "$seed" --mount handheld --readout 0.024
         record "rs33-s$seed" --seed "$seed" --mount handheld --readout 0.033
         for name in "rs24-s$seed" "rs33-s$seed"; do
