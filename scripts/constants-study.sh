@@ -10,7 +10,7 @@
 # Usage: scripts/constants-study.sh DIR [GROUP...]
 #   DIR     where recordings (DIR/rec/NAME) and runs (DIR/run/NAME/CONSTANT=VALUE) go; what is
 #           there already is reused, so an interrupted study resumes.
-#   GROUP   keyframes, stereo, readout (default: all three)
+#   GROUP   keyframes, stereo, readout, turn (default: all four)
 # Environment: MINEMAP (default build/bin/minemap), FRAMES (default 400), LENGTH (m, default
 # 35), SEEDS (default "21 22 23"; keyframes: clear and handheld on the first two, dust, uneven
 # light and weak texture on the third), STEREO_SEEDS and READOUT_SEEDS (default: the first
@@ -27,7 +27,7 @@ fi
 dir=$1
 shift
 groups=("$@")
-[[ ${#groups[@]} -gt 0 ]] || groups=(keyframes stereo readout)
+[[ ${#groups[@]} -gt 0 ]] || groups=(keyframes stereo readout turn)
 minemap=${MINEMAP:-build/bin/minemap}
 frames=${FRAMES:-400}
 length=${LENGTH:-35}
@@ -192,8 +192,28 @@ for group in "${groups[@]}"; do
         done
       done
       ;;
+    turn)
+      # The roadways turn at most 1 degree per frame (handheld wobble); fr1_rpy turns 1-6. The
+      # turn on the spot of --out-and-back (0.9 rad/s at its peak) with the handheld wobble
+      # comes nearest: the readout there, and the rotation limit where a frame turns enough.
+      seed=${readout_seeds[-1]}
+      name=turn-rs33-s$seed
+      record "$name" --seed "$seed" --mount handheld --out-and-back --readout 0.033 \
+        --length 12
+      mkdir_runs "$name"
+      turns "$name"
+      for r in 0 0.0165 0.033 0.0495; do
+        run "$name" readout "$r" "$([[ $r == 0.033 ]] && echo 1 || echo 0)" --readout "$r"
+      done
+      if awk -v m="$(max_turn "$name")" 'BEGIN { exit !(m >= 1.5) }'; then
+        for deg in 0 2 3 5; do
+          run "$name" rotation "$deg" "$([[ $deg == 3 ]] && echo 1 || echo 0)" \
+            --max-keyframe-rotation "$deg"
+        done
+      fi
+      ;;
     *)
-      echo "constants-study: unknown group '$group' (keyframes, stereo, readout)" >&2
+      echo "constants-study: unknown group '$group' (keyframes, stereo, readout, turn)" >&2
       exit 1
       ;;
   esac
