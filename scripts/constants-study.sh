@@ -198,8 +198,7 @@ for group in "${groups[@]}"; do
       # comes nearest: the readout there, and the rotation limit where a frame turns enough.
       seed=${readout_seeds[-1]}
       name=turn-rs33-s$seed
-      record "$name" --seed "$seed" --mount handheld --out-and-back --readout 0.033 \
-        --length 12
+      length=12 record "$name" --seed "$seed" --mount handheld --out-and-back --readout 0.033
       mkdir_runs "$name"
       turns "$name"
       for r in 0 0.0165 0.033 0.0495; do
