@@ -38,8 +38,9 @@ struct RigMotionConfig {
 [[nodiscard]] Eigen::Matrix3d body_from_optical();
 
 // The pose world_from_camera (optical frame) at any time t (s) of the motion rig_trajectory
-// samples; before 0 and after the route's end the route is held at its ends (the wobble
-// goes on). Used for what is exposed between frame times: rolling-shutter rows, delayed depth.
+// samples, defined at any t: before 0 and past the route's end the same formulas go on, the
+// path clamped at its ends. Used for what is exposed between frame times: rolling-shutter
+// rows, delayed depth.
 using RigMotion = std::function<Rigid3d(double t_s)>;
 [[nodiscard]] RigMotion rig_motion(const std::vector<Eigen::Vector2d>& route_xy, bool closed,
                                    const RigMotionConfig& config);
