@@ -109,6 +109,8 @@ TEST(ConfigDocument, RefusesWhatItDoesNotReadNamingTheLine) {
       {"a: 1\n- b\n", "list item where a key"},
       {"a: \x01\n", "control character"},
       {std::string(40, '[') + std::string(40, ']') + "\n", "deeper than 32"},
+      {"a: {[x]: 1}\n", "a list or map as a key"},
+      {"a: caf\xc3\n", "not UTF-8"},
   };
   for (const auto& c : cases) {
     test::expect_input_error([&] { (void)yaml(c.text); }, {c.needle});

@@ -29,6 +29,17 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
+// Well-formed UTF-8 (YAML and JSON are UTF-8 text), checked by nlohmann_json's own encoder,
+// so that no string of the document can make a later dump() throw.
+bool is_utf8(std::string_view s) {
+  try {
+    (void)json(std::string(s)).dump();
+    return true;
+  } catch (const json::type_error&) {
+    return false;
+  }
+}
+
 bool is_item(std::string_view text) { return text == "-" || text.starts_with("- "); }
 
 // YAML 1.2 core-schema numbers: [-+]? (digits [. digits*] | . digits) ([eE] [-+]? digits)?,
@@ -388,6 +399,7 @@ class YamlReader {
         out.push_back(flow_value(s, i, number, depth + 1));
       } else {
         const json k = flow_value(s, i, number, depth + 1, true);
+        if (k.is_structured()) fail(number, "a list or map as a key");
         const std::string key = k.is_string() ? k.get<std::string>() : k.dump();
         skip_space(s, i);
         if (i == s.size() || s[i] != ':') fail(number, "expected ':' after key '" + key + "'");
@@ -438,6 +450,7 @@ void check_json_depth(std::string_view text, const fs::path& file, const std::st
 }  // namespace
 
 json parse_config_yaml(std::string_view text, const fs::path& file, const std::string& what) {
+  if (!is_utf8(text)) throw InputError(at_file(file, "cannot parse " + what + ": not UTF-8 text"));
   return YamlReader(text, file, what).document();
 }
 
