@@ -134,9 +134,10 @@ class YamlReader {
         if (static_cast<unsigned char>(c) < 0x20 && c != '\t')
           fail(number, "holds a control character (not a text configuration)");
       }
+      const int flow_at_start = flow;
       const std::string_view body = strip_comment(raw, number, flow);
       const std::size_t indent = raw.find_first_not_of(' ');
-      if (flow_before_ > 0) {  // a continuation of the pending flow collection
+      if (flow_at_start > 0) {  // a continuation of the pending flow collection
         pending += ' ';
         pending += trim(body);
         if (flow == 0) lines_.push_back({pending_number, pending_indent, std::move(pending)});
@@ -173,7 +174,6 @@ class YamlReader {
   // The line up to a comment; updates the flow depth (quotes skipped). Quotes open only
   // where a value starts, so an apostrophe inside a plain value (O'Brien) is text.
   std::string_view strip_comment(std::string_view line, std::size_t number, int& flow) {
-    flow_before_ = flow;
     char quote = 0;
     for (std::size_t i = 0; i < line.size(); ++i) {
       const char c = line[i];
@@ -422,7 +422,6 @@ class YamlReader {
   const std::string& what_;
   std::vector<Line> lines_;
   std::size_t pos_ = 0;
-  int flow_before_ = 0;
 };
 
 // Nesting of a JSON text (strings skipped), so that no document deeper than kMaxDepth is
