@@ -14,6 +14,7 @@ namespace {
 struct RunOptions {
   std::string dataset, camera, vehicle, out;
   bool realtime = false, force = false, single_threaded = false, no_report = false;
+  bool no_loop_closing = false;
   bool check_map = false, stereo = false;
   std::size_t max_frames = 0;
   int occupancy_every = 3;
@@ -31,6 +32,7 @@ void run(const RunOptions& o) {
   config.max_frames = o.max_frames;
   if (o.filters == "none") config.filters.clear();
   config.slam.threaded = !o.single_threaded;
+  config.slam.loop_closing.enabled = !o.no_loop_closing;
   config.occupancy_every = o.occupancy_every;
   config.occupancy.occupancy.resolution_m = o.resolution_m;
   config.dense.output_voxel_m = o.resolution_m;
@@ -76,6 +78,8 @@ void add_run_command(CLI::App& root, Action& action) {
   s->add_option("--filters", o->filters, "Depth filters: default (seed 3.2) | none")
       ->capture_default_str()
       ->check(CLI::IsMember({"default", "none"}));
+  s->add_flag("--no-loop-closing", o->no_loop_closing,
+              "No loop detection or correction in SLAM (it is on by default)");
   s->add_flag("--single-threaded", o->single_threaded,
               "Local mapping on the tracking thread (deterministic, slower)");
   s->add_flag("--stereo", o->stereo,

@@ -38,6 +38,8 @@ struct SimOptions {
   bool course = false;
   std::string mount = "vehicle";
   double speed_mps = 1.5;
+  double rate_hz = 30.0;
+  double laps = 1.0;
   bool out_and_back = false;
   int frames = 0;
   int motion_blur = 1;
@@ -78,6 +80,8 @@ sim::RecordingConfig recording_config(const SimOptions& o, const CLI::App& cmd) 
   c.roadway.feasibility_course = o.course;
   c.motion.mount = o.mount == "handheld" ? sim::RigMount::kHandheld : sim::RigMount::kVehicle;
   c.motion.speed_mps = o.speed_mps;
+  c.motion.rate_hz = o.rate_hz;
+  c.motion.laps = o.laps;
   c.motion.out_and_back = o.out_and_back;
   c.motion.max_frames = o.frames;
   c.render.seed = o.seed;
@@ -250,6 +254,13 @@ void add_sim_command(CLI::App& root, Action& action) {
       ->check(CLI::IsMember({"vehicle", "handheld"}))
       ->capture_default_str();
   cmd->add_option("--speed", o->speed_mps, "Rig speed, m/s")->capture_default_str();
+  cmd->add_option("--laps", o->laps,
+                  "The loop layout: times round the loop (1.25 goes on a quarter past the start)")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 100.0));
+  cmd->add_option("--rate", o->rate_hz, "Frame rate, Hz")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 120.0));
   cmd->add_flag("--out-and-back", o->out_and_back, "Drive to the end, turn, drive back");
   cmd->add_option("--frames", o->frames, "At most this many frames (0: whole route)")
       ->capture_default_str();

@@ -33,6 +33,7 @@ struct SlamOptions {
   bool realtime = false;  // feed frames at their time stamps' pace
   double clahe_below_mean = 0.0;
   bool no_triangulation = false;
+  bool no_loop_closing = false;
   bool no_dust_filter = false;
   std::size_t min_keyframe_gap = slam::TrackingConfig{}.min_frames_between_keyframes;
   double readout_s = -1.0;  // unset: the rig's color_readout_s
@@ -57,6 +58,7 @@ nlohmann::json report_json(const slam::FrameReport& r) {
           {"inliers", r.inliers},
           {"keyframe", r.new_keyframe},
           {"keyframe_declined", r.keyframe_declined},
+          {"loop_closed", r.loop_closed},
           {"waited_for_mapping", r.waited_for_mapping},
           {"ms",
            {{"extraction", r.times.extraction_ms},
@@ -96,6 +98,26 @@ nlohmann::json mapping_json(const slam::SlamSystem& system, const Pacing& pacing
           {"median_late_ms", median(pacing.late_ms)}};
 }
 
+nlohmann::json loops_json(const slam::SlamSystem& system) {
+  nlohmann::json loops = nlohmann::json::array();
+  for (const slam::LoopClosure& c : system.loop_closures()) {
+    const Eigen::Vector3d t = c.current_from_loop.translation();
+    const Eigen::Quaterniond q = c.current_from_loop.rotation();
+    loops.push_back({{"frame", c.frame_index},
+                     {"loop_frame", c.loop_frame_index},
+                     {"current_from_loop", {t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w()}},
+                     {"keyframe", c.current},
+                     {"loop_keyframe", c.loop},
+                     {"inliers", c.verification.inliers},
+                     {"fused_points", c.fused_points},
+                     {"correction_m", c.correction_m},
+                     {"correction_deg", c.correction_deg},
+                     {"keyframes_moved", c.moved.size()},
+                     {"correction_ms", c.correction_ms}});
+  }
+  return loops;
+}
+
 nlohmann::json summary_json(const std::vector<slam::FrameReport>& reports,
                             const slam::SlamSystem& system, const Pacing& pacing) {
   std::map<std::string, int> states;
@@ -110,6 +132,7 @@ nlohmann::json summary_json(const std::vector<slam::FrameReport>& reports,
           {"states", states},
           {"keyframes", system.map().keyframes().size()},
           {"map_points", system.map().points().size()},
+          {"loop_closures", loops_json(system)},
           {"median_tracking_ms", median(tracking_ms)},
           {"median_total_ms", median(total_ms)},
           {"threaded", system.threaded()},
@@ -161,6 +184,7 @@ void run_slam(const SlamOptions& o) {
   config.threaded = o.threaded;
   config.clahe_below_mean = o.clahe_below_mean;
   config.local_mapping.triangulate = !o.no_triangulation;
+  config.loop_closing.enabled = !o.no_loop_closing;
   config.rgbd.dust_filter.enabled = !o.no_dust_filter;
   config.tracking.min_frames_between_keyframes = o.min_keyframe_gap;
   config.tracking.max_keyframe_rotation_deg = o.max_keyframe_rotation_deg;
@@ -243,6 +267,8 @@ void add_slam_command(CLI::App& root, Action& action) {
                   "(0: never, 256: always)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 256.0));
+  sub->add_flag("--no-loop-closing", options->no_loop_closing,
+                "No loop detection or correction (it is on by default)");
   sub->add_flag("--no-triangulation", options->no_triangulation,
                 "Map points from depth only, none by two-view triangulation between covisible "
                 "keyframes");

@@ -1,7 +1,7 @@
 minemap_test(slam_tests
   SOURCES orb_extractor_test.cpp map_store_test.cpp matcher_test.cpp pose_optimizer_test.cpp
           bundle_adjustment_test.cpp relocalization_test.cpp keyframe_index_test.cpp
-          mapping_stage_test.cpp triangulation_test.cpp frame_test.cpp
+          mapping_stage_test.cpp triangulation_test.cpp frame_test.cpp pose_graph_test.cpp
   DEPS minemap::slam)
 minemap_test(slam_e2e_tests
   SOURCES slam_e2e_test.cpp
@@ -25,3 +25,10 @@ minemap_test(slam_sim_quick_tests
   DEPS minemap::slam minemap::sim minemap::eval
   TIMEOUT 300
   HEAVY QuickSimulatedRoadway.*)
+# Loop closing end to end: a 65 m simulated loop (with and without loop closing) and a 60 m
+# straight roadway; about 3 minutes on the 2-core box.
+minemap_test(slam_loop_tests
+  SOURCES loop_closing_test.cpp
+  DEPS minemap::slam minemap::sim minemap::eval
+  TIMEOUT 900
+  HEAVY LoopClosing.*)

@@ -21,7 +21,8 @@ struct Views {
 };
 
 MappingStage make_stage(const Views& v) {
-  return MappingStage(MapStore(), LocalMapper({}, v.camera), KeyframeIndex());
+  return MappingStage(MapStore(), LocalMapper({}, v.camera), KeyframeIndex(),
+                      LoopCloser({}, v.camera));
 }
 
 KeyframeJob initial_job(const Views& v) {

@@ -116,6 +116,9 @@ void RigMotionConfig::validate() const {
     throw InputError("sim: frame rate " + num(rate_hz) + " Hz outside [1, 120]");
   }
   if (max_frames < 0) throw InputError("sim: frame limit " + std::to_string(max_frames) + " < 0");
+  if (!(laps >= 1.0 && laps <= 100.0)) {
+    throw InputError("sim: laps " + num(laps) + " outside [1, 100]");
+  }
 }
 
 PinholeCamera oak_rgb_camera() { return {640, 480, 465.0, 465.0, 319.5, 239.5, {}}; }
@@ -163,7 +166,8 @@ class Motion {
       throw InputError("sim: route of " + num(path_.length()) + " m is too short for a trajectory");
     }
     s_begin_ = closed ? 0.0 : 1.5;
-    s_end_ = closed ? path_.length() : path_.length() - 1.5;
+    closed_ = closed;
+    s_end_ = closed ? config.laps * path_.length() : path_.length() - 1.5;
     drive_s_ = (s_end_ - s_begin_) / config.speed_mps;
     turn_s_ = config.out_and_back ? std::numbers::pi / kTurnRate_radps : 0.0;
     total_s_ = config.out_and_back ? 2.0 * drive_s_ + turn_s_ : drive_s_;
@@ -183,6 +187,7 @@ class Motion {
       s = s_end_ - config_.speed_mps * (t - drive_s_ - turn_s_);
       heading_offset = std::numbers::pi;
     }
+    if (closed_) s = std::fmod(s, path_.length());  // the next lap
     const double heading = path_.heading(s) + heading_offset;
     const Eigen::Vector2d left(-std::sin(heading), std::cos(heading));
     const Eigen::Vector2d xy = path_.at(s) + wobble_.value(0, t) * left;
@@ -200,6 +205,7 @@ class Motion {
   RigMotionConfig config_;
   SmoothPath path_;
   bool handheld_;
+  bool closed_ = false;
   Wobble wobble_;
   double s_begin_ = 0.0, s_end_ = 0.0, drive_s_ = 0.0, turn_s_ = 0.0, total_s_ = 0.0;
 };

@@ -22,6 +22,9 @@ struct RigMotionConfig {
   bool out_and_back = false;  // drive to the end, turn on the spot, drive back
   std::uint64_t seed = 7;
   int max_frames = 0;  // 0: the whole route
+  // A closed route (the loop layout) is driven this many times round: 1.25 goes on a quarter
+  // past the start, over ground already seen, as a loop-closing test needs.
+  double laps = 1.0;
   // Throws InputError naming the value at fault.
   void validate() const;
 };

@@ -330,7 +330,8 @@ std::vector<Leg> loop_legs(const RoadwayConfig& config, double half_width) {
     const int pieces = std::max(1, static_cast<int>(std::round((to - from).norm() / 20.0)));
     for (int k = 0; k <= pieces; ++k) leg.vertices.push_back(from + (to - from) * k / pieces);
     leg.segments.assign(static_cast<std::size_t>(pieces), Segment{});
-    leg.start_extension_m = leg.end_extension_m = half_width;
+    // Every leg runs on past the corners: cross junctions.
+    leg.start_extension_m = leg.end_extension_m = half_width + config.loop_stub_m;
     leg.start_clearance_m = leg.end_clearance_m = half_width + kRibClearance_m;
     legs.push_back(std::move(leg));
   }
@@ -449,6 +450,8 @@ void RoadwayConfig::validate() const {
           "junction spacing " + num(junction_spacing_m) + " m: 0 or at least 15");
   require(loop_spacing_m >= width_m + 5.0,
           "loop spacing " + num(loop_spacing_m) + " m below width + 5 m");
+  require(loop_stub_m >= 0.0 && loop_stub_m <= 50.0,
+          "loop stub " + num(loop_stub_m) + " m outside [0, 50]");
   require(rib_spacing_m == 0.0 || (rib_spacing_m >= 0.5 && rib_spacing_m <= 5.0),
           "rib spacing " + num(rib_spacing_m) + " m: 0 or within [0.5, 5]");
   if (!feasibility_course) return;

@@ -27,8 +27,11 @@ struct RoadwayConfig {
   double curve_fraction = 0.35;      // share of the length in curves (roadway layout)
   double junction_spacing_m = 45.0;  // mean distance between junctions; 0: none
   double loop_spacing_m = 24.0;      // distance between the loop's parallel roadways
-  double rib_spacing_m = 1.0;        // 0: no ribs
-  bool furniture = true;             // pipes, cables, rails, piles, equipment, thin obstacles
+  // The roadways and cross-cuts go on this far past the loop's corners (cross junctions, as
+  // around a pillar block) instead of ending in a blank wall where the route turns.
+  double loop_stub_m = 6.0;
+  double rib_spacing_m = 1.0;  // 0: no ribs
+  bool furniture = true;       // pipes, cables, rails, piles, equipment, thin obstacles
   // The feasibility course instead of the random layout: a straight roadway with a
   // thin pipe, a narrow section, a hanging cable and a low roof, then a T junction
   // whose dead-end branch a rock pile blocks while the route turns into the other

@@ -3,5 +3,6 @@ minemap_module(slam
           bundle_adjustment.cpp local_mapping.cpp relocalization.cpp tracking.cpp system.cpp
           system_threaded.cpp mapping_stage.cpp vocabulary.cpp keyframe_index.cpp
           triangulation.cpp dust_filter.cpp
+          pose_graph.cpp loop_closing.cpp
   DEPS minemap::geometry minemap::io opencv_core opencv_imgproc opencv_features2d opencv_calib3d
        TBB::tbb Ceres::ceres spdlog::spdlog)

@@ -81,18 +81,25 @@ void KeyframeIndex::update(const MapStore& map) {
   }
 }
 
-std::vector<IndexMatch> KeyframeIndex::query(const std::vector<Descriptor>& descriptors,
-                                             std::size_t max_results) const {
-  if (!trained() || max_results == 0) return {};
+std::vector<IndexMatch> KeyframeIndex::scores(const BowVector& vector) const {
+  if (!trained()) return {};
   // For L1-normalised a, b: |a - b|_1 = 2 - sum over shared words of (|a| + |b| - |a - b|).
   std::map<KeyFrameId, double> shared;
-  for (const auto& [w, a] : transform(descriptors)) {
+  for (const auto& [w, a] : vector) {
     for (const auto& [keyframe, b] : inverted_[static_cast<std::size_t>(w)]) {
       shared[keyframe] += a + b - std::abs(a - b);
     }
   }
   std::vector<IndexMatch> matches;
+  matches.reserve(shared.size());
   for (const auto& [keyframe, sum] : shared) matches.push_back({keyframe, 0.5 * sum});
+  return matches;
+}
+
+std::vector<IndexMatch> KeyframeIndex::query(const std::vector<Descriptor>& descriptors,
+                                             std::size_t max_results) const {
+  if (!trained() || max_results == 0) return {};
+  std::vector<IndexMatch> matches = scores(transform(descriptors));
   const std::size_t n = std::min(max_results, matches.size());
   std::partial_sort(matches.begin(), matches.begin() + static_cast<long>(n), matches.end(),
                     [](const IndexMatch& x, const IndexMatch& y) {

@@ -52,6 +52,13 @@ class KeyframeIndex {
   [[nodiscard]] std::vector<IndexMatch> query(const Frame& frame, std::size_t max_results) const {
     return query(frame.descriptors, max_results);
   }
+  // Every indexed keyframe sharing a word with the vector, with its score, by id.
+  [[nodiscard]] std::vector<IndexMatch> scores(const BowVector& vector) const;
+  // An indexed keyframe's vector; null when it is not indexed.
+  [[nodiscard]] const BowVector* vector_of(KeyFrameId keyframe) const {
+    const auto it = vectors_.find(keyframe);
+    return it == vectors_.end() ? nullptr : &it->second;
+  }
 
  private:
   KeyframeIndexConfig config_;

@@ -99,24 +99,24 @@ int LocalMapper::cull_recent_points(MapStore& map, KeyFrameId newest) {
   return culled;
 }
 
-int LocalMapper::fuse_into(MapStore& map, KeyFrameId target_id,
-                           const std::vector<MapPointId>& candidates) {
+int fuse_points_into(MapStore& map, const RgbdCamera& camera, KeyFrameId target_id,
+                     const std::vector<MapPointId>& candidates, const FuseSearch& search) {
   int fused = 0;
   for (MapPointId p : candidates) {
     if (!map.has_point(p)) continue;
     const KeyFrame& target = map.keyframe(target_id);
     const MapPoint& point = map.point(p);
     if (point.observations.contains(target_id)) continue;
-    const auto prediction = predict_in_view(point, target.camera_from_world, camera_, 0.5);
+    const auto prediction = predict_in_view(point, target.camera_from_world, camera, 0.5);
     if (!prediction) continue;
     const double radius =
-        config_.fuse_radius_px * camera_.level_scales[static_cast<std::size_t>(prediction->octave)];
+        search.radius_px * camera.level_scales[static_cast<std::size_t>(prediction->octave)];
     const WindowMatch m =
         best_in_window(target.frame, prediction->pixel, prediction->u_right, radius,
                        prediction->octave - 1, prediction->octave + 1, point.descriptor, {});
-    if (m.feature < 0 || m.distance > config_.fuse_max_distance) continue;
+    if (m.feature < 0 || m.distance > search.max_distance) continue;
     const Feature& f = target.frame.features[static_cast<std::size_t>(m.feature)];
-    const double information = camera_.level_information[static_cast<std::size_t>(f.octave)];
+    const double information = camera.level_information[static_cast<std::size_t>(f.octave)];
     Eigen::Vector3d error(
         f.pixel.x() - prediction->pixel.x(), f.pixel.y() - prediction->pixel.y(),
         f.has_depth() ? std::sqrt(f.stereo_weight) * (f.u_right - prediction->u_right) : 0.0);
@@ -125,7 +125,8 @@ int LocalMapper::fuse_into(MapStore& map, KeyFrameId target_id,
     if (existing == kNoId) {
       map.add_observation(p, target_id, m.feature);
       map.update_point_statistics(p);
-    } else if (map.point(existing).observations.size() > point.observations.size()) {
+    } else if (search.winner == FuseWinner::kMoreObserved &&
+               map.point(existing).observations.size() > point.observations.size()) {
       map.replace_map_point(p, existing);
     } else {
       map.replace_map_point(existing, p);
@@ -133,6 +134,13 @@ int LocalMapper::fuse_into(MapStore& map, KeyFrameId target_id,
     ++fused;
   }
   return fused;
+}
+
+int LocalMapper::fuse_into(MapStore& map, KeyFrameId target_id,
+                           const std::vector<MapPointId>& candidates) {
+  return fuse_points_into(
+      map, camera_, target_id, candidates,
+      {config_.fuse_radius_px, config_.fuse_max_distance, FuseWinner::kMoreObserved});
 }
 
 int LocalMapper::fuse_with_neighbours(MapStore& map, KeyFrameId kf) {

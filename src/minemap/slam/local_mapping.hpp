@@ -39,6 +39,20 @@ struct LocalMappingStats {
   LocalBundleAdjustmentResult bundle_adjustment;
 };
 
+// Projects candidate points into a keyframe and fuses each with the feature it finds there
+// (within radius_px x the octave's scale, descriptor distance <= max_distance, and the chi-square
+// test): the point is added where the feature has none, else the two points become one, the
+// more observed one (kMoreObserved, local mapping) or always the candidate (kCandidate: loop
+// closing keeps the loop's older points). Returns how many were fused.
+enum class FuseWinner { kMoreObserved, kCandidate };
+struct FuseSearch {
+  double radius_px = 3.0;
+  int max_distance = 50;
+  FuseWinner winner = FuseWinner::kMoreObserved;
+};
+int fuse_points_into(MapStore& map, const RgbdCamera& camera, KeyFrameId target,
+                     const std::vector<MapPointId>& candidates, const FuseSearch& search);
+
 class LocalMapper {
  public:
   LocalMapper(LocalMappingConfig config, RgbdCamera camera)

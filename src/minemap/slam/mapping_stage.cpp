@@ -14,12 +14,13 @@ double ms_between(Clock::time_point a, Clock::time_point b) {
 
 }  // namespace
 
-MappingStage::MappingStage(MapStore map, LocalMapper mapper, KeyframeIndex index,
+MappingStage::MappingStage(MapStore map, LocalMapper mapper, KeyframeIndex index, LoopCloser closer,
                            MappingStageConfig config)
     : config_(config),
       map_(std::move(map)),
       mapper_(std::move(mapper)),
       index_(std::move(index)),
+      closer_(std::move(closer)),
       thread_([this] { run(); }) {}
 
 MappingStage::~MappingStage() {
@@ -37,7 +38,15 @@ void MappingStage::rethrow_locked() const {
 
 bool MappingStage::accepts_keyframe() const {
   const std::lock_guard lock(mutex_);
-  return queue_.size() < config_.max_queued_keyframes;
+  return !closing_ && queue_.size() < config_.max_queued_keyframes;
+}
+
+void MappingStage::set_closing(bool closing) {
+  {
+    const std::lock_guard lock(mutex_);
+    closing_ = closing;
+  }
+  done_.notify_all();
 }
 
 bool MappingStage::job_waiting() const {
@@ -73,7 +82,8 @@ std::unique_ptr<MapSnapshot> MappingStage::wait_snapshot(std::uint64_t jobs) {
 
 std::unique_ptr<MapSnapshot> MappingStage::wait_idle() {
   std::unique_lock lock(mutex_);
-  done_.wait(lock, [&] { return error_ || (queue_.empty() && !busy_); });
+  // A loop correction is not waited for: tracking declines its keyframe instead.
+  done_.wait(lock, [&] { return error_ || closing_ || (queue_.empty() && !busy_); });
   rethrow_locked();
   return std::move(published_);
 }
@@ -88,7 +98,7 @@ MappingStage::Final MappingStage::finish() {
   work_.notify_all();
   thread_.join();
   // The thread has ended: its state is ours now.
-  return {std::move(map_), std::move(index_), std::move(history_)};
+  return {std::move(map_), std::move(index_), std::move(history_), std::move(closures_)};
 }
 
 void MappingStage::run() {
@@ -117,7 +127,7 @@ void MappingStage::run() {
 
 double MappingStage::publish(const KeyframeRecord* delivered, bool job_done) {
   const auto start = Clock::now();
-  auto snapshot = std::make_unique<MapSnapshot>(MapSnapshot{0, map_, index_, {}});
+  auto snapshot = std::make_unique<MapSnapshot>(MapSnapshot{0, map_, index_, {}, {}});
   const double ms = ms_between(start, Clock::now());
   {
     const std::lock_guard lock(mutex_);
@@ -125,8 +135,13 @@ double MappingStage::publish(const KeyframeRecord* delivered, bool job_done) {
     if (job_done) busy_ = false;
     snapshot->keyframes_inserted = inserted_;
     // A snapshot not taken yet is replaced; its records carry over.
-    if (published_) snapshot->records = std::move(published_->records);
+    if (published_) {
+      snapshot->records = std::move(published_->records);
+      snapshot->closures = std::move(published_->closures);
+    }
     if (delivered != nullptr) snapshot->records.push_back(*delivered);
+    for (LoopClosure& c : unpublished_closures_) snapshot->closures.push_back(std::move(c));
+    unpublished_closures_.clear();
     published_ = std::move(snapshot);
   }
   done_.notify_all();
@@ -158,6 +173,16 @@ void MappingStage::process(QueuedJob queued) {
     mapper_.refine(map_, stats, [this] { return job_waiting(); });
     record.adjustment_stopped = stats.bundle_adjustment.stopped;
     index_.update(map_);
+    if (std::optional<LoopVerification> loop = closer_.detect_loop(map_, index_, stats.keyframe)) {
+      // Tracking goes on without new keyframes meanwhile, as in ORB-SLAM.
+      set_closing(true);
+      LoopClosure closure = closer_.correct(map_, stats.keyframe, *loop);
+      closure.detection_ms = closer_.last_detection().ms;
+      set_closing(false);
+      record.loop_closed = true;
+      closures_.push_back(closure);
+      unpublished_closures_.push_back(std::move(closure));
+    }
   }
   record.mapping_ms = ms_between(start, Clock::now()) - record.snapshot_ms;
   record.snapshot_ms += publish(nullptr, true);

@@ -23,6 +23,7 @@
 
 #include "minemap/slam/keyframe_index.hpp"
 #include "minemap/slam/local_mapping.hpp"
+#include "minemap/slam/loop_closing.hpp"
 #include "minemap/slam/map_store.hpp"
 
 namespace minemap::slam {
@@ -67,6 +68,7 @@ struct KeyframeRecord {
   double snapshot_ms = 0.0;         // copying the map for tracking (both snapshots)
   bool refined = false;             // false: refine() skipped because the next keyframe waited
   bool adjustment_stopped = false;  // bundle adjustment ended early for the next keyframe
+  bool loop_closed = false;         // loop closing corrected a loop on this keyframe
   std::size_t queue_length = 0;     // jobs waiting when it was queued (itself excluded)
 };
 
@@ -77,25 +79,28 @@ struct MapSnapshot {
   // Keyframes it is the first snapshot taken to hold (their mapping_ms and refined are not
   // final yet: finish() gives the complete records).
   std::vector<KeyframeRecord> records;
+  std::vector<LoopClosure> closures;  // corrected since the last snapshot taken
 };
 
 class MappingStage {
  public:
-  MappingStage(MapStore map, LocalMapper mapper, KeyframeIndex index,
+  // Loop closing, when its config enables it, runs on the stage's thread after refinement.
+  MappingStage(MapStore map, LocalMapper mapper, KeyframeIndex index, LoopCloser closer,
                MappingStageConfig config = {});
   // Stops the thread (queued keyframes are dropped) and joins it.
   ~MappingStage();
   MappingStage(const MappingStage&) = delete;
   MappingStage& operator=(const MappingStage&) = delete;
 
+  // False while the queue is full or a loop correction runs.
   [[nodiscard]] bool accepts_keyframe() const;
   // Queues a keyframe; returns the number of jobs pushed so far. Rethrows an error of the
   // stage's thread.
   std::uint64_t push(KeyframeJob job);
   // The newest published snapshot if there is one not taken yet, else null.
   [[nodiscard]] std::unique_ptr<MapSnapshot> take_snapshot();
-  // Blocks until the stage has nothing queued or in hand; returns the newest snapshot not
-  // taken yet (null if none).
+  // Blocks until the stage has nothing queued or in hand, or is correcting a loop; returns the
+  // newest snapshot not taken yet (null if none).
   [[nodiscard]] std::unique_ptr<MapSnapshot> wait_idle();
   // Blocks until the keyframes of `jobs` jobs are inserted and returns the newest snapshot.
   [[nodiscard]] std::unique_ptr<MapSnapshot> wait_snapshot(std::uint64_t jobs);
@@ -104,6 +109,7 @@ class MappingStage {
     MapStore map;
     KeyframeIndex index;
     std::vector<KeyframeRecord> records;  // every keyframe mapped, complete
+    std::vector<LoopClosure> closures;    // every loop closure
   };
   // Maps every queued keyframe, stops the thread and hands the store back.
   [[nodiscard]] Final finish();
@@ -122,20 +128,24 @@ class MappingStage {
   // A keyframe is queued, or the stage is being destroyed: either ends refinement early.
   [[nodiscard]] bool job_waiting() const;
   void rethrow_locked() const;
+  void set_closing(bool closing);
 
   MappingStageConfig config_;
   // Owned by the stage's thread while it runs.
   MapStore map_;
   LocalMapper mapper_;
   KeyframeIndex index_;
+  LoopCloser closer_;
   std::vector<KeyframeRecord> history_;  // complete records, for finish()
+  std::vector<LoopClosure> closures_;    // for finish()
+  std::vector<LoopClosure> unpublished_closures_;
 
   mutable std::mutex mutex_;  // guards everything below
   std::condition_variable work_;
   std::condition_variable done_;
   std::deque<QueuedJob> queue_;
   std::uint64_t pushed_ = 0, inserted_ = 0;
-  bool busy_ = false, stop_ = false;
+  bool busy_ = false, stop_ = false, closing_ = false;
   std::unique_ptr<MapSnapshot> published_;
   std::exception_ptr error_;
   std::thread thread_;  // last: starts after everything above exists

@@ -84,11 +84,13 @@ SlamSystem::SlamSystem(const PinholeCamera& camera, SlamConfig config)
       map_(map_config(config.orb)),
       tracker_(config.tracking, rgbd_),
       mapper_(config.local_mapping, rgbd_),
-      index_(config.index) {
+      index_(config.index),
+      closer_(config.loop_closing, rgbd_) {
   camera_.validate();
   if (config_.threaded) {
-    stage_ = std::make_unique<MappingStage>(MapStore(map_config(config.orb)), mapper_,
-                                            KeyframeIndex(config.index), config.mapping_stage);
+    stage_ =
+        std::make_unique<MappingStage>(MapStore(map_config(config.orb)), mapper_,
+                                       KeyframeIndex(config.index), closer_, config.mapping_stage);
   }
 }
 
@@ -195,6 +197,10 @@ void SlamSystem::track(Frame frame, FrameReport& report, const FrameRebuilder& r
     const LocalMappingStats stats =
         mapper_.process(map_, std::move(frame), tracked.camera_from_world, tracked.matches, false);
     index_.update(map_);
+    if (std::optional<LoopClosure> closure = closer_.process(map_, index_, stats.keyframe)) {
+      closures_.push_back(std::move(*closure));
+      report.loop_closed = true;
+    }
     tracker_.keyframe_inserted(map_, stats.keyframe);
     report.new_keyframe = reference = stats.keyframe;
     report.times.local_mapping_ms = ms_since(mapping_start);

@@ -15,6 +15,7 @@
 #include "minemap/slam/frame.hpp"
 #include "minemap/slam/keyframe_index.hpp"
 #include "minemap/slam/local_mapping.hpp"
+#include "minemap/slam/loop_closing.hpp"
 #include "minemap/slam/map_store.hpp"
 #include "minemap/slam/mapping_stage.hpp"
 #include "minemap/slam/orb_extractor.hpp"
@@ -36,8 +37,9 @@ struct SlamConfig {
   // Rolling shutter of the colour camera: top-to-bottom readout time (0: global shutter).
   // Keypoints are turned to the middle row's exposure (make_frame, ExposureTiming).
   double rolling_shutter_readout_s = 0.0;
-  KeyframeIndexConfig index;  // bag-of-words relocalization candidates
-  bool threaded = false;      // local mapping on its own thread (not deterministic)
+  KeyframeIndexConfig index;  // bag-of-words relocalization and loop candidates
+  LoopClosingConfig loop_closing;
+  bool threaded = false;  // local mapping on its own thread (not deterministic)
   MappingStageConfig mapping_stage;
   // Contrast normalization (CLAHE) of frames whose mean grey level is below this (0: never,
   // 256: every frame). Off by default: it did not help on the sequences measured (docs/slam.md).
@@ -61,6 +63,7 @@ struct FrameReport {
   bool contrast_normalized = false;
   int inliers = 0;
   KeyFrameId new_keyframe = kNoId;  // made from this frame (threaded: once it is mapped)
+  bool loop_closed = false;         // a loop closure was corrected on this frame's keyframe
   bool keyframe_declined = false;   // threaded: wanted, but local mapping was busy
   bool waited_for_mapping = false;  // threaded: waited for the keyframe in flight to be
                                     // inserted (MappingStageConfig::wait_for_insertion)
@@ -91,6 +94,8 @@ class SlamSystem {
   // Threaded mode: keyframes handed to the mapping stage so far (mapped or still queued).
   [[nodiscard]] std::uint64_t keyframes_sent() const { return jobs_pushed_; }
   [[nodiscard]] const KeyframeIndex& keyframe_index() const { return index_; }
+  // Every loop closure so far, in order, with the keyframes it moved (loop_closing.hpp).
+  [[nodiscard]] const std::vector<LoopClosure>& loop_closures() const { return closures_; }
 
   // Every frame with a pose (tracked or relocalized), expressed through its reference
   // keyframe so that later keyframe corrections carry over.
@@ -135,6 +140,8 @@ class SlamSystem {
   Tracker tracker_;
   LocalMapper mapper_;
   KeyframeIndex index_;
+  LoopCloser closer_;
+  std::vector<LoopClosure> closures_;
   std::vector<FrameReport> reports_;
   std::vector<FramePose> poses_;
   // Threaded mode only.

@@ -81,7 +81,20 @@ std::vector<CounterDelta> SlamSystem::counter_changes() {
 void SlamSystem::install(std::unique_ptr<MapSnapshot> snapshot, FrameReport& current) {
   pending_counters_ = counter_changes();  // made on the copy being replaced
   if (snapshot->keyframes_inserted == jobs_pushed_) awaiting_keyframe_ = false;
+  // A loop closure moved the map: the last tracked frame keeps its pose relative to its
+  // reference keyframe, which moved from its pose in the copy being replaced.
+  std::optional<Rigid3d> reference_before;
+  if (!snapshot->closures.empty()) {
+    reference_before = map_.world_from_keyframe(tracker_.reference_keyframe());
+    current.loop_closed = true;
+    for (LoopClosure& c : snapshot->closures) closures_.push_back(std::move(c));
+  }
   map_ = std::move(snapshot->map);
+  if (reference_before) {
+    if (const auto after = map_.world_from_keyframe(tracker_.reference_keyframe())) {
+      tracker_.move_last_frame(*reference_before * after->inverse());
+    }
+  }
   index_ = std::move(snapshot->index);
   counters_at_install_.clear();
   for (const auto& [id, point] : map_.points()) {
@@ -118,6 +131,7 @@ void SlamSystem::finish() {
   index_ = std::move(final.index);
   records_.clear();  // the snapshots' records, replaced by the complete ones
   apply_records(std::move(final.records), nullptr);
+  closures_ = std::move(final.closures);
 }
 
 }  // namespace minemap::slam

@@ -100,6 +100,12 @@ class Tracker {
   // After local mapping has processed the keyframe made from the last tracked frame (or,
   // in the threaded mode, from an earlier one: then only the reference keyframe changes).
   void keyframe_inserted(const MapStore& map, KeyFrameId keyframe);
+  [[nodiscard]] KeyFrameId reference_keyframe() const { return reference_keyframe_; }
+  // The map moved under tracking (a loop closure in the threaded mode): the last frame's pose
+  // becomes camera_from_world x world_before_from_world_after.
+  void move_last_frame(const Rigid3d& world_before_from_world_after) {
+    if (last_) last_->camera_from_world = last_->camera_from_world * world_before_from_world_after;
+  }
 
  private:
   [[nodiscard]] std::optional<PoseEstimate> track_motion_model(const Frame& frame,
