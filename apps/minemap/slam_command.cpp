@@ -113,7 +113,12 @@ nlohmann::json loops_json(const slam::SlamSystem& system) {
                      {"correction_m", c.correction_m},
                      {"correction_deg", c.correction_deg},
                      {"keyframes_moved", c.moved.size()},
-                     {"correction_ms", c.correction_ms}});
+                     {"correction_ms", c.correction_ms},
+                     {"fusion_ms", c.fusion_ms},
+                     {"pose_graph_ms", c.pose_graph_ms},
+                     {"pose_graph_keyframes", c.pose_graph_keyframes},
+                     {"pose_graph_edges", c.pose_graph_edges},
+                     {"detection_ms", c.detection_ms}});
   }
   return loops;
 }

@@ -440,7 +440,9 @@ LoopClosure LoopCloser::correct(MapStore& map, KeyFrameId keyframe, const LoopVe
   const std::set<KeyFrameId> connected = move_connected(map, keyframe, v.camera_from_world, before);
   std::map<KeyFrameId, std::set<KeyFrameId>> previous;
   for (KeyFrameId k : connected) previous[k] = neighbours_of(map, k);
+  const auto fusion_start = Clock::now();
   closure.fused_points = fuse_loop_points(map, camera_, keyframe, v, connected, config_);
+  closure.fusion_ms = ms_since(fusion_start);
   std::size_t new_loops = 0;
   for (KeyFrameId k : connected) {
     if (!map.has_keyframe(k)) continue;
@@ -458,9 +460,13 @@ LoopClosure LoopCloser::correct(MapStore& map, KeyFrameId keyframe, const LoopVe
   closure.loop_edges = static_cast<int>(new_loops);
   std::map<KeyFrameId, Rigid3d> initial;
   for (const auto& [id, kf] : map.keyframes()) initial.emplace(id, kf.camera_from_world);
-  const PoseGraphResult graph = optimize_pose_graph(
-      initial, essential_edges(map, before, loop_edges_, new_loops, config_.essential_min_weight),
-      {v.loop}, config_.pose_graph);
+  const auto graph_start = Clock::now();
+  const std::vector<PoseGraphEdge> edges =
+      essential_edges(map, before, loop_edges_, new_loops, config_.essential_min_weight);
+  const PoseGraphResult graph = optimize_pose_graph(initial, edges, {v.loop}, config_.pose_graph);
+  closure.pose_graph_ms = ms_since(graph_start);
+  closure.pose_graph_keyframes = static_cast<int>(initial.size());
+  closure.pose_graph_edges = static_cast<int>(edges.size());
   for (const auto& [id, pose] : graph.camera_from_world) map.set_keyframe_pose(id, pose);
   for (const auto& [id, point] : map.points()) {
     const KeyFrameId r = point.reference_keyframe;

@@ -104,7 +104,11 @@ struct LoopClosure {
   double correction_deg = 0.0;
   std::vector<KeyframeMove> moved;  // every live keyframe whose pose changed
   double detection_ms = 0.0;        // of this keyframe (detection and verification)
-  double correction_ms = 0.0;
+  double correction_ms = 0.0;       // all of the correction, of which:
+  double fusion_ms = 0.0;           // fusing the loop's points
+  double pose_graph_ms = 0.0;       // the pose graph
+  int pose_graph_keyframes = 0;
+  int pose_graph_edges = 0;
 };
 
 // Detection statistics of one keyframe, for the logs and tests.
