@@ -8,6 +8,14 @@ namespace minemap {
 Rigid3d::Rigid3d(const Eigen::Quaterniond& rotation, const Eigen::Vector3d& translation)
     : rotation_(rotation.normalized()), translation_(translation) {}
 
+Rigid3d Rigid3d::from_unit(const Eigen::Quaterniond& unit_rotation,
+                           const Eigen::Vector3d& translation) {
+  Rigid3d transform;
+  transform.rotation_ = unit_rotation;
+  transform.translation_ = translation;
+  return transform;
+}
+
 Rigid3d Rigid3d::from_matrix(const Eigen::Matrix4d& matrix) {
   const Eigen::Matrix3d rotation = matrix.topLeftCorner<3, 3>();
   return Rigid3d(Eigen::Quaterniond(rotation), matrix.topRightCorner<3, 1>());

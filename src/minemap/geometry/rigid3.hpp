@@ -16,6 +16,10 @@ class Rigid3d {
   // The quaternion is normalized here; callers validate user input beforehand.
   Rigid3d(const Eigen::Quaterniond& rotation, const Eigen::Vector3d& translation);
   static Rigid3d from_matrix(const Eigen::Matrix4d& matrix);
+  // The rotation taken as it is, not normalized again: for a unit quaternion read back from
+  // a file that stored one, so that the round trip is exact to the bit.
+  static Rigid3d from_unit(const Eigen::Quaterniond& unit_rotation,
+                           const Eigen::Vector3d& translation);
 
   [[nodiscard]] const Eigen::Quaterniond& rotation() const { return rotation_; }
   [[nodiscard]] const Eigen::Vector3d& translation() const { return translation_; }

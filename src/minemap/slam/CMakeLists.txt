@@ -2,6 +2,7 @@ minemap_module(slam
   SOURCES orb_extractor.cpp frame.cpp map_store.cpp matcher.cpp pose_optimizer.cpp
           bundle_adjustment.cpp local_mapping.cpp relocalization.cpp tracking.cpp system.cpp
           system_threaded.cpp mapping_stage.cpp vocabulary.cpp keyframe_index.cpp
-          triangulation.cpp dust_filter.cpp
+          triangulation.cpp dust_filter.cpp map_file.cpp map_file_codec.cpp
+          map_file_checks.cpp system_persistence.cpp
   DEPS minemap::geometry minemap::io opencv_core opencv_imgproc opencv_features2d opencv_calib3d
        TBB::tbb Ceres::ceres spdlog::spdlog)

@@ -31,6 +31,18 @@ void KeyframeIndex::train(
   for (const auto& [id, descriptors] : keyframes) add(id, *descriptors);
 }
 
+void KeyframeIndex::restore(State state) {
+  vocabulary_ = Vocabulary::from_state(std::move(state.vocabulary));
+  idf_ = std::move(state.idf);
+  vectors_ = std::move(state.vectors);
+  // Postings in keyframe order, as add() makes them when keyframes arrive in id order.
+  inverted_.assign(static_cast<std::size_t>(vocabulary_.size()), {});
+  for (const auto& [keyframe, vector] : vectors_) {
+    for (const auto& [w, v] : vector)
+      inverted_[static_cast<std::size_t>(w)].push_back({keyframe, v});
+  }
+}
+
 BowVector KeyframeIndex::transform(const std::vector<Descriptor>& descriptors) const {
   std::map<int, double> weights;
   for (const Descriptor& d : descriptors) {

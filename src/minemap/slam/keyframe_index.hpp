@@ -32,6 +32,18 @@ class KeyframeIndex {
  public:
   explicit KeyframeIndex(KeyframeIndexConfig config = {}) : config_(config) {}
 
+  // What the index holds, for saving and restoring it (slam/map_file.hpp); the inverted
+  // files follow from the vectors and are rebuilt by restore(). Untrained: all empty.
+  struct State {
+    Vocabulary::State vocabulary;
+    std::vector<double> idf;  // per word
+    std::map<KeyFrameId, BowVector> vectors;
+  };
+  [[nodiscard]] State state() const { return {vocabulary_.state(), idf_, vectors_}; }
+  // The caller has checked the state (map_file.cpp does): one idf per word, vectors by
+  // word, their words in the vocabulary.
+  void restore(State state);
+
   // Brings the index in line with the map: trains the vocabulary once the map holds
   // train_after_keyframes keyframes, then adds new keyframes and drops erased ones.
   void update(const MapStore& map);

@@ -57,6 +57,14 @@ class LocalMapper {
   void refine(MapStore& map, LocalMappingStats& stats,
               const std::function<bool()>& stop_requested = {});
 
+  // What local mapping carries between keyframes, for saving and restoring it
+  // (slam/map_file.hpp).
+  struct State {
+    std::vector<MapPointId> recent_points;  // created recently, not yet confirmed
+  };
+  [[nodiscard]] State state() const { return {recent_points_}; }
+  void restore(State state) { recent_points_ = std::move(state.recent_points); }
+
  private:
   int create_points_from_depth(MapStore& map, KeyFrameId keyframe, bool all_depth_points);
   int cull_recent_points(MapStore& map, KeyFrameId newest);

@@ -15,6 +15,18 @@ std::logic_error missing(const char* what, std::int64_t id) {
 
 }  // namespace
 
+MapStore::State MapStore::state() const {
+  return {next_keyframe_id_, next_point_id_, keyframes_, points_, erased_};
+}
+
+void MapStore::restore(State state) {
+  next_keyframe_id_ = state.next_keyframe_id;
+  next_point_id_ = state.next_point_id;
+  keyframes_ = std::move(state.keyframes);
+  points_ = std::move(state.points);
+  erased_ = std::move(state.erased);
+}
+
 KeyFrame& MapStore::mutable_keyframe(KeyFrameId id) {
   const auto it = keyframes_.find(id);
   if (it == keyframes_.end()) throw missing("keyframe", id);

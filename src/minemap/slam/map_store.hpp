@@ -57,7 +57,25 @@ struct MapStoreConfig {
 
 class MapStore {
  public:
+  // A removed keyframe, kept as a pose relative to the parent it had (world_from_keyframe).
+  struct ErasedKeyFrame {
+    KeyFrameId parent = kNoId;
+    Rigid3d parent_from_keyframe;
+  };
+  // Everything the store holds, for saving and restoring it whole (slam/map_file.hpp).
+  struct State {
+    KeyFrameId next_keyframe_id = 0;
+    MapPointId next_point_id = 0;
+    std::map<KeyFrameId, KeyFrame> keyframes;
+    std::map<MapPointId, MapPoint> points;
+    std::map<KeyFrameId, ErasedKeyFrame> erased;
+  };
+
   explicit MapStore(MapStoreConfig config = {}) : config_(config) {}
+
+  [[nodiscard]] State state() const;
+  // Replaces the whole content; the caller has checked the state (map_file.cpp does).
+  void restore(State state);
 
   // Takes the frame and pose; returns the new id. Points are attached separately.
   KeyFrameId add_keyframe(Frame frame, const Rigid3d& camera_from_world);
@@ -99,10 +117,6 @@ class MapStore {
   [[nodiscard]] std::vector<std::string> invariant_violations() const;
 
  private:
-  struct ErasedKeyFrame {
-    KeyFrameId parent = kNoId;
-    Rigid3d parent_from_keyframe;
-  };
   KeyFrame& mutable_keyframe(KeyFrameId id);
   MapPoint& mutable_point(MapPointId id);
 

@@ -186,6 +186,10 @@ bool SlamSystem::report_tracking(const TrackingResult& tracked, FrameReport& rep
 }
 
 void SlamSystem::track(Frame frame, FrameReport& report, const FrameRebuilder& rebuild) {
+  if (config_.localize_only) {
+    localize(frame, report, rebuild);
+    return;
+  }
   TrackingResult tracked = tracker_.track(frame, map_, &index_, rebuild);
   if (!report_tracking(tracked, report)) return;
   if (tracked.rebuilt) frame = std::move(*tracked.rebuilt);
@@ -214,7 +218,7 @@ bool SlamSystem::can_initialize(const FrameReport& report) const {
 
 void SlamSystem::initialize(Frame frame, FrameReport& report) {
   report.state = TrackingState::kNotInitialized;
-  if (!can_initialize(report)) return;
+  if (config_.localize_only || !can_initialize(report)) return;
   const auto start = Clock::now();
   const double timestamp_s = frame.timestamp_s;
   const LocalMappingStats stats = mapper_.process(map_, std::move(frame), Rigid3d(), {}, true);

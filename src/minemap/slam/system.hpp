@@ -4,6 +4,7 @@
 // With SlamConfig::threaded, local mapping runs on its own thread (MappingStage) that owns
 // the map; tracking works on the snapshot it publishes after each keyframe.
 
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -44,7 +45,13 @@ struct SlamConfig {
   double clahe_below_mean = 0.0;
   double clahe_clip_limit = 2.0;
   int clahe_tiles = 8;
+  // Tracking and relocalization against a loaded map that stays as it was: no keyframes, no
+  // local mapping, not even the points' visible/found counters move (docs/slam.md, "Saving
+  // and loading a map"). Single-threaded; with an empty map no frame is tracked.
+  bool localize_only = false;
 };
+
+struct SlamState;  // slam/map_file.hpp
 
 // SlamConfig for the TUM Freiburg-1 Kinect (io::tum_freiburg1_rig): the virtual-stereo weight
 // kTumStereoWeight and the colour camera's rolling-shutter readout, applied to `config`.
@@ -72,6 +79,13 @@ class SlamSystem {
  public:
   // camera: the colour camera (its distortion is removed from keypoints).
   SlamSystem(const PinholeCamera& camera, SlamConfig config = {});
+  // Goes on from a saved state (map_file.hpp) made with the same camera and ORB pyramid, in
+  // the single-threaded mode; throws InputError otherwise.
+  SlamSystem(const PinholeCamera& camera, SlamConfig config, SlamState state);
+  // Reads a map file and goes on from it; InputError naming the file for a bad file, another
+  // camera or the threaded mode.
+  static std::unique_ptr<SlamSystem> load(const std::filesystem::path& file,
+                                          const PinholeCamera& camera, SlamConfig config = {});
   ~SlamSystem();
   SlamSystem(const SlamSystem&) = delete;
   SlamSystem& operator=(const SlamSystem&) = delete;
@@ -84,6 +98,11 @@ class SlamSystem {
   // map back, so that the accessors below see the final map (until then they see the last
   // snapshot). Nothing to do in the single-threaded mode. process() must not follow.
   void finish();
+  // Everything needed to go on later (map_file.hpp); the threaded mode only after finish().
+  [[nodiscard]] SlamState state() const;
+  // Writes state() to a map file, atomically. Throws std::logic_error in the threaded mode
+  // before finish().
+  void save(const std::filesystem::path& file) const;
 
   [[nodiscard]] bool threaded() const { return config_.threaded; }
   // Threaded mode: what the mapping stage did with each keyframe delivered so far.
@@ -117,6 +136,8 @@ class SlamSystem {
   [[nodiscard]] bool can_initialize(const FrameReport& report) const;
   void initialize(Frame frame, FrameReport& report);
   void track(Frame frame, FrameReport& report, const FrameRebuilder& rebuild);
+  void localize(const Frame& frame, FrameReport& report, const FrameRebuilder& rebuild);
+  void restore(SlamState state);
   void track_threaded(Frame frame, FrameReport& report, const FrameRebuilder& rebuild);
   // Copies tracking's state, inliers and stage times into the report; true when it has a pose.
   static bool report_tracking(const TrackingResult& tracked, FrameReport& report);

@@ -113,6 +113,18 @@ std::optional<Tracker::Motion> Tracker::motion() const {
   return Motion{*velocity_, last_->frame.timestamp_s};
 }
 
+Tracker::State Tracker::state() const {
+  return {last_, velocity_, reference_keyframe_, last_keyframe_frame_, last_relocalization_frame_};
+}
+
+void Tracker::restore(State state) {
+  last_ = std::move(state.last);
+  velocity_ = state.velocity;
+  reference_keyframe_ = state.reference_keyframe;
+  last_keyframe_frame_ = state.last_keyframe_frame;
+  last_relocalization_frame_ = state.last_relocalization_frame;
+}
+
 void Tracker::keyframe_inserted(const MapStore& map, KeyFrameId keyframe) {
   const KeyFrame& kf = map.keyframe(keyframe);
   reference_keyframe_ = keyframe;

@@ -101,6 +101,24 @@ class Tracker {
   // in the threaded mode, from an earlier one: then only the reference keyframe changes).
   void keyframe_inserted(const MapStore& map, KeyFrameId keyframe);
 
+  // What tracking carries from one frame to the next, for saving and restoring it
+  // (slam/map_file.hpp).
+  struct LastFrame {
+    Frame frame;
+    Rigid3d camera_from_world;
+    std::vector<MapPointId> matches;
+  };
+  struct State {
+    std::optional<LastFrame> last;
+    std::optional<Rigid3d> velocity;  // current_from_last
+    KeyFrameId reference_keyframe = kNoId;
+    std::size_t last_keyframe_frame = 0;
+    std::optional<std::size_t> last_relocalization_frame;
+  };
+  [[nodiscard]] State state() const;
+  // The caller has checked the state (map_file.cpp does) and rebuilt the frame's grid.
+  void restore(State state);
+
  private:
   [[nodiscard]] std::optional<PoseEstimate> track_motion_model(const Frame& frame,
                                                                const MapStore& map) const;
@@ -121,12 +139,6 @@ class Tracker {
       const MapStore& map, const std::vector<MapPointId>& matches) const;
   [[nodiscard]] bool needs_keyframe(const Frame& frame, const MapStore& map,
                                     const TrackingResult& result) const;
-
-  struct LastFrame {
-    Frame frame;
-    Rigid3d camera_from_world;
-    std::vector<MapPointId> matches;
-  };
 
   TrackingConfig config_;
   RgbdCamera camera_;

@@ -136,6 +136,13 @@ void Vocabulary::build(int node, std::vector<int> members,
   }
 }
 
+Vocabulary Vocabulary::from_state(State state) {
+  Vocabulary vocabulary;
+  vocabulary.nodes_ = std::move(state.nodes);
+  vocabulary.words_ = state.words;
+  return vocabulary;
+}
+
 int Vocabulary::word(const Descriptor& descriptor) const {
   std::size_t node = 0;
   while (!nodes_[node].children.empty()) {

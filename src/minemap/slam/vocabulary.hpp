@@ -20,7 +20,23 @@ struct VocabularyConfig {
 
 class Vocabulary {
  public:
+  struct Node {
+    Descriptor centre{};
+    std::vector<int> children;  // node indices; empty for a leaf
+    int word = -1;              // leaves only
+  };
+  // The tree as it is, for saving and restoring it (slam/map_file.hpp). nodes[0] is the root;
+  // a node's children come after it.
+  struct State {
+    std::vector<Node> nodes;
+    int words = 0;
+  };
+
   Vocabulary() = default;
+  // The caller has checked the state (map_file.cpp does): children after their parent,
+  // a word in [0, words) at every leaf.
+  static Vocabulary from_state(State state);
+  [[nodiscard]] State state() const { return {nodes_, words_}; }
   // Throws InputError for an empty training set or a config with branching < 2 or depth < 1.
   static Vocabulary train(const std::vector<Descriptor>& descriptors, VocabularyConfig config = {});
 
@@ -30,11 +46,6 @@ class Vocabulary {
   [[nodiscard]] int word(const Descriptor& descriptor) const;
 
  private:
-  struct Node {
-    Descriptor centre{};
-    std::vector<int> children;  // node indices; empty for a leaf
-    int word = -1;              // leaves only
-  };
   void build(int node, std::vector<int> members, const std::vector<Descriptor>& descriptors,
              int level, const VocabularyConfig& config, std::uint64_t& rng);
 
