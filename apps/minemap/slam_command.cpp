@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -37,6 +38,8 @@ struct SlamOptions {
   std::size_t min_keyframe_gap = slam::TrackingConfig{}.min_frames_between_keyframes;
   double readout_s = -1.0;  // unset: the rig's color_readout_s
   double max_keyframe_rotation_deg = slam::TrackingConfig{}.max_keyframe_rotation_deg;
+  std::string save, load;  // SLAM map files (slam/map_file.hpp)
+  bool localize_only = false;
 };
 
 // How the run kept pace with the recording's clock (--realtime).
@@ -65,6 +68,11 @@ nlohmann::json report_json(const slam::FrameReport& r) {
             {"local_map", r.times.local_map_ms},
             {"local_mapping", r.times.local_mapping_ms},
             {"total", r.total_ms}}}};
+}
+
+double milliseconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
 }
 
 double median(std::vector<double> values) {
@@ -165,7 +173,17 @@ void run_slam(const SlamOptions& o) {
   config.tracking.min_frames_between_keyframes = o.min_keyframe_gap;
   config.tracking.max_keyframe_rotation_deg = o.max_keyframe_rotation_deg;
   config.rolling_shutter_readout_s = o.readout_s >= 0.0 ? o.readout_s : rig.color_readout_s;
-  slam::SlamSystem system(rig.color_camera(), config);
+  config.localize_only = o.localize_only;
+  const auto load_start = std::chrono::steady_clock::now();
+  const std::unique_ptr<slam::SlamSystem> owner =
+      o.load.empty() ? std::make_unique<slam::SlamSystem>(rig.color_camera(), config)
+                     : slam::SlamSystem::load(o.load, rig.color_camera(), config);
+  slam::SlamSystem& system = *owner;
+  if (!o.load.empty()) {
+    spdlog::info("slam: loaded {} in {:.1f} ms: {} keyframes, {} points, {} frames before", o.load,
+                 milliseconds_since(load_start), system.map().keyframes().size(),
+                 system.map().points().size(), system.reports().size());
+  }
   const std::size_t frames =
       o.max_frames > 0 ? std::min(o.max_frames, dataset.size()) : dataset.size();
   const auto start = std::chrono::steady_clock::now();
@@ -201,6 +219,12 @@ void run_slam(const SlamOptions& o) {
   }
   system.finish();
   write_outputs(o.out, system, pacing, camera_json(o, rig, config));
+  if (!o.save.empty()) {
+    const auto save_start = std::chrono::steady_clock::now();
+    system.save(o.save);
+    spdlog::info("slam: map saved to {} in {:.1f} ms ({} bytes)", o.save,
+                 milliseconds_since(save_start), fs::file_size(o.save));
+  }
   const nlohmann::json summary = summary_json(system.reports(), system, pacing);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -262,6 +286,17 @@ void add_slam_command(CLI::App& root, Action& action) {
       ->check(CLI::Range(0.0, 0.999));
   sub->add_flag("--no-dust-filter", options->no_dust_filter,
                 "Keep keypoints on isolated near depth specks (airborne dust)");
+  CLI::Option* load =
+      sub->add_option("--load", options->load,
+                      "Go on from a SLAM map file saved by --save (same camera; the trajectory "
+                      "and reports continue its frames)")
+          ->excludes("--threaded");
+  sub->add_option("--save", options->save,
+                  "Write the SLAM state (map, index, tracking) to this file at the end");
+  sub->add_flag("--localize-only", options->localize_only,
+                "Track against the loaded map without changing it: no keyframes, no local "
+                "mapping (needs --load)")
+      ->needs(load);
   sub->callback([options, &action]() {
     require_camera(options->camera, options->dataset);
     action = [options]() { run_slam(*options); };
