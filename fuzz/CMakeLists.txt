@@ -24,10 +24,11 @@ minemap_fuzzer(map_file DEPS minemap::occupancy)
 minemap_fuzzer(octomap DEPS minemap::occupancy)
 minemap_fuzzer(occupancy_grid DEPS minemap::sim)
 minemap_fuzzer(esdf_file DEPS minemap::feasible)
+minemap_fuzzer(slam_map DEPS minemap::slam)
 
 # Seeds written by the library's own writers (an ordinary program, no fuzzer main).
 add_executable(fuzz_make_seeds make_seeds.cpp)
 target_link_libraries(fuzz_make_seeds PRIVATE minemap::io minemap::occupancy minemap::sim
-                                              minemap::feasible)
+                                              minemap::feasible minemap::slam)
 minemap_target_defaults(fuzz_make_seeds)
 add_dependencies(minemap_fuzzers fuzz_make_seeds)

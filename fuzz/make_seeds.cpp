@@ -18,6 +18,7 @@
 #include "minemap/occupancy/map_file.hpp"
 #include "minemap/occupancy/octomap_interop.hpp"
 #include "minemap/sim/occupancy_grid.hpp"
+#include "minemap/slam/map_file.hpp"
 
 namespace fs = std::filesystem;
 using namespace minemap;
@@ -110,6 +111,68 @@ void trajectories(const fs::path& out) {
   io::write_tum_trajectory(out / "tum_trajectory/written.txt", trajectory);
 }
 
+// A frame without an image: 40 features on a grid, with depth, over three octaves.
+slam::Frame synthetic_frame(std::size_t index, double shift_px) {
+  slam::Frame frame;
+  frame.index = index;
+  frame.timestamp_s = 0.1 * static_cast<double>(index);
+  for (int i = 0; i < 40; ++i) {
+    slam::Feature f;
+    f.pixel = {20.0 + 14.0 * (i % 8) + shift_px, 20.0 + 20.0 * (i / 8)};
+    f.octave = i % 3;
+    f.depth_m = 1.0 + 0.05 * i;
+    f.u_right = f.pixel.x() - 40.0 / f.depth_m;
+    frame.features.push_back(f);
+    const std::uint64_t bits = 0x9e3779b97f4a7c15ull * static_cast<std::uint64_t>(i + 1);
+    frame.descriptors.push_back({bits, bits >> 7, ~bits, static_cast<std::uint64_t>(i)});
+  }
+  return frame;
+}
+
+// SLAM map files: two keyframes sharing 30 points, untrained and trained index, a tracker
+// with and without a last frame.
+void slam_maps(const fs::path& out) {
+  slam::MapStore map;
+  const slam::KeyFrameId a = map.add_keyframe(synthetic_frame(0, 0.0), Rigid3d());
+  map.update_connections(a);
+  const slam::KeyFrameId b =
+      map.add_keyframe(synthetic_frame(1, 3.0),
+                       Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-0.05, 0, 0)));
+  for (int i = 0; i < 30; ++i) {
+    const slam::MapPointId p =
+        map.add_map_point(Eigen::Vector3d(0.01 * i, 0.02 * i, 1.0 + 0.05 * i), a);
+    map.add_observation(p, a, i);
+    map.add_observation(p, b, i);
+    map.update_point_statistics(p);
+  }
+  map.update_connections(b);
+  slam::SlamState state;
+  state.sensor = {io::tum_freiburg1_rig().color_camera(), 8, 1.2};
+  state.map = map.state();
+  for (std::size_t i = 0; i < 2; ++i) {
+    slam::FrameReport report;
+    report.index = i;
+    report.timestamp_s = 0.1 * static_cast<double>(i);
+    report.state = slam::TrackingState::kTracked;
+    report.new_keyframe = static_cast<slam::KeyFrameId>(i);
+    state.reports.push_back(report);
+    state.anchors.push_back({report.timestamp_s, report.new_keyframe, Rigid3d()});
+  }
+  slam::write_slam_file(out / "slam_map/untrained.slam", state);
+  slam::KeyframeIndexConfig config;
+  config.vocabulary.branching = 3;
+  config.vocabulary.depth = 2;
+  slam::KeyframeIndex index(config);
+  index.train({{a, &map.keyframe(a).frame.descriptors}, {b, &map.keyframe(b).frame.descriptors}});
+  state.index = index.state();
+  state.tracker.last = slam::Tracker::LastFrame{
+      map.keyframe(b).frame, map.keyframe(b).camera_from_world, map.keyframe(b).points};
+  state.tracker.velocity = Rigid3d();
+  state.tracker.reference_keyframe = b;
+  state.mapper.recent_points = {3, 4, 5};
+  slam::write_slam_file(out / "slam_map/trained.slam", state);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -118,8 +181,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   const fs::path out = argv[1];
-  for (const char* harness : {"ply", "pcd", "rig_config", "vehicle_config", "map_file", "octomap",
-                              "esdf_file", "occupancy_grid", "tum_trajectory", "tum_list"}) {
+  for (const char* harness :
+       {"ply", "pcd", "rig_config", "vehicle_config", "map_file", "octomap", "esdf_file",
+        "occupancy_grid", "tum_trajectory", "tum_list", "slam_map"}) {
     fs::create_directories(out / harness);
   }
   try {
@@ -127,6 +191,7 @@ int main(int argc, char** argv) {
     configs(out);
     maps(out);
     trajectories(out);
+    slam_maps(out);
   } catch (const std::exception& e) {
     std::cerr << "make_seeds: " << e.what() << "\n";
     return 1;

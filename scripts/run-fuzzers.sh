@@ -14,14 +14,14 @@ shared=../shared/data
 harnesses=("$@")
 if [ ${#harnesses[@]} -eq 0 ]; then
   harnesses=(ply pcd tum_list tum_trajectory rig_config vehicle_config map_file octomap
-             occupancy_grid esdf_file)
+             occupancy_grid esdf_file slam_map)
 fi
 
 # Inputs larger than these bytes are not tried (-max_len): a few hundred points, voxels or
 # lines already reach every branch of a parser.
 max_len() {
   case "$1" in
-    map_file | octomap | esdf_file) echo 65536 ;;
+    map_file | octomap | esdf_file | slam_map) echo 65536 ;;
     *) echo 16384 ;;
   esac
 }

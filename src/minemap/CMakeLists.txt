@@ -1,7 +1,7 @@
 # One folder per pipeline stage, in pipeline order; each builds minemap::<folder>.
 set(modules core geometry io cloud eval report sim calib depth slam occupancy feasible pipeline)
 if(MINEMAP_FUZZ)  # the parsers' modules and what they stand on
-  set(modules core geometry io cloud sim occupancy feasible)
+  set(modules core geometry io cloud sim occupancy feasible slam)
 endif()
 foreach(module ${modules})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)

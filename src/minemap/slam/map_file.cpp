@@ -1,8 +1,6 @@
 #include "minemap/slam/map_file.hpp"
 
 #include <array>
-#include <bit>
-#include <cmath>
 #include <cstring>
 #include <sstream>
 #include <string>

@@ -21,6 +21,8 @@
 
 namespace minemap::slam {
 
+// Any change to what the payload holds (a new field in one of the States below) is a new
+// version: a file of another version is refused, never half-read.
 inline constexpr std::uint32_t kSlamFileVersion = 1;
 
 // What the map's pixels and octaves mean: a map is used only with the same camera (its
