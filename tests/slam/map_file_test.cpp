@@ -265,14 +265,19 @@ TEST_F(SmallMap, SavingWhileLostWorksAndTheLoadedSystemRelocalizes) {
   EXPECT_TRUE(has_pose(loaded->process(data.load(data.size() - 1))));
 }
 
-TEST_F(SmallMap, TheThreadedModeSavesAfterFinishOnlyAndDoesNotLoad) {
+TEST_F(SmallMap, TheThreadedModeSavesAfterFinishAndGoesOnSingleThreaded) {
   SlamConfig threaded;
   threaded.threaded = true;
   SlamSystem system(recording_->camera, threaded);
+  const io::TumDataset& data = recording_->data;
+  for (std::size_t i = 0; i + 1 < data.size(); ++i) (void)system.process(data.load(i));
   EXPECT_THROW(system.save(file("threaded.slam")), std::logic_error);
   system.finish();
   system.save(file("threaded.slam"));
-  EXPECT_NO_THROW((void)read_slam_file(file("threaded.slam")));
+  // What the threaded run mapped goes on in the single-threaded mode.
+  const auto loaded = SlamSystem::load(file("threaded.slam"), recording_->camera);
+  EXPECT_EQ(loaded->map().keyframes().size(), system.map().keyframes().size());
+  EXPECT_TRUE(has_pose(loaded->process(data.load(data.size() - 1))));
   expect_refused(file("small.slam"), "single-threaded", recording_->camera, threaded);
 }
 
