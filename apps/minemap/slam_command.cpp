@@ -162,6 +162,12 @@ void run_slam(const SlamOptions& o) {
   if (fs::exists(o.out) && !fs::is_directory(o.out)) {
     throw InputError(at_file(o.out, "exists and is not a folder"));
   }
+  if (!o.save.empty()) {
+    const fs::path folder = fs::path(o.save).parent_path();
+    if (fs::is_directory(o.save) || (!folder.empty() && !fs::is_directory(folder))) {
+      throw InputError(at_file(o.save, "cannot be written: a folder, or in no folder"));
+    }
+  }
   slam::SlamConfig config;
   config.orb.features = o.features;
   config.rgbd.stereo_weight =

@@ -72,6 +72,12 @@ TEST(SlamMapCli, SaveLoadAndLocalizeOnly) {
               (dir / "no.slam").string());
   EXPECT_EQ(missing.exit_code, 1) << missing.output;
   EXPECT_NE(missing.output.find("no.slam"), std::string::npos) << missing.output;
+  const CliResult nowhere =
+      run_cli("-q slam --dataset " + rec + " --out " + (dir / "nowhere").string() + " --save " +
+              (dir / "no" / "map.slam").string());
+  EXPECT_EQ(nowhere.exit_code, 1) << nowhere.output;
+  EXPECT_NE(nowhere.output.find("map.slam"), std::string::npos) << nowhere.output;
+  EXPECT_FALSE(fs::exists(dir / "nowhere"));  // refused before the run
   EXPECT_EQ(
       run_cli("-q slam --dataset " + rec + " --out " + (dir / "x").string() + " --localize-only")
           .exit_code,
