@@ -53,9 +53,10 @@ TEST(SlamMapCli, SaveLoadAndLocalizeOnly) {
               map + " --localize-only");
   ASSERT_EQ(localize.exit_code, 0) << localize.output;
   const nlohmann::json states = tracking(dir / "localize")["summary"]["states"];
-  // The pass starts where the map's last run ended: its first frame may be lost before the
-  // others relocalize and track.
-  EXPECT_LE(states.value("lost", 0), 1) << states.dump();
+  // The pass starts over at the recording's first frame, which does not follow the map's last
+  // one: it starts from relocalization (SlamConfig::resume_max_gap_s), and nothing is lost.
+  EXPECT_EQ(states.value("lost", 0), 0) << states.dump();
+  EXPECT_EQ(states.value("relocalized", 0), 1) << states.dump();
   EXPECT_EQ(tracking(dir / "localize")["summary"]["frames"].get<int>(), 12 + 20);
   EXPECT_EQ(read_text(map), saved);  // no --save: the file is untouched
 

@@ -28,5 +28,5 @@ minemap_test(slam_sim_quick_tests
 # The SLAM map file: round trips, a continued and a localization-only run (80 frames), bad files.
 minemap_test(slam_map_file_tests
   SOURCES map_file_test.cpp
-  DEPS minemap::slam minemap::sim
+  DEPS minemap::slam minemap::sim minemap::eval
   TIMEOUT 300)

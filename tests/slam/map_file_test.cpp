@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "minemap/core/error.hpp"
+#include "minemap/eval/trajectory_metrics.hpp"
 #include "minemap/io/binary_buffer.hpp"
 #include "minemap/io/camera_config.hpp"
 #include "minemap/io/tum_dataset.hpp"
@@ -39,13 +40,19 @@ fs::path scratch(const std::string& name) {
   return dir;
 }
 
-// A short simulated roadway (the quick SLAM test's world), `frames` frames at 30 Hz.
-Recording make_recording(const std::string& name, int frames) {
+// A short simulated roadway (the quick SLAM test's world), `frames` frames at 30 Hz; the
+// handheld mount walks another path through the same world (its own height, sway and pace).
+Recording make_recording(const std::string& name, int frames, bool handheld = false) {
   const fs::path dir = scratch(name);
   sim::RecordingConfig recording;
   recording.roadway.seed = 11;
+  recording.render.seed = 11;
   recording.roadway.length_m = 25.0;
   recording.motion.max_frames = frames;
+  if (handheld) {
+    recording.motion.mount = sim::RigMount::kHandheld;
+    recording.motion.speed_mps = 1.2;
+  }
   (void)sim::write_recording(dir / "recording", recording);
   return {dir, io::TumDataset::open(dir / "recording"),
           io::read_rig_config(dir / "recording" / "camera.yaml").color_camera()};
@@ -294,6 +301,12 @@ double ms_since(std::chrono::steady_clock::time_point start) {
       .count();
 }
 
+double ape_rmse(const io::TumDataset& data, const Trajectory& estimate) {
+  eval::ApeConfig ape;
+  ape.alignment = eval::Alignment::kSe3;
+  return eval::compute_ape(*data.groundtruth(), estimate, ape).statistics.rmse;
+}
+
 constexpr int kFrames = 80;
 constexpr std::size_t kSplit = 40;
 
@@ -347,14 +360,58 @@ TEST(SlamMapFileRun, ContinuedRunMatchesTheUninterruptedOneAndLocalizeOnlyKeepsT
   localize.localize_only = true;
   const auto localizer = SlamSystem::load(recording.dir / "full.slam", recording.camera, localize);
   std::size_t localized = 0;
-  for (std::size_t i = 0; i < data.size(); ++i)
-    localized += has_pose(localizer->process(data.load(i))) ? 1 : 0;
+  for (std::size_t i = 0; i < data.size(); ++i) {
+    const FrameReport r = localizer->process(data.load(i));
+    localized += has_pose(r) ? 1 : 0;
+    // The pass starts over at the sequence's first frame, 4 m behind where the map's run ended:
+    // not a continuation, so it starts from relocalization (SlamConfig::resume_max_gap_s).
+    if (i == 0) {
+      EXPECT_EQ(r.state, TrackingState::kRelocalized);
+    }
+  }
   std::cout << "localize-only: " << localized << " of " << data.size() << " frames\n";
   EXPECT_GE(localized, static_cast<std::size_t>(0.95 * kFrames));
+  const Trajectory all = localizer->trajectory();
+  const double pass_ape =
+      ape_rmse(data, Trajectory(all.end() - static_cast<long>(localized), all.end()));
+  const double mapping_ape = ape_rmse(data, uninterrupted.trajectory());
+  std::cout << "localize-only APE " << pass_ape << " m, mapping run " << mapping_ape << " m\n";
+  EXPECT_LE(pass_ape, 2.0 * mapping_ape);
   const SlamState loaded = read_slam_file(recording.dir / "full.slam");
   EXPECT_EQ(map_part(localizer->state()), map_part(loaded));
   EXPECT_EQ(localizer->reports().size(), 2 * data.size());
   fs::remove_all(recording.dir);
+}
+
+// The localization target: a second pass over a mapped roadway on another path (a
+// handheld walk through the world the vehicle mapped) is localized on >= 95 % of its frames,
+// with an APE within 2x of the mapping run's.
+TEST(SlamMapFileRun, LocalizeOnlyFollowsAnotherPathThroughTheMappedWorld) {
+  const Recording mapped = make_recording("mapped", kFrames);
+  const Recording other = make_recording("other", kFrames, true);
+  SlamSystem mapping(mapped.camera);
+  for (std::size_t i = 0; i < mapped.data.size(); ++i) (void)mapping.process(mapped.data.load(i));
+  mapping.save(mapped.dir / "map.slam");
+  SlamConfig localize;
+  localize.localize_only = true;
+  const auto localizer = SlamSystem::load(mapped.dir / "map.slam", other.camera, localize);
+  const std::size_t before = localizer->anchors().size();
+  for (std::size_t i = 0; i < other.data.size(); ++i) (void)localizer->process(other.data.load(i));
+  const std::vector<SlamSystem::FrameAnchor>& anchors = localizer->anchors();
+  const std::size_t localized = anchors.size() - before;
+  const Trajectory all = localizer->trajectory();
+  const Trajectory pass(all.begin() + static_cast<long>(before), all.end());
+  const double mapping_ape = ape_rmse(mapped.data, mapping.trajectory());
+  const double pass_ape = ape_rmse(other.data, pass);
+  std::cout << "another path: " << localized << " of " << other.data.size()
+            << " frames localized, APE " << pass_ape << " m (mapping run " << mapping_ape
+            << " m)\n";
+  RecordProperty("localize_ape_m", std::to_string(pass_ape));
+  EXPECT_GE(localized, static_cast<std::size_t>(0.95 * kFrames));
+  EXPECT_LE(pass_ape, 2.0 * mapping_ape);
+  EXPECT_EQ(map_part(localizer->state()), map_part(read_slam_file(mapped.dir / "map.slam")));
+  fs::remove_all(mapped.dir);
+  fs::remove_all(other.dir);
 }
 
 }  // namespace

@@ -115,6 +115,7 @@ ExposureTiming SlamSystem::exposure_timing(const io::RgbdFrame& input) const {
 FrameReport SlamSystem::process(const io::RgbdFrame& input) {
   const auto start = Clock::now();
   const double timestamp_s = input.timestamp_s;
+  if (resumed_after_s_) resume(timestamp_s);
   const cv::Mat& bgr = input.rgb;
   if (bgr.cols != camera_.width || bgr.rows != camera_.height) {
     throw InputError("frame at " + std::to_string(timestamp_s) + " s is " +

@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <vector>
 
 #include "minemap/geometry/camera.hpp"
@@ -49,6 +50,11 @@ struct SlamConfig {
   // local mapping, not even the points' visible/found counters move (docs/slam.md, "Saving
   // and loading a map"). Single-threaded; with an empty map no frame is tracked.
   bool localize_only = false;
+  // A loaded map's tracker goes on from the saved last frame and velocity only when the first
+  // frame after loading follows it in time, later by at most this (a camera at 30 Hz has 0.033 s
+  // between frames); a frame that is earlier or later (another recording, a later shift) starts
+  // from relocalization instead, as the motion model would project the map from the wrong place.
+  double resume_max_gap_s = 1.0;
 };
 
 struct SlamState;  // slam/map_file.hpp
@@ -138,6 +144,8 @@ class SlamSystem {
   void track(Frame frame, FrameReport& report, const FrameRebuilder& rebuild);
   void localize(const Frame& frame, FrameReport& report, const FrameRebuilder& rebuild);
   void restore(SlamState state);
+  // The first frame after loading: forgets the saved motion unless the frame follows it.
+  void resume(double timestamp_s);
   void track_threaded(Frame frame, FrameReport& report, const FrameRebuilder& rebuild);
   // Copies tracking's state, inliers and stage times into the report; true when it has a pose.
   static bool report_tracking(const TrackingResult& tracked, FrameReport& report);
@@ -158,6 +166,7 @@ class SlamSystem {
   KeyframeIndex index_;
   std::vector<FrameReport> reports_;
   std::vector<FramePose> poses_;
+  std::optional<double> resumed_after_s_;  // loaded: the saved last frame's time, until resume()
   // Threaded mode only.
   std::unique_ptr<MappingStage> stage_;
   std::uint64_t jobs_pushed_ = 0;

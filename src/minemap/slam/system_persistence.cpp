@@ -51,6 +51,23 @@ void SlamSystem::restore(SlamState state) {
   mapper_.restore(std::move(state.mapper));
   reports_ = std::move(state.reports);
   poses_ = std::move(state.anchors);
+  if (const std::optional<Tracker::Motion> motion = tracker_.motion()) {
+    resumed_after_s_ = motion->last_timestamp_s;
+  } else if (tracker_.state().last) {
+    resumed_after_s_ = tracker_.state().last->frame.timestamp_s;
+  }
+}
+
+void SlamSystem::resume(double timestamp_s) {
+  const double gap_s = timestamp_s - *resumed_after_s_;
+  resumed_after_s_.reset();
+  if (gap_s > 0.0 && gap_s <= config_.resume_max_gap_s) return;
+  const Tracker::State saved = tracker_.state();
+  Tracker::State fresh;
+  fresh.reference_keyframe = saved.reference_keyframe;
+  fresh.last_keyframe_frame = saved.last_keyframe_frame;
+  fresh.last_relocalization_frame = saved.last_relocalization_frame;
+  tracker_.restore(fresh);
 }
 
 SlamState SlamSystem::state() const {
