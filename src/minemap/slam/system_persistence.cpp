@@ -45,17 +45,13 @@ void SlamSystem::restore(SlamState state) {
     Frame& last = state.tracker.last->frame;
     last.grid = FeatureGrid(rgbd_, last.features);
   }
+  if (state.tracker.last) resumed_after_s_ = state.tracker.last->frame.timestamp_s;
   map_.restore(std::move(state.map));
   index_.restore(std::move(state.index));
   tracker_.restore(std::move(state.tracker));
   mapper_.restore(std::move(state.mapper));
   reports_ = std::move(state.reports);
   poses_ = std::move(state.anchors);
-  if (const std::optional<Tracker::Motion> motion = tracker_.motion()) {
-    resumed_after_s_ = motion->last_timestamp_s;
-  } else if (tracker_.state().last) {
-    resumed_after_s_ = tracker_.state().last->frame.timestamp_s;
-  }
 }
 
 void SlamSystem::resume(double timestamp_s) {
