@@ -117,6 +117,7 @@ ExposureTiming SlamSystem::exposure_timing(const io::RgbdFrame& input) const {
 FrameReport SlamSystem::process(const io::RgbdFrame& input) {
   const auto start = Clock::now();
   const double timestamp_s = input.timestamp_s;
+  if (resumed_after_s_) resume(timestamp_s);
   const cv::Mat& bgr = input.rgb;
   if (bgr.cols != camera_.width || bgr.rows != camera_.height) {
     throw InputError("frame at " + std::to_string(timestamp_s) + " s is " +
@@ -188,6 +189,10 @@ bool SlamSystem::report_tracking(const TrackingResult& tracked, FrameReport& rep
 }
 
 void SlamSystem::track(Frame frame, FrameReport& report, const FrameRebuilder& rebuild) {
+  if (config_.localize_only) {
+    localize(frame, report, rebuild);
+    return;
+  }
   TrackingResult tracked = tracker_.track(frame, map_, &index_, rebuild);
   if (!report_tracking(tracked, report)) return;
   if (tracked.rebuilt) frame = std::move(*tracked.rebuilt);
@@ -220,7 +225,7 @@ bool SlamSystem::can_initialize(const FrameReport& report) const {
 
 void SlamSystem::initialize(Frame frame, FrameReport& report) {
   report.state = TrackingState::kNotInitialized;
-  if (!can_initialize(report)) return;
+  if (config_.localize_only || !can_initialize(report)) return;
   const auto start = Clock::now();
   const double timestamp_s = frame.timestamp_s;
   const LocalMappingStats stats = mapper_.process(map_, std::move(frame), Rigid3d(), {}, true);

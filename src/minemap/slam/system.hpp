@@ -4,9 +4,11 @@
 // With SlamConfig::threaded, local mapping runs on its own thread (MappingStage) that owns
 // the map; tracking works on the snapshot it publishes after each keyframe.
 
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <vector>
 
 #include "minemap/geometry/camera.hpp"
@@ -46,7 +48,18 @@ struct SlamConfig {
   double clahe_below_mean = 0.0;
   double clahe_clip_limit = 2.0;
   int clahe_tiles = 8;
+  // Tracking and relocalization against a loaded map that stays as it was: no keyframes, no
+  // local mapping, not even the points' visible/found counters move (docs/slam.md, "Saving
+  // and loading a map"). Single-threaded; with an empty map no frame is tracked.
+  bool localize_only = false;
+  // A loaded map's tracker goes on from the saved last frame and velocity only when the first
+  // frame after loading follows it in time, later by at most this (a camera at 30 Hz has 0.033 s
+  // between frames); a frame that is earlier or later (another recording, a later shift) starts
+  // from relocalization instead, as the motion model would project the map from the wrong place.
+  double resume_max_gap_s = 1.0;
 };
+
+struct SlamState;  // slam/map_file.hpp
 
 // SlamConfig for the TUM Freiburg-1 Kinect (io::tum_freiburg1_rig): the virtual-stereo weight
 // kTumStereoWeight and the colour camera's rolling-shutter readout, applied to `config`.
@@ -75,6 +88,13 @@ class SlamSystem {
  public:
   // camera: the colour camera (its distortion is removed from keypoints).
   SlamSystem(const PinholeCamera& camera, SlamConfig config = {});
+  // Goes on from a saved state (map_file.hpp) made with the same camera and ORB pyramid, in
+  // the single-threaded mode; throws InputError otherwise.
+  SlamSystem(const PinholeCamera& camera, SlamConfig config, SlamState state);
+  // Reads a map file and goes on from it; InputError naming the file for a bad file, another
+  // camera or the threaded mode.
+  static std::unique_ptr<SlamSystem> load(const std::filesystem::path& file,
+                                          const PinholeCamera& camera, SlamConfig config = {});
   ~SlamSystem();
   SlamSystem(const SlamSystem&) = delete;
   SlamSystem& operator=(const SlamSystem&) = delete;
@@ -87,6 +107,11 @@ class SlamSystem {
   // map back, so that the accessors below see the final map (until then they see the last
   // snapshot). Nothing to do in the single-threaded mode. process() must not follow.
   void finish();
+  // Everything needed to go on later (map_file.hpp); the threaded mode only after finish().
+  [[nodiscard]] SlamState state() const;
+  // Writes state() to a map file, atomically. Throws std::logic_error in the threaded mode
+  // before finish().
+  void save(const std::filesystem::path& file) const;
 
   [[nodiscard]] bool threaded() const { return config_.threaded; }
   // Threaded mode: what the mapping stage did with each keyframe delivered so far.
@@ -122,6 +147,10 @@ class SlamSystem {
   [[nodiscard]] bool can_initialize(const FrameReport& report) const;
   void initialize(Frame frame, FrameReport& report);
   void track(Frame frame, FrameReport& report, const FrameRebuilder& rebuild);
+  void localize(const Frame& frame, FrameReport& report, const FrameRebuilder& rebuild);
+  void restore(SlamState state);
+  // The first frame after loading: forgets the saved motion unless the frame follows it.
+  void resume(double timestamp_s);
   void track_threaded(Frame frame, FrameReport& report, const FrameRebuilder& rebuild);
   // Copies tracking's state, inliers and stage times into the report; true when it has a pose.
   static bool report_tracking(const TrackingResult& tracked, FrameReport& report);
@@ -144,6 +173,7 @@ class SlamSystem {
   std::vector<LoopClosure> closures_;
   std::vector<FrameReport> reports_;
   std::vector<FramePose> poses_;
+  std::optional<double> resumed_after_s_;  // loaded: the saved last frame's time, until resume()
   // Threaded mode only.
   std::unique_ptr<MappingStage> stage_;
   std::uint64_t jobs_pushed_ = 0;
