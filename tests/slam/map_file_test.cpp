@@ -212,7 +212,11 @@ TEST_F(SmallMap, ALyingCountIsRefusedWithoutAllocatingIt) {
   for (int i = 0; i < 8; ++i) bytes[keyframe_count + i] = 0xff;
   expect_refused(with_checksum("count.slam", bytes), "keyframe count", recording_->camera);
   bytes = *bytes_;
-  bytes[12] ^= 0x01;  // the payload size
+  // The payload size (u64 at 12), one byte short: the last section reads past it.
+  std::uint64_t size = 0;
+  for (int i = 7; i >= 0; --i) size = size << 8 | bytes[12 + static_cast<std::size_t>(i)];
+  --size;
+  for (std::size_t i = 0; i < 8; ++i) bytes[12 + i] = static_cast<unsigned char>(size >> (8 * i));
   expect_refused(with_checksum("size.slam", bytes), "after the end of the map", recording_->camera);
 }
 

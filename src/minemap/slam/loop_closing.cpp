@@ -425,6 +425,27 @@ std::vector<PoseGraphEdge> essential_edges(
 
 }  // namespace
 
+LoopCloser::State LoopCloser::state() const {
+  State s{loop_edges_, last_loop_keyframe_, pending_.has_value(), {}, Rigid3d(), 0};
+  if (pending_) {
+    s.pending_group.assign(pending_->group.begin(), pending_->group.end());
+    s.pending_correction = pending_->corrected_from_drifted;
+    s.pending_count = pending_->count;
+  }
+  return s;
+}
+
+void LoopCloser::restore(State state) {
+  loop_edges_ = std::move(state.loop_edges);
+  last_loop_keyframe_ = state.last_loop_keyframe;
+  pending_.reset();
+  if (state.pending) {
+    pending_ = Pending{{state.pending_group.begin(), state.pending_group.end()},
+                       state.pending_correction,
+                       state.pending_count};
+  }
+}
+
 LoopClosure LoopCloser::correct(MapStore& map, KeyFrameId keyframe, const LoopVerification& v) {
   const auto start = Clock::now();
   LoopClosure closure;

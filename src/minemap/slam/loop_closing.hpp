@@ -139,6 +139,18 @@ class LoopCloser {
     return loop_edges_;
   }
 
+  // What it carries from keyframe to keyframe, for the map file.
+  struct State {
+    std::vector<std::pair<KeyFrameId, KeyFrameId>> loop_edges;
+    KeyFrameId last_loop_keyframe = kNoId;
+    bool pending = false;  // a loop being confirmed:
+    std::vector<KeyFrameId> pending_group;
+    Rigid3d pending_correction;
+    int pending_count = 0;
+  };
+  [[nodiscard]] State state() const;
+  void restore(State state);
+
   // The steps, public for tests.
   [[nodiscard]] std::vector<KeyFrameId> detect(const MapStore& map, const KeyframeIndex& index,
                                                KeyFrameId keyframe) const;

@@ -41,6 +41,7 @@ struct SlamState {
   KeyframeIndex::State index;
   Tracker::State tracker;
   LocalMapper::State mapper;
+  LoopCloser::State loops;
   std::vector<FrameReport> reports;
   std::vector<SlamSystem::FrameAnchor> anchors;
 };

@@ -27,6 +27,7 @@ class StateChecker {
     check_invariants();
     check_index();
     check_tracker();
+    check_loops();
     check_run();
   }
 
@@ -41,6 +42,21 @@ class StateChecker {
   }
   [[nodiscard]] bool issued_point(MapPointId id) const {
     return id >= 0 && id < map_.next_point_id;
+  }
+
+  void check_loops() const {
+    const LoopCloser::State& loops = state_.loops;
+    for (const auto& [a, b] : loops.loop_edges) {
+      require(issued_keyframe(a) && issued_keyframe(b) && a != b,
+              "a loop edge names a keyframe never made");
+    }
+    require(loops.last_loop_keyframe == kNoId || issued_keyframe(loops.last_loop_keyframe),
+            "the last loop names a keyframe never made");
+    if (!loops.pending) return;
+    require(loops.pending_count > 0, "the pending loop has no count");
+    for (KeyFrameId k : loops.pending_group) {
+      require(issued_keyframe(k), "the pending loop names a keyframe never made");
+    }
   }
 
   void check_sensor_values() const {

@@ -64,7 +64,7 @@ constexpr std::size_t kKeyframeBytes = 48;  // id, frame header, pose: far fewer
 constexpr std::size_t kPointBytes = 48;
 constexpr std::size_t kRigidBytes = 56;
 constexpr std::size_t kNodeBytes = 32 + 8 + 4;
-constexpr std::size_t kReportBytes = 8 + 8 + 1 + 4 * 4 + 1 + 4 + 8 + 2 + 6 * 8;
+constexpr std::size_t kReportBytes = 8 + 8 + 1 + 4 * 4 + 1 + 4 + 8 + 3 + 6 * 8;
 
 void section(ByteWriter& out, const char (&tag)[5]) {
   for (int i = 0; i < 4; ++i) out.u8(static_cast<std::uint8_t>(tag[i]));
@@ -358,6 +358,36 @@ void read_tracker(ByteReader& in, Tracker::State& tracker, LocalMapper::State& m
   mapper.recent_points = read_ids(in, "recent point count");
 }
 
+void write_loops(ByteWriter& out, const LoopCloser::State& loops) {
+  section(out, "LOOP");
+  out.count(loops.loop_edges.size());
+  for (const auto& [a, b] : loops.loop_edges) {
+    out.i64(a);
+    out.i64(b);
+  }
+  out.i64(loops.last_loop_keyframe);
+  out.flag(loops.pending);
+  if (!loops.pending) return;
+  write_ids(out, loops.pending_group);
+  write_rigid(out, loops.pending_correction);
+  out.i32(loops.pending_count);
+}
+
+void read_loops(ByteReader& in, LoopCloser::State& loops) {
+  in.section("LOOP");
+  loops.loop_edges.resize(in.count(16, "loop edge count"));
+  for (auto& [a, b] : loops.loop_edges) {
+    a = in.i64("a loop edge");
+    b = in.i64("a loop edge");
+  }
+  loops.last_loop_keyframe = in.i64("the last loop keyframe");
+  loops.pending = in.flag("the pending-loop flag");
+  if (!loops.pending) return;
+  loops.pending_group = read_ids(in, "pending loop group count");
+  loops.pending_correction = read_rigid(in, "the pending loop correction");
+  loops.pending_count = in.i32("the pending loop count");
+}
+
 void write_report(ByteWriter& out, const FrameReport& r) {
   out.u64(r.index);
   out.f64(r.timestamp_s);
@@ -368,6 +398,7 @@ void write_report(ByteWriter& out, const FrameReport& r) {
   out.i64(r.new_keyframe);
   out.flag(r.keyframe_declined);
   out.flag(r.waited_for_mapping);
+  out.flag(r.loop_closed);
   const StageTimes& t = r.times;
   for (double ms : {t.extraction_ms, t.frame_to_frame_ms, t.relocalization_ms, t.local_map_ms,
                     t.local_mapping_ms, r.total_ms}) {
@@ -390,6 +421,7 @@ FrameReport read_report(ByteReader& in) {
   r.new_keyframe = in.i64("a report's keyframe");
   r.keyframe_declined = in.flag("a report flag");
   r.waited_for_mapping = in.flag("a report flag");
+  r.loop_closed = in.flag("a report flag");
   StageTimes& t = r.times;
   for (double* ms : {&t.extraction_ms, &t.frame_to_frame_ms, &t.relocalization_ms, &t.local_map_ms,
                      &t.local_mapping_ms, &r.total_ms}) {
@@ -455,6 +487,7 @@ void write_payload(ByteWriter& out, const SlamState& state) {
   write_map(out, state.map);
   write_index(out, state.index);
   write_tracker(out, state.tracker, state.mapper);
+  write_loops(out, state.loops);
   write_run(out, state);
 }
 
@@ -464,6 +497,7 @@ SlamState read_payload(ByteReader& in) {
   state.map = read_map(in);
   state.index = read_index(in);
   read_tracker(in, state.tracker, state.mapper);
+  read_loops(in, state.loops);
   read_run(in, state);
   if (in.remaining() != 0) in.fail("unread bytes at the end of the payload");
   return state;

@@ -50,6 +50,7 @@ void SlamSystem::restore(SlamState state) {
   index_.restore(std::move(state.index));
   tracker_.restore(std::move(state.tracker));
   mapper_.restore(std::move(state.mapper));
+  closer_.restore(std::move(state.loops));
   reports_ = std::move(state.reports);
   poses_ = std::move(state.anchors);
 }
@@ -75,6 +76,7 @@ SlamState SlamSystem::state() const {
           index_.state(),
           tracker_.state(),
           mapper_.state(),
+          closer_.state(),
           reports_,
           poses_};
 }
