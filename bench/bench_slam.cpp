@@ -210,7 +210,30 @@ void BM_KeyframeIndexQuery(benchmark::State& state) {
       candidate_search_setup(static_cast<std::size_t>(state.range(0)));
   for (auto _ : state) benchmark::DoNotOptimize(setup.index.query(setup.query, 20));
 }
-BENCHMARK(BM_KeyframeIndexQuery)->Arg(50)->Arg(400)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_KeyframeIndexQuery)->Arg(50)->Arg(400)->Arg(1000)->Unit(benchmark::kMillisecond);
+
+// Loop detection's query for one keyframe (LoopCloser::detect: the keyframe's vector scored
+// against every indexed keyframe, candidates filtered and grouped), at n keyframes. The issue's
+// target: at most 10 ms per keyframe at 1,000 keyframes.
+void BM_LoopDetectionQuery(benchmark::State& state) {
+  if (!std::filesystem::exists(kData)) {
+    state.SkipWithError("fr1_rpy data not found");
+    return;
+  }
+  const CandidateSearchSetup setup =
+      candidate_search_setup(static_cast<std::size_t>(state.range(0)));
+  const minemap::slam::LoopCloser closer({}, minemap::slam::RgbdCamera{});
+  const minemap::slam::KeyFrameId newest = setup.map.keyframes().rbegin()->first;
+  std::size_t candidates = 0;
+  for (auto _ : state) {
+    const auto found = closer.detect(setup.map, setup.index, newest);
+    candidates = found.size();
+    benchmark::DoNotOptimize(found.data());
+  }
+  state.counters["keyframes"] = static_cast<double>(setup.index.size());
+  state.counters["candidates"] = static_cast<double>(candidates);
+}
+BENCHMARK(BM_LoopDetectionQuery)->Arg(400)->Arg(1000)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -34,6 +34,7 @@ struct SimOptions {
   double width_m = 4.5;
   double height_m = 3.6;
   double junction_spacing_m = 45.0;
+  double curve_fraction = 0.35;
   bool no_furniture = false;
   bool course = false;
   std::string mount = "vehicle";
@@ -76,6 +77,7 @@ sim::RecordingConfig recording_config(const SimOptions& o, const CLI::App& cmd) 
   c.roadway.width_m = o.width_m;
   c.roadway.height_m = o.height_m;
   c.roadway.junction_spacing_m = o.junction_spacing_m;
+  c.roadway.curve_fraction = o.curve_fraction;
   c.roadway.furniture = !o.no_furniture;
   c.roadway.feasibility_course = o.course;
   c.motion.mount = o.mount == "handheld" ? sim::RigMount::kHandheld : sim::RigMount::kVehicle;
@@ -244,6 +246,10 @@ void add_sim_command(CLI::App& root, Action& action) {
       ->capture_default_str();
   cmd->add_option("--width", o->width_m, "Roadway width, m")->capture_default_str();
   cmd->add_option("--height", o->height_m, "Roadway height, m")->capture_default_str();
+  cmd->add_option("--curve-fraction", o->curve_fraction,
+                  "Share of the main roadway in curves (0: straight)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--junction-spacing", o->junction_spacing_m, "Mean junction spacing, m (0: none)")
       ->capture_default_str();
   cmd->add_flag("--no-furniture", o->no_furniture, "No pipes, rails, piles or obstacles");
