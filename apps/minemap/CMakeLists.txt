@@ -2,7 +2,7 @@
 add_executable(minemap main.cpp cli_support.cpp eval_command.cpp cloud_command.cpp demo_command.cpp
                        slam_command.cpp map_command.cpp sim_command.cpp
                        calib_command.cpp depth_command.cpp bench_command.cpp feasible_command.cpp
-                       run_command.cpp)
+                       run_command.cpp vocab_command.cpp)
 target_link_libraries(minemap PRIVATE minemap::io minemap::cloud minemap::eval minemap::report
                                       minemap::slam minemap::occupancy minemap::sim
                                       minemap::calib minemap::depth minemap::feasible minemap::pipeline

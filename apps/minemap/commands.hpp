@@ -20,5 +20,6 @@ void add_depth_command(CLI::App& root, Action& action);
 void add_bench_command(CLI::App& root, Action& action);
 void add_feasible_command(CLI::App& root, Action& action);
 void add_run_command(CLI::App& root, Action& action);
+void add_vocab_command(CLI::App& root, Action& action);
 
 }  // namespace minemap::app

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   minemap::app::add_run_command(app, action);
   minemap::app::add_demo_command(app, action);
   minemap::app::add_slam_command(app, action);
+  minemap::app::add_vocab_command(app, action);
   minemap::app::add_map_command(app, action);
   minemap::app::add_feasible_command(app, action);
   minemap::app::add_sim_command(app, action);

@@ -17,6 +17,7 @@
 #include "minemap/io/ply.hpp"
 #include "minemap/io/trajectory_io.hpp"
 #include "minemap/io/tum_dataset.hpp"
+#include "minemap/slam/map_file.hpp"
 #include "minemap/slam/system.hpp"
 
 namespace minemap::app {
@@ -40,6 +41,7 @@ struct SlamOptions {
   double readout_s = -1.0;  // unset: the rig's color_readout_s
   double max_keyframe_rotation_deg = slam::TrackingConfig{}.max_keyframe_rotation_deg;
   std::string save, load;  // SLAM map files (slam/map_file.hpp)
+  std::string vocabulary;  // a fixed vocabulary file (minemap vocab train)
   bool localize_only = false;
 };
 
@@ -209,6 +211,11 @@ void run_slam(const SlamOptions& o) {
   config.tracking.max_keyframe_rotation_deg = o.max_keyframe_rotation_deg;
   config.rolling_shutter_readout_s = o.readout_s >= 0.0 ? o.readout_s : rig.color_readout_s;
   config.localize_only = o.localize_only;
+  if (!o.vocabulary.empty()) {
+    config.index.fixed =
+        std::make_shared<const slam::TrainedVocabulary>(slam::read_vocabulary_file(o.vocabulary));
+    spdlog::info("vocabulary: {} ({} words)", o.vocabulary, config.index.fixed->tree.words);
+  }
   const auto load_start = std::chrono::steady_clock::now();
   const std::unique_ptr<slam::SlamSystem> owner =
       o.load.empty() ? std::make_unique<slam::SlamSystem>(rig.color_camera(), config)
@@ -323,6 +330,10 @@ void add_slam_command(CLI::App& root, Action& action) {
       ->check(CLI::Range(0.0, 0.999));
   sub->add_flag("--no-dust-filter", options->no_dust_filter,
                 "Keep keypoints on isolated near depth specks (airborne dust)");
+  sub->add_option("--vocabulary", options->vocabulary,
+                  "A fixed vocabulary (minemap vocab train) for relocalization and loop closing "
+                  "from the first keyframe on (default: one trained on the run's first 20 "
+                  "keyframes)");
   CLI::Option* load =
       sub->add_option("--load", options->load,
                       "Go on from a SLAM map file saved by --save (same camera; the trajectory "

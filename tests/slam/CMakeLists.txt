@@ -2,6 +2,7 @@ minemap_test(slam_tests
   SOURCES orb_extractor_test.cpp map_store_test.cpp matcher_test.cpp pose_optimizer_test.cpp
           bundle_adjustment_test.cpp relocalization_test.cpp keyframe_index_test.cpp
           mapping_stage_test.cpp triangulation_test.cpp frame_test.cpp pose_graph_test.cpp
+          vocabulary_file_test.cpp
   DEPS minemap::slam)
 minemap_test(slam_e2e_tests
   SOURCES slam_e2e_test.cpp

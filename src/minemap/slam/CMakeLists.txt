@@ -4,5 +4,6 @@ minemap_module(slam
           system_threaded.cpp mapping_stage.cpp vocabulary.cpp keyframe_index.cpp
           triangulation.cpp dust_filter.cpp pose_graph.cpp loop_closing.cpp map_file.cpp
           map_file_codec.cpp map_file_checks.cpp system_persistence.cpp
-  DEPS minemap::geometry minemap::io opencv_core opencv_imgproc opencv_features2d opencv_calib3d
+          vocabulary_training.cpp
+  DEPS minemap::geometry minemap::io opencv_core opencv_imgproc opencv_features2d opencv_calib3d opencv_imgcodecs
        TBB::tbb Ceres::ceres spdlog::spdlog)

@@ -5,6 +5,26 @@
 
 namespace minemap::slam {
 
+KeyframeIndex::KeyframeIndex(KeyframeIndexConfig config) : config_(std::move(config)) {
+  if (config_.fixed) {
+    restore({config_.fixed->tree, config_.fixed->idf, {}});
+  }
+}
+
+TrainedVocabulary train_vocabulary(const std::vector<std::vector<Descriptor>>& images,
+                                   const VocabularyConfig& config) {
+  KeyframeIndexConfig index_config;
+  index_config.vocabulary = config;
+  KeyframeIndex index(index_config);
+  std::vector<std::pair<KeyFrameId, const std::vector<Descriptor>*>> documents;
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    documents.push_back({static_cast<KeyFrameId>(i), &images[i]});
+  }
+  index.train(documents);
+  KeyframeIndex::State state = index.state();
+  return {std::move(state.vocabulary), std::move(state.idf)};
+}
+
 void KeyframeIndex::train(
     const std::vector<std::pair<KeyFrameId, const std::vector<Descriptor>*>>& keyframes) {
   std::vector<Descriptor> all;

@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <map>
+#include <memory>
 #include <utility>
 #include <vector>
 
@@ -16,10 +17,23 @@
 
 namespace minemap::slam {
 
+// A vocabulary trained offline, with the IDF of its training images (`minemap vocab train`,
+// map_file.hpp's vocabulary file).
+struct TrainedVocabulary {
+  Vocabulary::State tree;
+  std::vector<double> idf;  // per word
+};
+
 struct KeyframeIndexConfig {
   VocabularyConfig vocabulary;
   std::size_t train_after_keyframes = 20;  // until then callers fall back to brute force
+  // Given: every keyframe is indexed with it from the first on, and nothing is trained.
+  std::shared_ptr<const TrainedVocabulary> fixed;
 };
+
+// Trains a vocabulary on images' descriptors (each image one document for the IDF).
+[[nodiscard]] TrainedVocabulary train_vocabulary(const std::vector<std::vector<Descriptor>>& images,
+                                                 const VocabularyConfig& config);
 
 using BowVector = std::vector<std::pair<int, double>>;  // (word, weight), by word, sum 1
 
@@ -30,7 +44,7 @@ struct IndexMatch {
 
 class KeyframeIndex {
  public:
-  explicit KeyframeIndex(KeyframeIndexConfig config = {}) : config_(config) {}
+  explicit KeyframeIndex(KeyframeIndexConfig config = {});
 
   // What the index holds, for saving and restoring it (slam/map_file.hpp); the inverted
   // files follow from the vectors and are rebuilt by restore(). Untrained: all empty.

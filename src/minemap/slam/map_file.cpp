@@ -44,12 +44,26 @@ std::uint32_t crc32(const unsigned char* data, std::size_t size) {
   return c ^ 0xFFFFFFFFu;
 }
 
-std::vector<unsigned char> encode_slam_state(const SlamState& state) {
+namespace {
+
+struct FileKind {
+  std::array<unsigned char, 8> magic;
+  std::uint32_t version;
+  const char* name;   // in messages: "SLAM map", "vocabulary"
+  const char* whole;  // "the end of the <whole>"
+};
+constexpr FileKind kMapFile{kMagic, kSlamFileVersion, "SLAM map", "map"};
+constexpr FileKind kVocabularyFile{
+    {'M', 'M', 'V', 'O', 'C', 'A', 'B', '\n'}, kVocabularyFileVersion, "vocabulary", "vocabulary"};
+
+// Header, payload, checksum around what `write` puts into the payload.
+template <typename Write>
+std::vector<unsigned char> frame(const FileKind& kind, Write&& write) {
   ByteWriter out;
-  for (unsigned char c : kMagic) out.u8(c);
-  out.u32(kSlamFileVersion);
+  for (unsigned char c : kind.magic) out.u8(c);
+  out.u32(kind.version);
   out.u64(0);  // the payload size, filled in below
-  write_payload(out, state);
+  write(out);
   std::vector<unsigned char> bytes = out.take();
   const std::uint64_t payload = bytes.size() - kHeaderSize;
   for (int i = 0; i < 8; ++i) bytes[12 + i] = static_cast<unsigned char>(payload >> (8 * i));
@@ -58,20 +72,21 @@ std::vector<unsigned char> encode_slam_state(const SlamState& state) {
   return bytes;
 }
 
-SlamState decode_slam_state(const std::vector<unsigned char>& bytes,
-                            const std::filesystem::path& file) {
+// The payload's size after the header, magic, version, size and checksum are checked.
+std::uint64_t unframe(const std::vector<unsigned char>& bytes, const FileKind& kind,
+                      const std::filesystem::path& file) {
   const auto fail = [&](const std::string& what) { throw InputError(at_file(file, what)); };
-  if (bytes.size() < kMagic.size() ||
-      std::memcmp(bytes.data(), kMagic.data(), kMagic.size()) != 0) {
-    fail("not a minemap SLAM map (bad magic bytes)");
+  if (bytes.size() < kind.magic.size() ||
+      std::memcmp(bytes.data(), kind.magic.data(), kind.magic.size()) != 0) {
+    fail(std::string("not a minemap ") + kind.name + " (bad magic bytes)");
   }
   if (bytes.size() < kHeaderSize + kChecksumSize) {
     fail("file ends early (truncated?): " + std::to_string(bytes.size()) + " bytes");
   }
   const auto version = static_cast<std::uint32_t>(read_le(bytes.data() + 8, 4));
-  if (version != kSlamFileVersion) {
-    fail("SLAM map format version " + std::to_string(version) + ", this build reads version " +
-         std::to_string(kSlamFileVersion));
+  if (version != kind.version) {
+    fail(std::string(kind.name) + " format version " + std::to_string(version) +
+         ", this build reads version " + std::to_string(kind.version));
   }
   const std::uint64_t payload = read_le(bytes.data() + 12, 8);
   const std::uint64_t available = bytes.size() - kHeaderSize - kChecksumSize;
@@ -80,23 +95,65 @@ SlamState decode_slam_state(const std::vector<unsigned char>& bytes,
          " bytes, the file holds " + std::to_string(available));
   }
   if (payload < available) {
-    fail("unexpected bytes after the end of the map (" + std::to_string(available - payload) + ")");
+    fail("unexpected bytes after the end of the " + std::string(kind.whole) + " (" +
+         std::to_string(available - payload) + ")");
   }
   const std::size_t body = kHeaderSize + payload;
   const auto stored = static_cast<std::uint32_t>(read_le(bytes.data() + body, 4));
   if (crc32(bytes.data(), body) != stored) fail("checksum mismatch (the file is corrupt)");
+  return payload;
+}
+
+void write_bytes_atomically(const std::filesystem::path& file,
+                            const std::vector<unsigned char>& bytes) {
+  io::write_atomically(file, [&](std::ostream& out) {
+    out.write(reinterpret_cast<const char*>(bytes.data()),
+              static_cast<std::streamsize>(bytes.size()));
+  });
+}
+
+}  // namespace
+
+std::vector<unsigned char> encode_slam_state(const SlamState& state) {
+  return frame(kMapFile, [&](ByteWriter& out) { write_payload(out, state); });
+}
+
+SlamState decode_slam_state(const std::vector<unsigned char>& bytes,
+                            const std::filesystem::path& file) {
+  const std::uint64_t payload = unframe(bytes, kMapFile, file);
   ByteReader in(bytes.data() + kHeaderSize, payload, file);
   SlamState state = read_payload(in);
   check_state(state, file);
   return state;
 }
 
+std::vector<unsigned char> encode_vocabulary(const TrainedVocabulary& vocabulary) {
+  const KeyframeIndex::State index{vocabulary.tree, vocabulary.idf, {}};
+  return frame(kVocabularyFile, [&](ByteWriter& out) { write_index(out, index); });
+}
+
+TrainedVocabulary decode_vocabulary(const std::vector<unsigned char>& bytes,
+                                    const std::filesystem::path& file) {
+  const std::uint64_t payload = unframe(bytes, kVocabularyFile, file);
+  ByteReader in(bytes.data() + kHeaderSize, payload, file);
+  KeyframeIndex::State index = read_index(in);
+  if (in.remaining() != 0) in.fail("unread bytes at the end of the vocabulary");
+  if (!index.vectors.empty()) in.fail("a vocabulary file holds no keyframe vectors");
+  if (index.vocabulary.words == 0) in.fail("the vocabulary is empty");
+  check_index(index, file);
+  return {std::move(index.vocabulary), std::move(index.idf)};
+}
+
+void write_vocabulary_file(const std::filesystem::path& file, const TrainedVocabulary& vocabulary) {
+  write_bytes_atomically(file, encode_vocabulary(vocabulary));
+}
+
+TrainedVocabulary read_vocabulary_file(const std::filesystem::path& file) {
+  return decode_vocabulary(io::read_file_bytes(file), file);
+}
+
 void write_slam_file(const std::filesystem::path& file, const SlamState& state) {
-  const std::vector<unsigned char> bytes = encode_slam_state(state);
-  io::write_atomically(file, [&](std::ostream& out) {
-    out.write(reinterpret_cast<const char*>(bytes.data()),
-              static_cast<std::streamsize>(bytes.size()));
-  });
+  write_bytes_atomically(file, encode_slam_state(state));
 }
 
 SlamState read_slam_file(const std::filesystem::path& file) {

@@ -60,6 +60,16 @@ void write_slam_file(const std::filesystem::path& file, const SlamState& state);
 // Throws InputError naming the file when the map was made with another sensor than `run`.
 void check_sensor(const SlamSensor& map, const SlamSensor& run, const std::filesystem::path& file);
 
+// A vocabulary file (.mmvoc): a vocabulary tree with the IDF of its training images, in the
+// same container with the magic "MMVOCAB\n" (its own version). Trained by `minemap vocab
+// train`; `minemap slam --vocabulary FILE` indexes keyframes with it from the first one on.
+inline constexpr std::uint32_t kVocabularyFileVersion = 1;
+[[nodiscard]] std::vector<unsigned char> encode_vocabulary(const TrainedVocabulary& vocabulary);
+[[nodiscard]] TrainedVocabulary decode_vocabulary(const std::vector<unsigned char>& bytes,
+                                                  const std::filesystem::path& file);
+void write_vocabulary_file(const std::filesystem::path& file, const TrainedVocabulary& vocabulary);
+[[nodiscard]] TrainedVocabulary read_vocabulary_file(const std::filesystem::path& file);
+
 // CRC-32 of IEEE 802.3 (reflected polynomial 0xEDB88320, as zlib and PNG use).
 [[nodiscard]] std::uint32_t crc32(const unsigned char* data, std::size_t size);
 

@@ -148,6 +148,8 @@ class StateChecker {
     }
   }
 
+ public:
+  // Public: a vocabulary file is checked with this alone (its state has an empty map).
   void check_index() const {
     const KeyframeIndex::State& index = state_.index;
     check_vocabulary(index.vocabulary);
@@ -165,6 +167,7 @@ class StateChecker {
     }
   }
 
+ private:
   void check_tracker() const {
     const Tracker::State& tracker = state_.tracker;
     if (tracker.last) {
@@ -207,6 +210,12 @@ class StateChecker {
 
 void check_state(const SlamState& state, const std::filesystem::path& file) {
   StateChecker(state, file).check();
+}
+
+void check_index(const KeyframeIndex::State& index, const std::filesystem::path& file) {
+  SlamState state;
+  state.index = index;
+  StateChecker(state, file).check_index();
 }
 
 }  // namespace minemap::slam

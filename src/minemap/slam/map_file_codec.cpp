@@ -270,6 +270,8 @@ MapStore::State read_map(ByteReader& in) {
   return map;
 }
 
+}  // namespace
+
 void write_index(ByteWriter& out, const KeyframeIndex::State& index) {
   section(out, "INDX");
   out.i32(index.vocabulary.words);
@@ -320,6 +322,8 @@ KeyframeIndex::State read_index(ByteReader& in) {
   }
   return index;
 }
+
+namespace {
 
 void write_tracker(ByteWriter& out, const Tracker::State& tracker,
                    const LocalMapper::State& mapper) {

@@ -65,9 +65,14 @@ class ByteReader {
 
 void write_payload(ByteWriter& out, const SlamState& state);
 [[nodiscard]] SlamState read_payload(ByteReader& in);
+// The keyframe index's section alone (a vocabulary file holds one with no vectors).
+void write_index(ByteWriter& out, const KeyframeIndex::State& index);
+[[nodiscard]] KeyframeIndex::State read_index(ByteReader& in);
 
 // Ids that resolve, counts that agree, a spanning tree without cycles, a vocabulary tree that
 // ends: what the rest of the SLAM takes for granted. Throws InputError naming the file.
 void check_state(const SlamState& state, const std::filesystem::path& file);
+// The index's vocabulary tree and idf (and vectors, which must be none in a vocabulary file).
+void check_index(const KeyframeIndex::State& index, const std::filesystem::path& file);
 
 }  // namespace minemap::slam
