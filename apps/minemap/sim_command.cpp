@@ -48,6 +48,7 @@ struct SimOptions {
   bool stereo = false;
   bool ir_pattern = false;
   double occupancy_m = 0.0;
+  bool no_noise = false;
 };
 
 // The preset's conditions; flags given explicitly win over them.
@@ -90,6 +91,7 @@ sim::RecordingConfig recording_config(const SimOptions& o, const CLI::App& cmd) 
                       : o.light == "dark" ? sim::Lighting::kDark
                                           : sim::Lighting::kLit;
   c.render.texture_contrast = o.texture_contrast;
+  c.render.depth.noise = !o.no_noise;
   c.render.motion_blur_samples = o.motion_blur;
   c.render.color_readout_s = o.readout_s;
   c.render.depth_delay_s = o.depth_delay_s;
@@ -280,6 +282,7 @@ void add_sim_command(CLI::App& root, Action& action) {
       ->capture_default_str();
   cmd->add_flag("--stereo", o->stereo, "Also write the rectified mono pair (left/, right/)");
   cmd->add_flag("--ir-pattern", o->ir_pattern, "Project the IR dot pattern on the stereo pair");
+  cmd->add_flag("--no-noise", o->no_noise, "Ideal depth (no disparity noise or quantization)");
   cmd->add_option("--occupancy", o->occupancy_m,
                   "Write occupancy.mmocc at this resolution, m (0: none)")
       ->capture_default_str();
