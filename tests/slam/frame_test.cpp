@@ -66,7 +66,7 @@ TEST(DustFilter, MakeFrameLeavesOutKeypointsOnSpecks) {
   const RgbdCamera camera = test::test_camera();
   OrbFeatures orb;
   std::vector<cv::Point> pixels = scene.specks;
-  pixels.insert(pixels.end(), {{250, 250}, {400, 100}, {199, 250}});
+  pixels.insert(pixels.end(), {{250, 250}, {400, 100}, {196, 250}});
   for (std::size_t i = 0; i < pixels.size(); ++i) {
     orb.keypoints.push_back({Eigen::Vector2f(pixels[i].x, pixels[i].y), 0, 0.0f, 1.0f});
     orb.descriptors.push_back({i, 0, 0, 0});
@@ -80,6 +80,36 @@ TEST(DustFilter, MakeFrameLeavesOutKeypointsOnSpecks) {
         << "descriptor kept with its keypoint";
     EXPECT_TRUE(frame.features[k].has_depth());
   }
+}
+
+TEST(DepthEdges, KeypointsOnOccludingEdgesKeepNoDepth) {
+  const DustyDepth scene;
+  const PinholeCamera pinhole = test::test_pinhole();
+  const RgbdCamera camera = test::test_camera();
+  const cv::Rect& b = scene.box;
+  // Inside the box, on the wall beside it (its depth changes by 0.6 % over the window), two
+  // pixels either side of the box's left edge and one below its bottom edge.
+  const std::vector<cv::Point> pixels{{b.x + 50, b.y + 50}, {400, 400},
+                                      {b.x - 3, 250},       {b.x - 2, 250},
+                                      {b.x + 1, b.y + 50},  {250, b.y + b.height + 1}};
+  const std::vector<bool> with_depth{true, true, true, false, false, false};
+  OrbFeatures orb;
+  for (std::size_t i = 0; i < pixels.size(); ++i) {
+    orb.keypoints.push_back({Eigen::Vector2f(pixels[i].x, pixels[i].y), 0, 0.0f, 1.0f});
+    orb.descriptors.push_back({i, 0, 0, 0});
+  }
+  const Frame frame = make_frame(0, 0.0, orb, scene.depth, pinhole, camera);
+  ASSERT_EQ(frame.size(), pixels.size()) << "edge keypoints stay, as monocular observations";
+  for (std::size_t i = 0; i < pixels.size(); ++i) {
+    EXPECT_EQ(frame.features[i].has_depth(), with_depth[i]) << pixels[i].x << "," << pixels[i].y;
+    EXPECT_EQ(frame.features[i].u_right < 0.0, !with_depth[i]) << i;
+  }
+  RgbdCamera off = camera;
+  off.edge_depth_jump = 0.0;
+  const Frame unfiltered = make_frame(0, 0.0, orb, scene.depth, pinhole, off);
+  for (const Feature& f : unfiltered.features) EXPECT_TRUE(f.has_depth());
+  EXPECT_FALSE(on_depth_edge(scene.depth, 400, 400, 2, 0.05));
+  EXPECT_TRUE(on_depth_edge(scene.depth, b.x, b.y, 2, 0.05));
 }
 
 TEST(DustFilter, PaintsSpecksOutOfBothImagesBeforeExtraction) {

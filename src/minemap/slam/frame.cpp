@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace minemap::slam {
 
@@ -16,6 +17,8 @@ RgbdCamera RgbdCamera::create(const PinholeCamera& camera, const RgbdCameraConfi
   c.close_depth_m = config.close_depth_factor * config.virtual_baseline_m;
   c.min_depth_m = config.min_depth_m;
   c.max_depth_m = config.max_depth_m;
+  c.edge_depth_jump = config.edge_depth_jump;
+  c.edge_window_radius_px = config.edge_window_radius_px;
   c.level_scales = level_scales;
   c.dust_filter = config.dust_filter;
   for (double s : level_scales) c.level_information.push_back(1.0 / (s * s));
@@ -112,6 +115,20 @@ bool on_dust_speck(const cv::Mat& depth_m, int u, int v, const DustFilterConfig&
   return near_core && near_pixels <= config.max_near_pixels;
 }
 
+bool on_depth_edge(const cv::Mat& depth_m, int u, int v, int radius_px, double jump) {
+  if (!(jump > 0.0)) return false;
+  float nearest = std::numeric_limits<float>::infinity(), farthest = 0.0f;
+  for (int y = std::max(0, v - radius_px); y <= std::min(depth_m.rows - 1, v + radius_px); ++y) {
+    const float* row = depth_m.ptr<float>(y);
+    for (int x = std::max(0, u - radius_px); x <= std::min(depth_m.cols - 1, u + radius_px); ++x) {
+      if (!(std::isfinite(row[x]) && row[x] > 0.0f)) continue;
+      nearest = std::min(nearest, row[x]);
+      farthest = std::max(farthest, row[x]);
+    }
+  }
+  return farthest > nearest * (1.0 + jump);
+}
+
 Frame make_frame(std::size_t index, double timestamp_s, const OrbFeatures& orb,
                  const cv::Mat& depth_m, const PinholeCamera& camera, const RgbdCamera& rgbd,
                  const ExposureTiming& timing, double stereo_weight) {
@@ -156,7 +173,8 @@ Frame make_frame(std::size_t index, double timestamp_s, const OrbFeatures& orb,
       const double raw = depth_m.at<float>(v, u);
       // The depth along the ray (z = raw in the row's camera), seen from the middle row's.
       const double d = rolling ? raw * ray_middle.z() : raw;
-      if (std::isfinite(d) && d >= rgbd.min_depth_m && d <= rgbd.max_depth_m) {
+      if (std::isfinite(d) && d >= rgbd.min_depth_m && d <= rgbd.max_depth_m &&
+          !on_depth_edge(depth_m, u, v, rgbd.edge_window_radius_px, rgbd.edge_depth_jump)) {
         f.depth_m = d;
         f.u_right = f.pixel.x() - rgbd.bf / d;
         f.stereo_weight = stereo_weight;

@@ -36,6 +36,15 @@ struct RgbdCameraConfig {
   // depth up to 17 ms apart from colour, so under fast rotation the depth at a keypoint is
   // less reliable than its pixel position: 0.1 there (kTumStereoWeight, docs/slam.md).
   double stereo_weight = 1.0;
+  // A keypoint on an occluding edge (a roadway rib against the wall behind it) is seen on the
+  // near side, but its nearest depth pixel lies on either: placed on the far surface, it makes
+  // the image motion call for a longer step, and simulated roadways came out 1 % long
+  // (docs/slam.md, "Depth at occluding edges"). Such a keypoint keeps no depth (it is used as a
+  // monocular observation) when the depths within edge_window_radius_px of it differ by more
+  // than edge_depth_jump (relative). 5 % passes the smooth walls, whose depth changes by
+  // under 3 % over the window; 0: off.
+  double edge_depth_jump = 0.05;
+  int edge_window_radius_px = 2;
   DustFilterConfig dust_filter;
 };
 
@@ -53,6 +62,8 @@ struct RgbdCamera {
   double bf = 0.0;             // fx * virtual baseline [px m]
   double close_depth_m = 0.0;  // below this a point is "close" (reliable depth)
   double min_depth_m = 0.1, max_depth_m = 8.0;
+  double edge_depth_jump = 0.0;  // RgbdCameraConfig's
+  int edge_window_radius_px = 0;
   Eigen::Vector2d min_pixel{0.0, 0.0}, max_pixel{0.0, 0.0};  // undistorted image bounds
   std::vector<double> level_scales;                          // scale_factor^level
   std::vector<double> level_information;                     // 1 / scale^(2 level)
@@ -117,6 +128,10 @@ struct Frame {
 [[nodiscard]] bool on_dust_speck(const cv::Mat& depth_m, int u, int v,
                                  const DustFilterConfig& config);
 
+// Whether the valid depths within radius_px of raw pixel (u, v) differ by more than the
+// relative jump (an occluding edge); false for jump <= 0.
+[[nodiscard]] bool on_depth_edge(const cv::Mat& depth_m, int u, int v, int radius_px, double jump);
+
 // When the frame's pixels were exposed, relative to its time stamp, and how the camera was
 // turning meanwhile (predicted by the motion model). Identity rotations: no correction.
 struct ExposureTiming {
@@ -136,7 +151,7 @@ struct ExposureTiming {
 // rotation-only rolling-shutter model; translation over a readout is neglected).
 // The depth of a keypoint is read where its ray, rotated by timing.depth_from_color (the
 // camera's turn between the two exposures), meets the depth image. Keypoints on dust specks
-// (on_dust_speck) are left out.
+// (on_dust_speck) are left out; those on occluding edges (on_depth_edge) keep no depth.
 [[nodiscard]] Frame make_frame(std::size_t index, double timestamp_s, const OrbFeatures& orb,
                                const cv::Mat& depth_m, const PinholeCamera& camera,
                                const RgbdCamera& rgbd, const ExposureTiming& timing = {},
