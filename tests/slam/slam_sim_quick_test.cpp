@@ -64,5 +64,36 @@ TEST(QuickSimulatedRoadway, DefaultModeTracksEveryFrameWithinTheApeBound) {
   fs::remove_all(dir);
 }
 
+// Keypoints on the ribs' occluding edges that took the wall's depth behind them made every
+// step about 1 % too long (Sim(3) scale 0.989 on this recording; docs/slam.md, "Depth at
+// occluding edges"). Ideal depth, so that only the SLAM is measured.
+TEST(QuickSimulatedRoadway, StraightRoadwayTrajectoryHasTheTrueScale) {
+  const fs::path dir = fs::temp_directory_path() / "minemap-tests" /
+                       ("QuickSimulatedRoadwayScale-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  sim::RecordingConfig recording;
+  recording.roadway.length_m = 30.0;
+  recording.roadway.junction_spacing_m = 0.0;
+  recording.roadway.furniture = false;
+  recording.motion.rate_hz = 20.0;
+  recording.motion.max_frames = static_cast<int>(kFrames);
+  recording.render.depth.noise = false;
+  (void)sim::write_recording(dir, recording);
+  const io::TumDataset data = io::TumDataset::open(dir);
+  ASSERT_EQ(data.size(), kFrames);
+
+  SlamConfig config;
+  config.loop_closing.enabled = false;  // a straight roadway has no loop
+  SlamSystem system(io::read_rig_config(dir / "camera.yaml").color_camera(), config);
+  for (std::size_t i = 0; i < data.size(); ++i) (void)system.process(data.load(i));
+  eval::ApeConfig ape;
+  ape.alignment = eval::Alignment::kSim3;
+  const double scale =
+      eval::compute_ape(*data.groundtruth(), system.trajectory(), ape).alignment.scale;
+  RecordProperty("sim3_scale", std::to_string(scale));
+  EXPECT_NEAR(scale, 1.0, 0.002);
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace minemap::slam
