@@ -36,6 +36,7 @@ struct SlamOptions {
   double clahe_below_mean = 0.0;
   bool no_triangulation = false;
   bool no_loop_closing = false;
+  double edge_depth_jump = 0.0;
   bool no_dust_filter = false;
   std::size_t min_keyframe_gap = slam::TrackingConfig{}.min_frames_between_keyframes;
   double readout_s = -1.0;  // unset: the rig's color_readout_s
@@ -206,6 +207,7 @@ void run_slam(const SlamOptions& o) {
   config.clahe_below_mean = o.clahe_below_mean;
   config.local_mapping.triangulate = !o.no_triangulation;
   config.loop_closing.enabled = !o.no_loop_closing;
+  config.rgbd.edge_depth_jump = o.edge_depth_jump;
   config.rgbd.dust_filter.enabled = !o.no_dust_filter;
   config.tracking.min_frames_between_keyframes = o.min_keyframe_gap;
   config.tracking.max_keyframe_rotation_deg = o.max_keyframe_rotation_deg;
@@ -309,6 +311,12 @@ void add_slam_command(CLI::App& root, Action& action) {
                   "(0: never, 256: always)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 256.0));
+  sub->add_option("--edge-depth-jump", options->edge_depth_jump,
+                  "Keypoints whose depths within 2 px differ by more than this share keep no "
+                  "depth (occluding edges; 0: off, 0.05 fixes the simulated roadways' 1 % scale "
+                  "error, docs/slam.md)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   sub->add_flag("--no-loop-closing", options->no_loop_closing,
                 "No loop detection or correction (it is on by default)");
   sub->add_flag("--no-triangulation", options->no_triangulation,

@@ -85,7 +85,9 @@ TEST(DustFilter, MakeFrameLeavesOutKeypointsOnSpecks) {
 TEST(DepthEdges, KeypointsOnOccludingEdgesKeepNoDepth) {
   const DustyDepth scene;
   const PinholeCamera pinhole = test::test_pinhole();
-  const RgbdCamera camera = test::test_camera();
+  RgbdCamera camera = test::test_camera();
+  camera.edge_depth_jump = 0.05;  // off by default (RgbdCameraConfig)
+  camera.edge_window_radius_px = 2;
   const cv::Rect& b = scene.box;
   // Inside the box, on the wall beside it (its depth changes by 0.6 % over the window), two
   // pixels either side of the box's left edge and one below its bottom edge.

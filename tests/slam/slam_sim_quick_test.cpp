@@ -84,6 +84,7 @@ TEST(QuickSimulatedRoadway, StraightRoadwayTrajectoryHasTheTrueScale) {
 
   SlamConfig config;
   config.loop_closing.enabled = false;  // a straight roadway has no loop
+  config.rgbd.edge_depth_jump = 0.05;   // the depth-edge rule, off by default (frame.hpp)
   SlamSystem system(io::read_rig_config(dir / "camera.yaml").color_camera(), config);
   for (std::size_t i = 0; i < data.size(); ++i) (void)system.process(data.load(i));
   eval::ApeConfig ape;

@@ -41,9 +41,11 @@ struct RgbdCameraConfig {
   // the image motion call for a longer step, and simulated roadways came out 1 % long
   // (docs/slam.md, "Depth at occluding edges"). Such a keypoint keeps no depth (it is used as a
   // monocular observation) when the depths within edge_window_radius_px of it differ by more
-  // than edge_depth_jump (relative). 5 % passes the smooth walls, whose depth changes by
-  // under 3 % over the window; 0: off.
-  double edge_depth_jump = 0.05;
+  // than edge_depth_jump (relative). 0.05 passes the smooth walls, whose depth changes by
+  // under 3 % over the window. Off (0) by default until it is measured on every sequence: it
+  // fixes the straight roadway's scale, but on the 111 m loop it left 0.4 % and its Sim(3)
+  // APE rose from 0.048 to 0.087 m (`minemap slam --edge-depth-jump 0.05` to try it).
+  double edge_depth_jump = 0.0;
   int edge_window_radius_px = 2;
   DustFilterConfig dust_filter;
 };
