@@ -86,10 +86,9 @@ Rigid3d align(const std::vector<const Correspondence*>& sample) {
 }
 
 std::vector<bool> inliers_of(const std::vector<Correspondence>& c, const Rigid3d& camera_from_world,
-                             const Rigid3d& loop_from_world, const RgbdCamera& camera, double chi2,
-                             int& count) {
+                             const Rigid3d& loop_from_world, const RgbdCamera& camera,
+                             double chi2) {
   std::vector<bool> inlier(c.size(), false);
-  count = 0;
   const Rigid3d loop_from_camera = loop_from_world * camera_from_world.inverse();
   for (std::size_t i = 0; i < c.size(); ++i) {
     const Eigen::Vector3d in_current = camera_from_world * c[i].point_world;
@@ -97,10 +96,7 @@ std::vector<bool> inliers_of(const std::vector<Correspondence>& c, const Rigid3d
     if (in_current.z() <= 0.0 || in_loop.z() <= 0.0) continue;
     const double e1 = (camera.project(in_current) - c[i].current_pixel).squaredNorm();
     const double e2 = (camera.project(in_loop) - c[i].loop_pixel).squaredNorm();
-    if (e1 < chi2 * c[i].current_sigma2 && e2 < chi2 * c[i].loop_sigma2) {
-      inlier[i] = true;
-      ++count;
-    }
+    inlier[i] = e1 < chi2 * c[i].current_sigma2 && e2 < chi2 * c[i].loop_sigma2;
   }
   return inlier;
 }
@@ -121,9 +117,9 @@ std::optional<std::pair<Rigid3d, std::vector<bool>>> ransac_se3(
     const Eigen::Vector3d ad = c[d].point_world - c[a].point_world;
     if (ab.cross(ad).norm() < 1e-4) continue;  // (nearly) collinear: no rotation
     const Rigid3d hypothesis = align({&c[a], &c[b], &c[d]});
-    int count = 0;
     std::vector<bool> inliers =
-        inliers_of(c, hypothesis, loop_from_world, camera, config.ransac_chi2, count);
+        inliers_of(c, hypothesis, loop_from_world, camera, config.ransac_chi2);
+    const auto count = static_cast<int>(std::count(inliers.begin(), inliers.end(), true));
     if (count > best_count) {
       best_count = count;
       best_inliers = std::move(inliers);
