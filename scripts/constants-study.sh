@@ -10,11 +10,11 @@
 # Usage: scripts/constants-study.sh DIR [GROUP...]
 #   DIR     where recordings (DIR/rec/NAME) and runs (DIR/run/NAME/CONSTANT=VALUE) go; what is
 #           there already is reused, so an interrupted study resumes.
-#   GROUP   keyframes, stereo, readout, turn (default: all four)
+#   GROUP   keyframes, stereo, readout, turn, shake (default: all five)
 # Environment: MINEMAP (default build/bin/minemap), FRAMES (default 400), LENGTH (m, default
 # 35), SEEDS (default "21 22 23"; keyframes: clear and handheld on the first two, dust, uneven
 # light and weak texture on the third), STEREO_SEEDS and READOUT_SEEDS (default: the first
-# two of SEEDS), NICE (default "nice -n 5"), TABLE_ONLY=1 (run nothing, tabulate what is there).
+# two of SEEDS), SHAKE (the shake group's factor, default 5), NICE (default "nice -n 5"), TABLE_ONLY=1 (run nothing, tabulate what is there).
 # Output: the table on stdout, also DIR/results-GROUPS.tsv (tab-separated; one file per set of
 # groups, so that two instances may run side by side on different groups), and the ground
 # truth's turns per frame (DIR/turns-GROUPS.tsv).
@@ -27,7 +27,7 @@ fi
 dir=$1
 shift
 groups=("$@")
-[[ ${#groups[@]} -gt 0 ]] || groups=(keyframes stereo readout turn)
+[[ ${#groups[@]} -gt 0 ]] || groups=(keyframes stereo readout turn shake)
 minemap=${MINEMAP:-build/bin/minemap}
 frames=${FRAMES:-400}
 length=${LENGTH:-35}
@@ -211,8 +211,33 @@ for group in "${groups[@]}"; do
         done
       fi
       ;;
+    shake)
+      # A hand that shakes the camera (`sim roadway --shake`, turn rates times SHAKE, default 5:
+      # fr1_rpy-like, several degrees per frame): the rotation limit where it acts, on every
+      # seed with today's camera, and on the first two with depth taken 8 ms after colour (the
+      # misregistered depth the limit guards against, as in TUM fr1).
+      factor=${SHAKE:-5}
+      for seed in "${seeds[@]}"; do
+        record "shake$factor-s$seed" --seed "$seed" --mount handheld --shake "$factor"
+      done
+      for seed in "${stereo_seeds[@]}"; do
+        record "shake$factor-delay8-s$seed" --seed "$seed" --mount handheld --shake "$factor" \
+          --depth-delay 0.008
+      done
+      names=()
+      for seed in "${seeds[@]}"; do names+=("shake$factor-s$seed"); done
+      for seed in "${stereo_seeds[@]}"; do names+=("shake$factor-delay8-s$seed"); done
+      for name in "${names[@]}"; do
+        mkdir_runs "$name"
+        turns "$name"
+        for deg in 0 2 3 5; do
+          run "$name" rotation "$deg" "$([[ $deg == 3 ]] && echo 1 || echo 0)" \
+            --max-keyframe-rotation "$deg"
+        done
+      done
+      ;;
     *)
-      echo "constants-study: unknown group '$group' (keyframes, stereo, readout, turn)" >&2
+      echo "constants-study: unknown group '$group' (keyframes, stereo, readout, turn, shake)" >&2
       exit 1
       ;;
   esac

@@ -41,6 +41,7 @@ struct SimOptions {
   double speed_mps = 1.5;
   double rate_hz = 30.0;
   double laps = 1.0;
+  double shake = 1.0;
   bool out_and_back = false;
   int frames = 0;
   int motion_blur = 1;
@@ -85,6 +86,7 @@ sim::RecordingConfig recording_config(const SimOptions& o, const CLI::App& cmd) 
   c.motion.speed_mps = o.speed_mps;
   c.motion.rate_hz = o.rate_hz;
   c.motion.laps = o.laps;
+  c.motion.shake = o.shake;
   c.motion.out_and_back = o.out_and_back;
   c.motion.max_frames = o.frames;
   c.render.seed = o.seed;
@@ -266,6 +268,11 @@ void add_sim_command(CLI::App& root, Action& action) {
                   "The loop layout: times round the loop (1.25 goes on a quarter past the start)")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 100.0));
+  cmd->add_option("--shake", o->shake,
+                  "Turn rate of the rig's yaw/pitch/roll wobble, times the ordinary one (5 with "
+                  "--mount handheld: several degrees per frame, as TUM fr1_rpy)")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 20.0));
   cmd->add_option("--rate", o->rate_hz, "Frame rate, Hz")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 120.0));

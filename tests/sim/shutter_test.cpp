@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iterator>
@@ -172,6 +174,48 @@ TEST(SimShutter, BadTimingIsRejectedByName) {
   config.color_readout_s = 0.0;
   config.depth_delay_s = 1.5;
   EXPECT_THROW(config.validate(), InputError);
+}
+
+// The largest turn between consecutive frames, degrees.
+double max_turn_deg(const Trajectory& t) {
+  double max_rad = 0.0;
+  for (std::size_t i = 1; i < t.size(); ++i) {
+    const Eigen::Quaterniond relative =
+        t[i - 1].world_from_camera.rotation().conjugate() * t[i].world_from_camera.rotation();
+    max_rad = std::max(max_rad, Eigen::AngleAxisd(relative.normalized()).angle());
+  }
+  return max_rad * 180.0 / M_PI;
+}
+
+// The shaking hand: turns per frame grow with the factor (fr1_rpy-like at 5), the path stays,
+// and 1 is the ordinary motion exactly.
+TEST(SimShutter, ShakeScalesTheTurnsBetweenFrames) {
+  const Roadway r = roadway(21);
+  RigMotionConfig motion;
+  motion.mount = RigMount::kHandheld;
+  motion.max_frames = 400;
+  const Trajectory plain = rig_trajectory(r.route_xy, false, motion);
+  motion.shake = 1.0;
+  const Trajectory one = rig_trajectory(r.route_xy, false, motion);
+  ASSERT_EQ(plain.size(), one.size());
+  for (std::size_t i = 0; i < plain.size(); ++i) {
+    ASSERT_EQ(plain[i].world_from_camera.translation(), one[i].world_from_camera.translation());
+  }
+  motion.shake = 5.0;
+  const Trajectory shaken = rig_trajectory(r.route_xy, false, motion);
+  ASSERT_EQ(shaken.size(), plain.size());
+  const double plain_deg = max_turn_deg(plain), shaken_deg = max_turn_deg(shaken);
+  EXPECT_LT(plain_deg, 1.5);
+  EXPECT_GT(shaken_deg, 3.0) << "plain " << plain_deg;
+  EXPECT_GT(shaken_deg, 3.0 * plain_deg);
+  EXPECT_LT(shaken_deg, 8.0);
+  // Position on the route does not depend on the shake (sway and bounce keep their rate).
+  EXPECT_LT(
+      (shaken.back().world_from_camera.translation() - plain.back().world_from_camera.translation())
+          .norm(),
+      1e-9);
+  motion.shake = 0.5;
+  EXPECT_THROW(motion.validate(), InputError);
 }
 
 }  // namespace

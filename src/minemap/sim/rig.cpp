@@ -76,11 +76,14 @@ class Wobble {
   struct Channel {
     double amplitude, f_lo, f_hi;
   };
-  Wobble(std::uint64_t seed, const std::array<Channel, 5>& channels) : channels_(channels) {
+  // rotation_rate multiplies the frequencies of the three rotation channels.
+  Wobble(std::uint64_t seed, const std::array<Channel, 5>& channels, double rotation_rate)
+      : channels_(channels) {
     for (std::size_t c = 0; c < 5; ++c) {
       for (std::size_t k = 0; k < 3; ++k) {
         const std::uint64_t key = hash_key(seed, 0x77, c * 3 + k);
         freq_[c][k] = channels[c].f_lo + (channels[c].f_hi - channels[c].f_lo) * unit_float(key);
+        if (c >= 2) freq_[c][k] *= rotation_rate;
         phase_[c][k] = 2.0 * std::numbers::pi * unit_float(mix64(key));
       }
     }
@@ -119,6 +122,9 @@ void RigMotionConfig::validate() const {
   if (!(laps >= 1.0 && laps <= 100.0)) {
     throw InputError("sim: laps " + num(laps) + " outside [1, 100]");
   }
+  if (!(shake >= 1.0 && shake <= 20.0)) {
+    throw InputError("sim: shake " + num(shake) + " outside [1, 20]");
+  }
 }
 
 PinholeCamera oak_rgb_camera() { return {640, 480, 465.0, 465.0, 319.5, 239.5, {}}; }
@@ -151,16 +157,18 @@ class Motion {
       : config_(config),
         path_(route_xy, closed),
         handheld_(config.mount == RigMount::kHandheld),
-        wobble_(config.seed, handheld_ ? std::array<Wobble::Channel, 5>{{{0.08, 0.1, 0.4},
-                                                                         {0.03, 1.6, 2.0},
-                                                                         {0.15, 0.15, 0.6},
-                                                                         {0.08, 0.3, 1.2},
-                                                                         {0.04, 0.5, 1.5}}}
-                                       : std::array<Wobble::Channel, 5>{{{0.12, 0.05, 0.2},
-                                                                         {0.015, 1.0, 3.0},
-                                                                         {0.03, 0.1, 0.5},
-                                                                         {0.02, 1.0, 2.5},
-                                                                         {0.015, 0.8, 2.0}}}) {
+        wobble_(config.seed,
+                handheld_ ? std::array<Wobble::Channel, 5>{{{0.08, 0.1, 0.4},
+                                                            {0.03, 1.6, 2.0},
+                                                            {0.15, 0.15, 0.6},
+                                                            {0.08, 0.3, 1.2},
+                                                            {0.04, 0.5, 1.5}}}
+                          : std::array<Wobble::Channel, 5>{{{0.12, 0.05, 0.2},
+                                                            {0.015, 1.0, 3.0},
+                                                            {0.03, 0.1, 0.5},
+                                                            {0.02, 1.0, 2.5},
+                                                            {0.015, 0.8, 2.0}}},
+                config.shake) {
     config.validate();
     if (route_xy.size() < 2 || path_.length() < 4.0) {
       throw InputError("sim: route of " + num(path_.length()) + " m is too short for a trajectory");

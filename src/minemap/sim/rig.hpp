@@ -25,6 +25,11 @@ struct RigMotionConfig {
   // A closed route (the loop layout) is driven this many times round: 1.25 goes on a quarter
   // past the start, over ground already seen, as a loop-closing test needs.
   double laps = 1.0;
+  // Multiplies the frequencies of the yaw, pitch and roll wobble, so that the turn between two
+  // frames grows in proportion at the same amplitude: 1 is the ordinary motion (handheld at most
+  // about 1 degree per frame at 30 Hz); 5 is a hand that shakes the camera as in TUM fr1_rpy
+  // (several degrees per frame).
+  double shake = 1.0;
   // Throws InputError naming the value at fault.
   void validate() const;
 };
