@@ -15,8 +15,9 @@ struct RunOptions {
   std::string dataset, camera, vehicle, out;
   bool realtime = false, force = false, single_threaded = false, no_report = false;
   bool no_loop_closing = false;
-  bool check_map = false, stereo = false;
+  bool check_map = false, stereo = false, resume = false;
   std::size_t max_frames = 0;
+  std::size_t checkpoint_every = pipeline::RunConfig{}.checkpoint_every_keyframes;
   int occupancy_every = 3;
   double resolution_m = 0.05;
   std::string filters = "default";
@@ -30,6 +31,8 @@ void run(const RunOptions& o) {
   config.force = o.force;
   config.realtime = o.realtime;
   config.max_frames = o.max_frames;
+  config.resume = o.resume;
+  config.checkpoint_every_keyframes = o.checkpoint_every;
   if (o.filters == "none") config.filters.clear();
   config.slam.threaded = !o.single_threaded;
   config.slam.loop_closing.enabled = !o.no_loop_closing;
@@ -59,13 +62,22 @@ void add_run_command(CLI::App& root, Action& action) {
                 "Vehicle file (YAML/JSON, docs/feasible.md); without it the feasible stage is "
                 "skipped");
   s->add_option("--out", o->out, "Output folder")->required();
-  s->add_flag("--force", o->force,
-              "Write into a folder holding an earlier run: replaces only the run's own files "
-              "(trajectory.txt, keyframes.txt, dense.ply, map.mmap, map.bt, timings.json, "
-              "run.json, report.html, feasible/)");
+  CLI::Option* force =
+      s->add_flag("--force", o->force,
+                  "Write into a folder holding an earlier run: replaces only the run's own files "
+                  "(trajectory.txt, keyframes.txt, dense.ply, map.mmap, map.bt, timings.json, "
+                  "run.json, report.html, feasible/, stereo-depth/, checkpoint/)");
   s->add_flag("--realtime", o->realtime,
               "Frames at the pace of their time stamps, as from a live camera; frames the run "
               "is too late for are dropped and counted");
+  s->add_flag("--resume", o->resume,
+              "Go on from the checkpoint an interrupted run left in --out (give the same "
+              "dataset and options); ends with the outputs of an uninterrupted run")
+      ->excludes(force);
+  s->add_option("--checkpoint-every", o->checkpoint_every,
+                "Offline: a checkpoint each time SLAM has made this many more keyframes, into "
+                "OUT/checkpoint/, with trajectory.txt and keyframes.txt so far (0: none)")
+      ->capture_default_str();
   s->add_option("--max-frames", o->max_frames, "Stop after this many frames (0: all)")
       ->capture_default_str();
   s->add_option("--occupancy-every", o->occupancy_every,

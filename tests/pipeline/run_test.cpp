@@ -134,11 +134,12 @@ TEST(Run, SimulatedRoadwayEndToEnd) {
   const fs::path out = test::scratch_dir() / "run";
   const RunResult result = run_recording(run_config(out));
   for (const fs::path& name : run_outputs()) {
-    if (name != "stereo-depth") {
+    if (name != "stereo-depth" && name != "checkpoint") {
       EXPECT_TRUE(fs::exists(out / name)) << name;
     }
   }
   EXPECT_FALSE(fs::exists(out / "stereo-depth"));
+  EXPECT_FALSE(fs::exists(out / "checkpoint"));  // removed once every output is written
   for (const char* name : {"feasible.png", "feasible.json", "feasible.pgm", "feasible.yaml"}) {
     EXPECT_TRUE(fs::exists(out / "feasible" / name)) << name;
   }

@@ -276,7 +276,7 @@ TEST_F(SmallMap, SavingWhileLostWorksAndTheLoadedSystemRelocalizes) {
   EXPECT_TRUE(has_pose(loaded->process(data.load(data.size() - 1))));
 }
 
-TEST_F(SmallMap, TheThreadedModeSavesAfterFinishAndGoesOnSingleThreaded) {
+TEST_F(SmallMap, TheThreadedModeSavesAfterFinishAndGoesOnInEitherMode) {
   SlamConfig threaded;
   threaded.threaded = true;
   SlamSystem system(recording_->camera, threaded);
@@ -289,7 +289,12 @@ TEST_F(SmallMap, TheThreadedModeSavesAfterFinishAndGoesOnSingleThreaded) {
   const auto loaded = SlamSystem::load(file("threaded.slam"), recording_->camera);
   EXPECT_EQ(loaded->map().keyframes().size(), system.map().keyframes().size());
   EXPECT_TRUE(has_pose(loaded->process(data.load(data.size() - 1))));
-  expect_refused(file("small.slam"), "single-threaded", recording_->camera, threaded);
+  // And in the threaded mode, on a new mapping thread.
+  const auto loaded_threaded =
+      SlamSystem::load(file("threaded.slam"), recording_->camera, threaded);
+  EXPECT_TRUE(has_pose(loaded_threaded->process(data.load(data.size() - 1))));
+  loaded_threaded->finish();
+  EXPECT_EQ(loaded_threaded->map().keyframes().size(), system.map().keyframes().size());
 }
 
 TEST_F(SmallMap, LocalizeOnlyWithoutAMapTracksNothing) {
@@ -390,6 +395,47 @@ TEST(SlamMapFileRun, ContinuedRunMatchesTheUninterruptedOneAndLocalizeOnlyKeepsT
 // The localization target: a second pass over a mapped roadway on another path (a
 // handheld walk through the world the vehicle mapped) is localized on >= 95 % of its frames,
 // with an APE within 2x of the mapping run's.
+// The threaded mode's checkpoint mid-run: the run goes on after it, and a threaded system
+// loaded from it goes on as well. Threads make neither bit-exact: both must track every frame
+// and end within centimetres of each other, and the checkpoint holds the first half as the
+// run had it then.
+TEST(SlamMapFileRun, ThreadedCheckpointLetsTheRunAndAResumedSystemGoOn) {
+  const Recording recording = make_recording("threaded-checkpoint", kFrames);
+  const io::TumDataset& data = recording.data;
+  SlamConfig config;
+  config.threaded = true;
+  SlamSystem run(recording.camera, config);
+  for (std::size_t i = 0; i < kSplit; ++i) ASSERT_TRUE(has_pose(run.process(data.load(i))));
+  const SlamState state = run.checkpoint();
+  write_slam_file(recording.dir / "checkpoint.slam", state);
+  EXPECT_EQ(state.reports.size(), kSplit);
+  EXPECT_EQ(state.anchors.size(), kSplit);
+  for (const auto& anchor : state.anchors) EXPECT_NE(anchor.reference, kNoId);
+  const std::size_t keyframes_at_checkpoint = state.map.keyframes.size();
+  for (std::size_t i = kSplit; i < data.size(); ++i) {
+    EXPECT_TRUE(has_pose(run.process(data.load(i)))) << i;
+  }
+  run.finish();
+  EXPECT_GT(run.map().keyframes().size(), keyframes_at_checkpoint);
+  EXPECT_EQ(run.keyframes_sent(), run.mapping_records().size());
+
+  const auto resumed =
+      SlamSystem::load(recording.dir / "checkpoint.slam", recording.camera, config);
+  for (std::size_t i = kSplit; i < data.size(); ++i) {
+    EXPECT_TRUE(has_pose(resumed->process(data.load(i)))) << i;
+  }
+  resumed->finish();
+  const Trajectory a = run.trajectory(), b = resumed->trajectory();
+  ASSERT_EQ(a.size(), data.size());
+  ASSERT_EQ(b.size(), data.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].timestamp_s, b[i].timestamp_s);
+    EXPECT_LT((a[i].world_from_camera.translation() - b[i].world_from_camera.translation()).norm(),
+              0.05)
+        << i;
+  }
+}
+
 TEST(SlamMapFileRun, LocalizeOnlyFollowsAnotherPathThroughTheMappedWorld) {
   const Recording mapped = make_recording("mapped", kFrames);
   const Recording other = make_recording("other", kFrames, true);

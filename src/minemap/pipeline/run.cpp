@@ -6,6 +6,7 @@
 
 #include "minemap/core/error.hpp"
 #include "minemap/io/trajectory_io.hpp"
+#include "minemap/pipeline/checkpoint.hpp"
 #include "minemap/pipeline/frame_source.hpp"
 #include "minemap/pipeline/run_evaluation.hpp"
 #include "minemap/pipeline/run_outputs.hpp"
@@ -46,6 +47,67 @@ class Run {
         dense_(config.rig.depth_camera, config.dense),
         occupancy_(config.rig.depth_camera, config.occupancy) {}
 
+  // --resume: SLAM goes on from the checkpoint's state; its first frames_done frames are
+  // replayed (replay()) before process() takes the rest.
+  Run(const RunConfig& config, const RunTruth& truth, LoadedCheckpoint checkpoint)
+      : config_(config),
+        truth_(truth),
+        timer_(StageTimer::from_json(checkpoint.run.timer)),
+        slam_(config.rig.color_camera(), slam_config(config), std::move(checkpoint.slam)),
+        dense_(config.rig.depth_camera, config.dense),
+        occupancy_(config.rig.depth_camera, config.occupancy),
+        world_from_slam_(checkpoint.run.world_from_slam),
+        replay_until_(checkpoint.run.frames_done),
+        resumes_(checkpoint.run.resumes + 1),
+        wall_before_s_(checkpoint.run.wall_s) {
+    last_checkpoint_keyframe_ = newest_keyframe();
+  }
+
+  [[nodiscard]] bool replaying() const { return frames_done_ < replay_until_; }
+  [[nodiscard]] std::size_t frames_done() const { return frames_done_; }
+  [[nodiscard]] int resumes() const { return resumes_; }
+  [[nodiscard]] double wall_before_s() const { return wall_before_s_; }
+
+  // A frame the checkpoint's SLAM state already holds: to the dense and occupancy stages
+  // with its saved anchor, as process() handed it to them before the interruption (the same
+  // frames in the same order, so the same keyframe clouds and occupancy frames).
+  void replay(SourcedFrame sourced) {
+    const std::size_t report = frames_done_++;
+    const slam::FrameReport& r = slam_.reports()[report];
+    if (r.state == slam::TrackingState::kLost) ++lost_;
+    const auto& anchors = slam_.anchors();
+    if (replay_anchor_ < anchors.size() && anchors[replay_anchor_].timestamp_s == r.timestamp_s) {
+      pending_.push_back(
+          {report, replay_anchor_++, r.timestamp_s, sourced.filtered_depth, sourced.frame.rgb});
+    }
+    place_pending(replay_timer_);
+    update_occupancy(replay_timer_);
+  }
+
+  // Offline runs: true when SLAM has made checkpoint_every_keyframes keyframes since the last.
+  [[nodiscard]] bool checkpoint_due() const {
+    return config_.checkpoint_every_keyframes > 0 && !config_.realtime && !replaying() &&
+           newest_keyframe() >= last_checkpoint_keyframe_ +
+                                    static_cast<std::int64_t>(config_.checkpoint_every_keyframes);
+  }
+
+  // SLAM's state (the threaded mode pauses for the keyframe in hand), the run's own state
+  // and the trajectories so far, each written atomically.
+  void checkpoint(const nlohmann::json& fingerprint, double wall_s) {
+    const auto start = StageTimer::Clock::now();
+    const slam::SlamState state = slam_.checkpoint();
+    place_pending(timer_);  // every frame's keyframe is known now
+    last_checkpoint_keyframe_ = newest_keyframe();
+    write_checkpoint(
+        config_.out,
+        {fingerprint, frames_done_, world_from_slam_, wall_s, timer_.to_json(), resumes_}, state);
+    io::write_tum_trajectory(config_.out / "trajectory.txt", trajectory());
+    io::write_tum_trajectory(config_.out / "keyframes.txt", keyframe_trajectory());
+    timer_.add("checkpoint", StageTimer::Clock::now() - start);
+    spdlog::info("run: checkpoint at frame {} ({} keyframes) -> {}", frames_done_,
+                 slam_.map().keyframes().size(), checkpoint_folder(config_.out).string());
+  }
+
   void process(SourcedFrame sourced) {
     // Filtered on the loader thread (FrameSource), overlapping with tracking.
     timer_.add("depth filters", std::chrono::duration_cast<StageTimer::Clock::duration>(
@@ -54,6 +116,7 @@ class Run {
     const std::size_t anchors_before = slam_.anchors().size();
     const slam::FrameReport report =
         timer_.time("slam", [&] { return slam_.process(sourced.frame); });
+    ++frames_done_;
     if (report.state == slam::TrackingState::kLost) ++lost_;
     if (slam_.anchors().size() > anchors_before) {
       if (!world_from_slam_) world_from_slam_ = start_pose(report.timestamp_s);
@@ -61,8 +124,8 @@ class Run {
                           sourced.frame.rgb});
     }
     if (sourced.late_ms > 0.0) late_ms_.push_back(sourced.late_ms);
-    place_pending();
-    update_occupancy();
+    place_pending(timer_);
+    update_occupancy(timer_);
   }
 
   void finish() {
@@ -70,7 +133,7 @@ class Run {
       slam_.finish();
       return 0;
     });
-    place_pending();
+    place_pending(timer_);
     timer_.time("occupancy finish", [&] { return occupancy_.finish(poses()); });
   }
 
@@ -119,16 +182,21 @@ class Run {
     return t;
   }
 
+  [[nodiscard]] std::int64_t newest_keyframe() const {
+    const auto& keyframes = slam_.map().keyframes();
+    return keyframes.empty() ? -1 : keyframes.rbegin()->first;
+  }
+
   // Hands the tracked frames whose keyframe is known to the dense and occupancy stages, in
   // frame order.
-  void place_pending() {
+  void place_pending(StageTimer& timer) {
     while (!pending_.empty()) {
       PendingFrame& f = pending_.front();
       const slam::SlamSystem::FrameAnchor& anchor = slam_.anchors()[f.anchor];
       if (anchor.reference == slam::kNoId) return;
       const bool keyframe = slam_.reports()[f.report].new_keyframe == anchor.reference;
       if (keyframe) {
-        timer_.time("dense clouds", [&] {
+        timer.time("dense clouds", [&] {
           dense_.add_keyframe(anchor.reference, f.timestamp_s, f.depth_m, f.rgb);
           return 0;
         });
@@ -141,10 +209,9 @@ class Run {
     }
   }
 
-  void update_occupancy() {
-    const auto& keyframes = slam_.map().keyframes();
-    if (keyframes.empty()) return;
-    timer_.time("occupancy", [&] { return occupancy_.update(poses(), keyframes.rbegin()->first); });
+  void update_occupancy(StageTimer& timer) {
+    if (newest_keyframe() < 0) return;
+    timer.time("occupancy", [&] { return occupancy_.update(poses(), newest_keyframe()); });
   }
 
   const RunConfig& config_;
@@ -158,6 +225,13 @@ class Run {
   int frames_since_occupancy_ = 0;
   std::size_t lost_ = 0;
   std::vector<double> late_ms_;
+  std::size_t frames_done_ = 0;
+  std::int64_t last_checkpoint_keyframe_ = -1;
+  // --resume
+  std::size_t replay_until_ = 0, replay_anchor_ = 0;
+  StageTimer replay_timer_;  // the replay's own work, kept out of the run's stage timings
+  int resumes_ = 0;
+  double wall_before_s_ = 0.0;
 };
 
 void check_frame_size(const io::TumDataset& dataset, const io::RigConfig& rig) {
@@ -173,23 +247,45 @@ void check_frame_size(const io::TumDataset& dataset, const io::RigConfig& rig) {
 // Stereo recordings: the depth stage into out/stereo-depth first; the run's config then reads
 // that folder with the depth camera the stage wrote.
 RunConfig with_stereo_depth(const RunConfig& config, StageTimer& timer) {
+  const fs::path depth_folder = config.out / "stereo-depth";
+  RunConfig rgbd = config;
+  rgbd.dataset = depth_folder;
+  rgbd.stereo = false;
+  if (config.resume) {
+    // A checkpoint exists only after the depth stage has written the whole folder.
+    spdlog::info("run: resuming on the depth of the interrupted run, {}", depth_folder.string());
+    rgbd.rig = io::read_rig_config(depth_folder / "camera.yaml");
+    return rgbd;
+  }
   StereoRecordingConfig stereo;
   stereo.left = config.dataset / "left";
   stereo.right = config.dataset / "right";
   if (fs::exists(config.dataset / "left.txt")) stereo.times = config.dataset / "left.txt";
   stereo.rig = config.rig;
   stereo.stereo = config.stereo_depth;
-  stereo.out = config.out / "stereo-depth";
+  stereo.out = depth_folder;
   const StereoRecordingResult r =
       timer.time("stereo depth", [&] { return stereo_to_rgbd(stereo); });
   spdlog::info("run: depth of {} stereo pairs ({:.1f} % valid pixels, {:.1f} frames/s) -> {}",
                r.frames, 100.0 * r.valid_fraction, static_cast<double>(r.frames) / r.seconds,
                stereo.out.string());
-  RunConfig rgbd = config;
-  rgbd.dataset = stereo.out;
   rgbd.rig = io::read_rig_config(stereo.out / "camera.yaml");
-  rgbd.stereo = false;
   return rgbd;
+}
+
+// What a checkpoint's run was asked to do: --resume goes on only with the same.
+nlohmann::json fingerprint(const RunConfig& c, std::size_t dataset_frames) {
+  return {{"dataset", fs::absolute(c.dataset).lexically_normal().string()},
+          {"dataset_frames", dataset_frames},
+          {"max_frames", c.max_frames},
+          {"stereo", c.stereo},
+          {"depth_filters", c.filters.size()},
+          {"threaded", c.slam.threaded},
+          {"loop_closing", c.slam.loop_closing.enabled},
+          {"occupancy_every", c.occupancy_every},
+          {"resolution_m", c.occupancy.occupancy.resolution_m},
+          {"camera_fx", c.rig.color_camera().fx},
+          {"camera_width", c.rig.color_camera().width}};
 }
 
 std::optional<Trajectory> groundtruth_of(const fs::path& folder) {
@@ -207,15 +303,35 @@ RunResult run_recording(const RunConfig& requested) {
     throw InputError(requested.dataset.string() +
                      ": --stereo needs a rig with its stereo pair (key 'stereo')");
   }
-  if (!requested.stereo) {
-    check_frame_size(io::TumDataset::open(requested.dataset, {0.02, requested.rig.depth_scale}),
-                     requested.rig);
+  if (requested.resume && requested.realtime) {
+    throw InputError(requested.out.string() +
+                     ": --resume goes on offline (a realtime run writes no checkpoints)");
   }
-  prepare_run_folder(requested.out, requested.force);
+  std::size_t recorded_frames = 0;
+  if (!requested.stereo) {
+    const io::TumDataset d =
+        io::TumDataset::open(requested.dataset, {0.02, requested.rig.depth_scale});
+    check_frame_size(d, requested.rig);
+    recorded_frames = d.size();
+  }
+  std::optional<LoadedCheckpoint> checkpoint;
+  if (requested.resume) {
+    checkpoint = read_checkpoint(requested.out);
+    if (!requested.stereo) {
+      check_fingerprint(requested.out, checkpoint->run.fingerprint,
+                        fingerprint(requested, recorded_frames));
+    }
+  } else {
+    prepare_run_folder(requested.out, requested.force);
+  }
   StageTimer timer;
   const RunConfig config = requested.stereo ? with_stereo_depth(requested, timer) : requested;
   const io::TumDataset dataset =
       io::TumDataset::open(config.dataset, {0.02, config.rig.depth_scale});
+  const nlohmann::json run_fingerprint = fingerprint(requested, dataset.size());
+  if (checkpoint && requested.stereo) {
+    check_fingerprint(requested.out, checkpoint->run.fingerprint, run_fingerprint);
+  }
   const RunTruth truth = load_run_truth(requested.dataset, groundtruth_of(requested.dataset));
   spdlog::info("run: {} frames of {} -> {}{}", dataset.size(), config.dataset.string(),
                config.out.string(),
@@ -223,24 +339,54 @@ RunResult run_recording(const RunConfig& requested) {
                : truth.groundtruth.empty() ? ""
                                            : " (ground truth: scored against it)");
 
-  Run run(config, truth, std::move(timer));
+  if (checkpoint) {
+    spdlog::info(
+        "run: resuming after frame {} of the checkpoint ({} keyframes); its frames "
+        "are replayed through the depth filters, dense and occupancy stages first",
+        checkpoint->run.frames_done, checkpoint->slam.map.keyframes.size());
+  }
+  Run run = checkpoint ? Run(config, truth, std::move(*checkpoint))
+                       : Run(config, truth, std::move(timer));
   FrameSource source(dataset, {config.realtime, 3, config.max_frames}, config.filters);
-  std::size_t frames = 0;
+  const auto elapsed_s = [&] {
+    return run.wall_before_s() +
+           std::chrono::duration<double>(StageTimer::Clock::now() - start).count();
+  };
+  std::optional<double> replay_s;
   while (std::optional<SourcedFrame> frame = source.next()) {
+    if (run.replaying()) {
+      run.replay(std::move(*frame));
+      if (!run.replaying()) {
+        replay_s = std::chrono::duration<double>(StageTimer::Clock::now() - start).count();
+        run.timer().add_once("resume replay", *replay_s);
+        spdlog::info("run: {} frames replayed in {:.1f} s; SLAM goes on", run.frames_done(),
+                     *replay_s);
+      }
+      continue;
+    }
     run.process(std::move(*frame));
-    if (++frames % 100 == 0) {
-      spdlog::info("run: frame {}/{}, {} keyframes, {} occupancy frames", frames, source.frames(),
-                   run.slam().map().keyframes().size(), run.occupancy().frames());
+    if (run.checkpoint_due()) run.checkpoint(run_fingerprint, elapsed_s());
+    if (run.frames_done() % 100 == 0) {
+      spdlog::info("run: frame {}/{}, {} keyframes, {} occupancy frames", run.frames_done(),
+                   source.frames(), run.slam().map().keyframes().size(), run.occupancy().frames());
     }
   }
+  if (run.replaying()) {
+    throw InputError(requested.out.string() + ": the checkpoint has " +
+                     std::to_string(run.frames_done()) + "+ frames, more than the recording gives");
+  }
   run.finish();
-  const double wall_s = std::chrono::duration<double>(StageTimer::Clock::now() - start).count();
-  RunInputs inputs{config, truth, dataset, frames, source.dropped(), wall_s};
-  return write_run_outputs(
+  RunInputs inputs{config, truth, dataset, run.frames_done(), source.dropped(), elapsed_s()};
+  inputs.resumes = run.resumes();
+  RunResult result = write_run_outputs(
       inputs,
       RunProducts{run.slam(), run.dense(), run.occupancy(), run.trajectory(),
                   run.keyframe_trajectory(), run.poses(), run.lost(), run.late_ms()},
       run.timer());
+  // Every output is complete: the checkpoint is no longer needed.
+  std::error_code ignored;
+  fs::remove_all(checkpoint_folder(config.out), ignored);
+  return result;
 }
 
 }  // namespace minemap::pipeline

@@ -33,6 +33,11 @@ struct RunConfig {
   bool force = false;     // write into a folder that holds an earlier run's files
   bool realtime = false;  // frames at the pace of their time stamps; late ones dropped
   std::size_t max_frames = 0;
+  // Offline runs write a checkpoint (checkpoint.hpp) each time SLAM has made this many more
+  // keyframes (0: never); realtime runs write none (the pause would drop frames).
+  std::size_t checkpoint_every_keyframes = 50;
+  // Go on from the checkpoint in out (same dataset and options, offline) instead of starting.
+  bool resume = false;
 
   std::vector<depth::FilterStage> filters = depth::default_chain();
   slam::SlamConfig slam = threaded_slam();

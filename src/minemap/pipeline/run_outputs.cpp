@@ -20,8 +20,9 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 std::vector<fs::path> run_outputs() {
-  return {"trajectory.txt", "keyframes.txt", "dense.ply",   "map.mmap", "map.bt",
-          "timings.json",   "run.json",      "report.html", "feasible", "stereo-depth"};
+  return {"trajectory.txt", "keyframes.txt", "dense.ply", "map.mmap",
+          "map.bt",         "timings.json",  "run.json",  "report.html",
+          "feasible",       "stereo-depth",  "checkpoint"};
 }
 
 void prepare_run_folder(const fs::path& out, bool force) {
@@ -128,6 +129,7 @@ RunResult write_run_outputs(const RunInputs& in, const RunProducts& p, StageTime
                   {"recording_seconds", duration},
                   {"wall_seconds", in.wall_s},
                   {"realtime", in.config.realtime},
+                  {"resumes", in.resumes},
                   {"real_time_factor", in.wall_s > 0 ? duration / in.wall_s : 0.0},
                   {"slam", slam_json(in, p)},
                   {"map", map_json(map, p.occupancy, dense, bt_s)},

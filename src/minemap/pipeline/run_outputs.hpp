@@ -20,7 +20,8 @@ struct RunInputs {
   const io::TumDataset& dataset;
   std::size_t frames = 0;   // handed to the pipeline
   std::size_t dropped = 0;  // realtime: frames the run was too late for
-  double wall_s = 0.0;      // the frame loop, loading included
+  double wall_s = 0.0;      // the frame loop, loading included (earlier resumed parts too)
+  int resumes = 0;          // --resume: how often the run was interrupted and resumed
 };
 
 struct RunProducts {

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <vector>
@@ -56,6 +57,25 @@ class StageTimer {
       out.push_back(t);
     }
     return out;
+  }
+
+  // Every call so far, for a checkpoint; from_json() goes on from it.
+  [[nodiscard]] nlohmann::json to_json() const {
+    nlohmann::json j = nlohmann::json::array();
+    for (const std::string& stage : order_) {
+      j.push_back({{"stage", stage}, {"once", once_.contains(stage)}, {"ms", calls_.at(stage)}});
+    }
+    return j;
+  }
+  [[nodiscard]] static StageTimer from_json(const nlohmann::json& j) {
+    StageTimer t;
+    for (const nlohmann::json& s : j) {
+      const std::string stage = s.at("stage").get<std::string>();
+      t.order_.push_back(stage);
+      t.calls_[stage] = s.at("ms").get<std::vector<double>>();
+      if (s.at("once").get<bool>()) t.once_.insert(stage);
+    }
+    return t;
   }
 
  private:

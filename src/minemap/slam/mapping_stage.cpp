@@ -98,7 +98,8 @@ MappingStage::Final MappingStage::finish() {
   work_.notify_all();
   thread_.join();
   // The thread has ended: its state is ours now.
-  return {std::move(map_), std::move(index_), std::move(history_), std::move(closures_)};
+  return {std::move(map_),      std::move(index_), std::move(history_),
+          std::move(closures_), mapper_.state(),   closer_.state()};
 }
 
 void MappingStage::run() {

@@ -110,6 +110,8 @@ class MappingStage {
     KeyframeIndex index;
     std::vector<KeyframeRecord> records;  // every keyframe mapped, complete
     std::vector<LoopClosure> closures;    // every loop closure
+    LocalMapper::State mapper;            // what goes on in a later stage (a checkpoint)
+    LoopCloser::State loops;
   };
   // Maps every queued keyframe, stops the thread and hands the store back.
   [[nodiscard]] Final finish();

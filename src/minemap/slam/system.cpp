@@ -87,11 +87,7 @@ SlamSystem::SlamSystem(const PinholeCamera& camera, SlamConfig config)
       index_(config.index),
       closer_(config.loop_closing, rgbd_) {
   camera_.validate();
-  if (config_.threaded) {
-    stage_ =
-        std::make_unique<MappingStage>(MapStore(map_config(config.orb)), mapper_,
-                                       KeyframeIndex(config.index), closer_, config.mapping_stage);
-  }
+  if (config_.threaded) start_stage();
 }
 
 SlamSystem::~SlamSystem() = default;  // the mapping stage, if any, stops and joins

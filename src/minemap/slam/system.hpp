@@ -89,10 +89,10 @@ class SlamSystem {
   // camera: the colour camera (its distortion is removed from keypoints).
   SlamSystem(const PinholeCamera& camera, SlamConfig config = {});
   // Goes on from a saved state (map_file.hpp) made with the same camera and ORB pyramid, in
-  // the single-threaded mode; throws InputError otherwise.
+  // either mode; throws InputError otherwise.
   SlamSystem(const PinholeCamera& camera, SlamConfig config, SlamState state);
-  // Reads a map file and goes on from it; InputError naming the file for a bad file, another
-  // camera or the threaded mode.
+  // Reads a map file and goes on from it; InputError naming the file for a bad file or another
+  // camera.
   static std::unique_ptr<SlamSystem> load(const std::filesystem::path& file,
                                           const PinholeCamera& camera, SlamConfig config = {});
   ~SlamSystem();
@@ -109,6 +109,11 @@ class SlamSystem {
   void finish();
   // Everything needed to go on later (map_file.hpp); the threaded mode only after finish().
   [[nodiscard]] SlamState state() const;
+  // Everything needed to go on later, at any point of a run and in either mode: the threaded
+  // mode first maps every queued keyframe, takes its map back as finish() does, and starts a
+  // new mapping thread on it, so that process() may follow and goes on as it would have
+  // (tracking pauses for the keyframe in hand). The run's checkpoints use it.
+  [[nodiscard]] SlamState checkpoint();
   // Writes state() to a map file, atomically. Throws std::logic_error in the threaded mode
   // before finish().
   void save(const std::filesystem::path& file) const;
@@ -117,7 +122,7 @@ class SlamSystem {
   // Threaded mode: what the mapping stage did with each keyframe delivered so far.
   [[nodiscard]] const std::vector<KeyframeRecord>& mapping_records() const { return records_; }
   // Threaded mode: keyframes handed to the mapping stage so far (mapped or still queued).
-  [[nodiscard]] std::uint64_t keyframes_sent() const { return jobs_pushed_; }
+  [[nodiscard]] std::uint64_t keyframes_sent() const { return sent_before_ + jobs_pushed_; }
   [[nodiscard]] const KeyframeIndex& keyframe_index() const { return index_; }
   // Every loop closure so far, in order, with the keyframes it moved (loop_closing.hpp).
   [[nodiscard]] const std::vector<LoopClosure>& loop_closures() const { return closures_; }
@@ -149,6 +154,11 @@ class SlamSystem {
   void track(Frame frame, FrameReport& report, const FrameRebuilder& rebuild);
   void localize(const Frame& frame, FrameReport& report, const FrameRebuilder& rebuild);
   void restore(SlamState state);
+  [[nodiscard]] SlamState collect_state() const;
+  // Threaded mode: a mapping thread on the current map, mapper and loop closer.
+  void start_stage();
+  // Threaded mode: maps what is queued, stops the thread and takes its results back.
+  void take_back_stage();
   // The first frame after loading: forgets the saved motion unless the frame follows it.
   void resume(double timestamp_s);
   void track_threaded(Frame frame, FrameReport& report, const FrameRebuilder& rebuild);
@@ -176,7 +186,9 @@ class SlamSystem {
   std::optional<double> resumed_after_s_;  // loaded: the saved last frame's time, until resume()
   // Threaded mode only.
   std::unique_ptr<MappingStage> stage_;
-  std::uint64_t jobs_pushed_ = 0;
+  std::uint64_t jobs_pushed_ = 0;  // to the current stage
+  std::uint64_t sent_before_ = 0;  // to earlier stages (before a checkpoint)
+  std::size_t records_settled_ = 0, closures_settled_ = 0;  // from earlier stages, complete
   bool awaiting_keyframe_ = false;  // the last keyframe pushed is in no snapshot installed yet
   std::vector<KeyframeRecord> records_;
   std::map<std::size_t, std::size_t> unmapped_keyframe_poses_;  // frame index -> poses_ entry

@@ -26,16 +26,11 @@ std::unique_ptr<SlamSystem> SlamSystem::load(const std::filesystem::path& file,
                                              const PinholeCamera& camera, SlamConfig config) {
   SlamState state = read_slam_file(file);
   check_sensor(state.sensor, sensor_of(camera, config.orb), file);
-  if (config.threaded) {
-    throw InputError(at_file(file, "a loaded map goes on in the single-threaded mode only"));
-  }
   return std::make_unique<SlamSystem>(camera, config, std::move(state));
 }
 
 void SlamSystem::restore(SlamState state) {
-  if (config_.threaded) {
-    throw InputError("slam: a loaded map goes on in the single-threaded mode only");
-  }
+  stage_.reset();  // the threaded mode's empty stage; a new one starts on the restored map
   check_sensor(state.sensor, sensor_of(camera_, config_.orb), "slam map");
   // The grids follow from the features and the camera; the file does not hold them.
   for (auto& [id, kf] : state.map.keyframes) {
@@ -53,6 +48,7 @@ void SlamSystem::restore(SlamState state) {
   closer_.restore(std::move(state.loops));
   reports_ = std::move(state.reports);
   poses_ = std::move(state.anchors);
+  if (config_.threaded) start_stage();
 }
 
 void SlamSystem::resume(double timestamp_s) {
@@ -71,6 +67,10 @@ SlamState SlamSystem::state() const {
   if (stage_) {
     throw std::logic_error("SlamSystem: the threaded mode saves its state after finish()");
   }
+  return collect_state();
+}
+
+SlamState SlamSystem::collect_state() const {
   return {sensor_of(camera_, config_.orb),
           map_.state(),
           index_.state(),

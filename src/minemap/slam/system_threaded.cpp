@@ -3,6 +3,8 @@
 
 #include "minemap/slam/system.hpp"
 
+#include "minemap/slam/map_file.hpp"
+
 namespace minemap::slam {
 
 void SlamSystem::track_threaded(Frame frame, FrameReport& report, const FrameRebuilder& rebuild) {
@@ -124,14 +126,53 @@ void SlamSystem::apply_records(std::vector<KeyframeRecord> records, FrameReport*
 }
 
 void SlamSystem::finish() {
-  if (!stage_) return;
+  if (stage_) take_back_stage();
+}
+
+void SlamSystem::start_stage() {
+  stage_ = std::make_unique<MappingStage>(map_, mapper_, index_, closer_, config_.mapping_stage);
+  counters_at_install_.clear();
+  for (const auto& [id, point] : map_.points()) {
+    counters_at_install_.push_back({point.visible, point.found});
+  }
+  pending_counters_.clear();
+}
+
+void SlamSystem::take_back_stage() {
+  // Tracking's visible/found counts on the copy it holds, not sent with a keyframe yet.
+  const std::vector<CounterDelta> counters = counter_changes();
   MappingStage::Final final = stage_->finish();
   stage_.reset();
   map_ = std::move(final.map);
+  for (const CounterDelta& c : counters) {
+    if (!map_.has_point(c.point)) continue;
+    if (c.visible != 0) map_.count_visible(c.point, c.visible);
+    if (c.found != 0) map_.count_found(c.point, c.found);
+  }
   index_ = std::move(final.index);
-  records_.clear();  // the snapshots' records, replaced by the complete ones
+  mapper_.restore(std::move(final.mapper));
+  closer_.restore(std::move(final.loops));
+  // The newest keyframe becomes tracking's reference, as an installed snapshot makes it.
+  const KeyFrameId newest = final.records.empty() ? kNoId : final.records.back().keyframe;
+  if (newest != kNoId && map_.has_keyframe(newest)) tracker_.keyframe_inserted(map_, newest);
+  // The snapshots' records of this stage, replaced by its complete ones.
+  records_.resize(records_settled_);
   apply_records(std::move(final.records), nullptr);
-  closures_ = std::move(final.closures);
+  records_settled_ = records_.size();
+  closures_.resize(closures_settled_);
+  for (LoopClosure& c : final.closures) closures_.push_back(std::move(c));
+  closures_settled_ = closures_.size();
+  sent_before_ += jobs_pushed_;
+  jobs_pushed_ = 0;
+  awaiting_keyframe_ = false;
+}
+
+SlamState SlamSystem::checkpoint() {
+  if (!stage_) return collect_state();
+  take_back_stage();
+  SlamState state = collect_state();
+  start_stage();
+  return state;
 }
 
 }  // namespace minemap::slam
