@@ -9,11 +9,13 @@ FUZZ_SECONDS ?= 20
 # `heavy` marks the tests that take minutes there (rendering, SLAM end to end, the run); they
 # stay in: make asan ASAN_EXCLUDE='slow|heavy' leaves them out for a quick pass.
 ASAN_EXCLUDE ?= slow
-# make tsan: the tests that run threads (threaded SLAM teardown and its mapping stage, parallel
-# occupancy integration, the depth stream's error path, concurrent atomic writers). Rendering and
-# DepthStream.FramesInFlight... (SGM at -O0) take over 5 minutes under TSan: left out.
-TSAN_TARGETS = slam_tests slam_threaded_tests occupancy_tests depth_tests io_tests
-TSAN_TESTS = MappingStage|ThreadedTeardown|DepthStream.SourceErrors|Integration\.DeterministicWithAnyNumberOfThreads|WritersOnManyThreads
+# make tsan (-O1): the tests that run threads: threaded SLAM (teardown mid-run, its mapping stage,
+# a checkpoint mid-run and the system resumed from it), parallel occupancy integration, the depth
+# stream (frames in flight, error path), concurrent atomic writers, the run's frame loader, and a
+# whole threaded `minemap run` of a simulated roadway (Run.SimulatedRoadwayEndToEnd).
+TSAN_TARGETS = slam_tests slam_threaded_tests slam_map_file_tests occupancy_tests depth_tests \
+	io_tests pipeline_run_tests
+TSAN_TESTS = MappingStage|ThreadedTeardown|ThreadedCheckpoint|DepthStream|Integration\.DeterministicWithAnyNumberOfThreads|WritersOnManyThreads|FrameSource|Run\.SimulatedRoadwayEndToEnd
 # make soak: the long simulated roadway through SLAM and the occupancy map (bench/soak_roadway.cpp).
 SOAK_LENGTH_M ?= 2000
 

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <deque>
+#include <functional>
 
 #include "minemap/core/error.hpp"
 #include "minemap/io/trajectory_io.hpp"
@@ -293,11 +294,9 @@ std::optional<Trajectory> groundtruth_of(const fs::path& folder) {
   return io::read_tum_trajectory(folder / "groundtruth.txt");
 }
 
-}  // namespace
-
-RunResult run_recording(const RunConfig& requested) {
-  const auto start = StageTimer::Clock::now();
-  // Everything that can be checked before the long run is, before anything is written.
+// Everything that can be checked before the long run is, before anything is written; then
+// the folder is prepared, or (--resume) its checkpoint read and checked against the options.
+std::optional<LoadedCheckpoint> check_and_prepare(const RunConfig& requested) {
   if (requested.vehicle) requested.vehicle->validate();
   if (requested.stereo && !requested.rig.stereo) {
     throw InputError(requested.dataset.string() +
@@ -324,6 +323,44 @@ RunResult run_recording(const RunConfig& requested) {
   } else {
     prepare_run_folder(requested.out, requested.force);
   }
+  return checkpoint;
+}
+
+// The frame loop: the checkpoint's frames replayed (--resume), then every other frame
+// through the run, with checkpoints as they fall due.
+void drive(Run& run, FrameSource& source, const nlohmann::json& fingerprint,
+           const std::function<double()>& elapsed_s) {
+  const auto start = StageTimer::Clock::now();
+  while (std::optional<SourcedFrame> frame = source.next()) {
+    if (run.replaying()) {
+      run.replay(std::move(*frame));
+      if (!run.replaying()) {
+        const double replay_s =
+            std::chrono::duration<double>(StageTimer::Clock::now() - start).count();
+        run.timer().add_once("resume replay", replay_s);
+        spdlog::info("run: {} frames replayed in {:.1f} s; SLAM goes on", run.frames_done(),
+                     replay_s);
+      }
+      continue;
+    }
+    run.process(std::move(*frame));
+    if (run.checkpoint_due()) run.checkpoint(fingerprint, elapsed_s());
+    if (run.frames_done() % 100 == 0) {
+      spdlog::info("run: frame {}/{}, {} keyframes, {} occupancy frames", run.frames_done(),
+                   source.frames(), run.slam().map().keyframes().size(), run.occupancy().frames());
+    }
+  }
+  if (run.replaying()) {
+    throw InputError("the checkpoint holds more frames than the recording gives (" +
+                     std::to_string(run.frames_done()) + " read)");
+  }
+}
+
+}  // namespace
+
+RunResult run_recording(const RunConfig& requested) {
+  const auto start = StageTimer::Clock::now();
+  std::optional<LoadedCheckpoint> checkpoint = check_and_prepare(requested);
   StageTimer timer;
   const RunConfig config = requested.stereo ? with_stereo_depth(requested, timer) : requested;
   const io::TumDataset dataset =
@@ -352,29 +389,7 @@ RunResult run_recording(const RunConfig& requested) {
     return run.wall_before_s() +
            std::chrono::duration<double>(StageTimer::Clock::now() - start).count();
   };
-  std::optional<double> replay_s;
-  while (std::optional<SourcedFrame> frame = source.next()) {
-    if (run.replaying()) {
-      run.replay(std::move(*frame));
-      if (!run.replaying()) {
-        replay_s = std::chrono::duration<double>(StageTimer::Clock::now() - start).count();
-        run.timer().add_once("resume replay", *replay_s);
-        spdlog::info("run: {} frames replayed in {:.1f} s; SLAM goes on", run.frames_done(),
-                     *replay_s);
-      }
-      continue;
-    }
-    run.process(std::move(*frame));
-    if (run.checkpoint_due()) run.checkpoint(run_fingerprint, elapsed_s());
-    if (run.frames_done() % 100 == 0) {
-      spdlog::info("run: frame {}/{}, {} keyframes, {} occupancy frames", run.frames_done(),
-                   source.frames(), run.slam().map().keyframes().size(), run.occupancy().frames());
-    }
-  }
-  if (run.replaying()) {
-    throw InputError(requested.out.string() + ": the checkpoint has " +
-                     std::to_string(run.frames_done()) + "+ frames, more than the recording gives");
-  }
+  drive(run, source, run_fingerprint, elapsed_s);
   run.finish();
   RunInputs inputs{config, truth, dataset, run.frames_done(), source.dropped(), elapsed_s()};
   inputs.resumes = run.resumes();
