@@ -17,7 +17,11 @@ TSAN_TESTS = MappingStage|ThreadedTeardown|DepthStream.SourceErrors|Integration\
 # make soak: the long simulated roadway through SLAM and the occupancy map (bench/soak_roadway.cpp).
 SOAK_LENGTH_M ?= 2000
 
-.PHONY: all deps configure build test test-all demo bench soak asan tsan fuzz format clean
+# make ros: ROS 1 from Debian (scripts/install-deps.sh --ros), then --bag, the minemap_ros node
+# and the tests labelled ros (docs/ros.md).
+ROS_TARGETS = minemap minemap_ros ros1_bag_tests ros1_node_tests
+
+.PHONY: all deps configure build test test-all demo bench soak asan tsan fuzz format clean ros
 
 all: build
 
@@ -45,6 +49,12 @@ bench: build
 soak: build
 	@mkdir -p $(BUILD_DIR)/bench-results
 	@$(BUILD_DIR)/bin/soak_roadway --length $(SOAK_LENGTH_M) --json $(BUILD_DIR)/bench-results/soak.json
+
+ros:
+	@scripts/install-deps.sh --ros
+	@cmake --preset release >/dev/null
+	@cmake --build $(BUILD_DIR) -j $(JOBS) --target $(ROS_TARGETS)
+	@cd $(BUILD_DIR) && ctest --output-on-failure -j 1 -L ros
 
 asan: deps
 	@cmake --preset asan >/dev/null

@@ -2,7 +2,18 @@
 # Installs the Debian 12 packages minemap builds against. Idempotent: does
 # nothing when every package is present; runs `apt-get update` only when one
 # is missing; uses sudo when not root.
+#   scripts/install-deps.sh --ros   (or MINEMAP_ROS=1) also installs ROS 1 (Debian's own
+#   packages: rosbag_storage, roscpp, message_filters, tf2_ros, the messages, roscore), for
+#   --bag, minemap_ros and the ros tests; about 230 MB (README, "ROS 1").
 set -euo pipefail
+
+with_ros="${MINEMAP_ROS:-0}"
+for arg in "$@"; do
+  case "$arg" in
+    --ros) with_ros=1 ;;
+    *) echo "install-deps: unknown argument '$arg' (only --ros)" >&2; exit 2 ;;
+  esac
+done
 
 packages=(
   build-essential cmake pkg-config git
@@ -22,6 +33,14 @@ packages=(
   chromium libjs-three          # report.html: its browser test and the bundled three.js
   clang-14 libclang-rt-14-dev  # make fuzz: clang++-14 and the libFuzzer runtime
 )
+
+if [ "$with_ros" = 1 ]; then
+  packages+=(
+    ros-core                     # roscore, roslaunch, rosbag, rostopic
+    librosbag-storage-dev libroscpp-dev libmessage-filters-dev libtf2-ros-dev
+    libstd-msgs-dev libstd-srvs-dev libsensor-msgs-dev libgeometry-msgs-dev libnav-msgs-dev
+  )
+fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -8,7 +8,11 @@ target_compile_definitions(minemap_test_support INTERFACE
   MINEMAP_CLI_PATH="$<TARGET_FILE:minemap>")
 target_link_libraries(minemap_test_support INTERFACE GTest::gtest)
 
-foreach(module geometry io cloud eval report sim calib depth slam occupancy feasible pipeline e2e)
+set(test_modules geometry io cloud eval report sim calib depth slam occupancy feasible pipeline e2e)
+if(MINEMAP_ROS1_FOUND)
+  list(APPEND test_modules ros1)  # label ros
+endif()
+foreach(module ${test_modules})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

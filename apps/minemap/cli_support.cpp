@@ -46,6 +46,10 @@ void require_camera(const std::string& camera_option, const fs::path& recording)
                                  std::string(io::kRigNames) + ")");
 }
 
+void require_recording(const std::string& dataset, const std::string& bag) {
+  if (dataset.empty() && bag.empty()) throw CLI::RequiredError("--dataset (or --bag)");
+}
+
 std::string camera_option_help() {
   return "Camera/rig YAML or JSON, or a named camera (" + std::string(io::kRigNames) +
          "); default: the recording's own camera.yaml, required when it has none";

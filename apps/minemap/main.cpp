@@ -8,6 +8,7 @@
 #include <iostream>
 #include <opencv2/core/utils/logger.hpp>
 
+#include "bag_support.hpp"
 #include "commands.hpp"
 
 int main(int argc, char** argv) {
@@ -30,6 +31,7 @@ int main(int argc, char** argv) {
   minemap::app::add_calib_command(app, action);
   minemap::app::add_depth_command(app, action);
   minemap::app::add_bench_command(app, action);
+  minemap::app::add_dataset_command(app, action);
 
   try {
     app.parse(argc, argv);

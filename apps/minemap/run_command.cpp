@@ -2,6 +2,7 @@
 
 #include <memory>
 
+#include "bag_support.hpp"
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "minemap/io/vehicle_config.hpp"
@@ -20,12 +21,20 @@ struct RunOptions {
   int occupancy_every = 3;
   double resolution_m = 0.05;
   std::string filters = "default";
+  BagOptions bag;  // --bag instead of --dataset
 };
 
 void run(const RunOptions& o) {
   pipeline::RunConfig config;
-  config.dataset = o.dataset;
-  config.rig = recording_rig(o.camera, o.dataset);
+  OpenedRecording bag;
+  if (o.bag.bag.empty()) {
+    config.dataset = o.dataset;
+    config.rig = recording_rig(o.camera, o.dataset);
+  } else {
+    bag = open_bag(o.bag, o.camera);
+    config.dataset = o.bag.bag;
+    config.rig = bag.rig;
+  }
   config.out = o.out;
   config.force = o.force;
   config.realtime = o.realtime;
@@ -40,7 +49,11 @@ void run(const RunOptions& o) {
   config.write_report = !o.no_report;
   config.check_map = o.check_map;
   config.stereo = o.stereo;
-  (void)pipeline::run_recording(config);
+  if (bag.recording) {
+    (void)pipeline::run_recording(config, *bag.recording);
+  } else {
+    (void)pipeline::run_recording(config);
+  }
 }
 
 }  // namespace
@@ -52,8 +65,10 @@ void add_run_command(CLI::App& root, Action& action) {
       "A recording to the feasible domain in one pass: depth filters, SLAM, dense and "
       "occupancy mapping that follow the poses, the vehicle's feasible domain, evaluation "
       "against ground truth when the recording has it, and report.html");
-  s->add_option("--dataset", o->dataset, "TUM-layout RGB-D folder (as minemap sim writes)")
-      ->required();
+  CLI::Option* dataset =
+      s->add_option("--dataset", o->dataset,
+                    "TUM-layout RGB-D folder (as minemap sim writes); required unless --bag");
+  add_bag_options(*s, o->bag, dataset);
   s->add_option("--camera", o->camera, camera_option_help());
   s->add_option("--vehicle", o->vehicle,
                 "Vehicle file (YAML/JSON, docs/feasible.md); without it the feasible stage is "
@@ -90,7 +105,11 @@ void add_run_command(CLI::App& root, Action& action) {
               "Also build the occupancy map from scratch with the final poses and report the "
               "agreement (run.json map.agreement_with_scratch)");
   s->callback([o, &action] {
-    require_camera(o->camera, o->dataset);
+    require_recording(o->dataset, o->bag.bag);
+    if (!o->bag.bag.empty() && o->stereo) {
+      throw CLI::ValidationError("--stereo", "needs a stereo folder (--dataset), not --bag");
+    }
+    if (o->bag.bag.empty()) require_camera(o->camera, o->dataset);
     action = [o] { run(*o); };
   });
 }

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "bag_support.hpp"
 #include "cli_support.hpp"
 #include "commands.hpp"
 #include "minemap/core/error.hpp"
@@ -44,6 +45,7 @@ struct SlamOptions {
   std::string save, load;  // SLAM map files (slam/map_file.hpp)
   std::string vocabulary;  // a fixed vocabulary file (minemap vocab train)
   bool localize_only = false;
+  BagOptions bag;  // --bag instead of --dataset
 };
 
 // How the run kept pace with the recording's clock (--realtime).
@@ -157,10 +159,10 @@ nlohmann::json summary_json(const std::vector<slam::FrameReport>& reports,
 }
 
 // What the run took from the camera, so that a wrong camera shows in the report.
-nlohmann::json camera_json(const SlamOptions& o, const io::RigConfig& rig,
+nlohmann::json camera_json(const std::string& source, const io::RigConfig& rig,
                            const slam::SlamConfig& config) {
   const PinholeCamera& c = rig.color_camera();
-  return {{"source", o.camera.empty() ? recording_camera_file(o.dataset).string() : o.camera},
+  return {{"source", source},
           {"fx", c.fx},
           {"fy", c.fy},
           {"cx", c.cx},
@@ -185,9 +187,21 @@ void write_outputs(const fs::path& out, const slam::SlamSystem& system, const Pa
   io::write_ply(out / "map.ply", system.sparse_map());
 }
 
+// A TUM folder (--dataset) or a rosbag (--bag), and its camera.
+OpenedRecording open_recording(const SlamOptions& o) {
+  if (!o.bag.bag.empty()) return open_bag(o.bag, o.camera);
+  OpenedRecording opened;
+  opened.rig = recording_rig(o.camera, o.dataset);
+  opened.recording = std::make_unique<io::TumDataset>(
+      io::TumDataset::open(o.dataset, {0.02, opened.rig.depth_scale}));
+  opened.camera_source = o.camera.empty() ? recording_camera_file(o.dataset).string() : o.camera;
+  return opened;
+}
+
 void run_slam(const SlamOptions& o) {
-  const io::RigConfig rig = recording_rig(o.camera, o.dataset);
-  const io::TumDataset dataset = io::TumDataset::open(o.dataset, {0.02, rig.depth_scale});
+  const OpenedRecording opened = open_recording(o);
+  const io::RigConfig& rig = opened.rig;
+  const io::RgbdRecording& dataset = *opened.recording;
   // The output folder is made only when there is something to write: a run refused on its
   // input leaves none behind. Something else in its way is refused before the long run.
   if (fs::exists(o.out) && !fs::is_directory(o.out)) {
@@ -236,11 +250,11 @@ void run_slam(const SlamOptions& o) {
     const io::RgbdFrame frame = dataset.load(i);
     const PinholeCamera& camera = rig.color_camera();
     if (frame.rgb.cols != camera.width || frame.rgb.rows != camera.height) {
-      throw InputError(at_file(dataset.rgb_path(i), "is " + std::to_string(frame.rgb.cols) + "x" +
-                                                        std::to_string(frame.rgb.rows) +
-                                                        ", the camera is " +
-                                                        std::to_string(camera.width) + "x" +
-                                                        std::to_string(camera.height)));
+      throw InputError(at_file(dataset.frame_origin(i), "is " + std::to_string(frame.rgb.cols) +
+                                                            "x" + std::to_string(frame.rgb.rows) +
+                                                            ", the camera is " +
+                                                            std::to_string(camera.width) + "x" +
+                                                            std::to_string(camera.height)));
     }
     if (o.realtime) {
       const auto due =
@@ -262,7 +276,7 @@ void run_slam(const SlamOptions& o) {
     }
   }
   system.finish();
-  write_outputs(o.out, system, pacing, camera_json(o, rig, config));
+  write_outputs(o.out, system, pacing, camera_json(opened.camera_source, rig, config));
   if (!o.save.empty()) {
     const auto save_start = std::chrono::steady_clock::now();
     system.save(o.save);
@@ -277,7 +291,7 @@ void run_slam(const SlamOptions& o) {
                summary["map_points"].get<std::size_t>(), o.out);
   if (system.map().keyframes().empty()) {
     throw InputError(
-        at_file(o.dataset, "no frame had enough features with depth to start the map"));
+        at_file(dataset.source(), "no frame had enough features with depth to start the map"));
   }
 }
 
@@ -287,9 +301,10 @@ void add_slam_command(CLI::App& root, Action& action) {
   auto options = std::make_shared<SlamOptions>();
   CLI::App* sub = root.add_subcommand(
       "slam", "RGB-D SLAM (ORB features, tracking, local mapping, relocalization)");
-  sub->add_option("--dataset", options->dataset,
-                  "TUM RGB-D folder (rgb.txt, depth.txt, rgb/, depth/)")
-      ->required();
+  CLI::Option* dataset = sub->add_option("--dataset", options->dataset,
+                                         "TUM RGB-D folder (rgb.txt, depth.txt, rgb/, depth/); "
+                                         "required unless --bag");
+  add_bag_options(*sub, options->bag, dataset);
   sub->add_option("--camera", options->camera, camera_option_help());
   sub->add_option("--out", options->out, "Output folder")->required();
   sub->add_option("--max-frames", options->max_frames, "Process only the first N frames (0: all)");
@@ -354,7 +369,8 @@ void add_slam_command(CLI::App& root, Action& action) {
                 "mapping (needs --load)")
       ->needs(load);
   sub->callback([options, &action]() {
-    require_camera(options->camera, options->dataset);
+    require_recording(options->dataset, options->bag.bag);
+    if (options->bag.bag.empty()) require_camera(options->camera, options->dataset);
     action = [options]() { run_slam(*options); };
   });
 }

@@ -165,6 +165,35 @@ void write_atomically(const fs::path& path, const std::function<void(std::ostrea
   sync_directory(parent, path);
 }
 
+void write_file_atomically(const fs::path& path,
+                           const std::function<void(const fs::path&)>& write) {
+  const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  if (!fs::is_directory(parent)) {
+    throw InputError(
+        at_file(path, "cannot write: " + parent.string() +
+                          (fs::exists(parent) ? " is not a folder" : " does not exist")));
+  }
+  fs::path temporary;
+  ::close(create_temporary(parent / path.filename(), temporary));  // reserves the name
+  try {
+    write(temporary);
+    const int fd = ::open(temporary.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw InputError(at_file(path, "written file is gone: " + system_message(errno)));
+    FileDescriptor file(fd);
+    if (::fsync(file.get()) != 0) {
+      throw InputError(at_file(path, "cannot sync to disk: " + system_message(errno)));
+    }
+    std::error_code error;
+    fs::rename(temporary, path, error);
+    if (error) throw InputError(at_file(path, "cannot rename into place: " + error.message()));
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    throw;
+  }
+  sync_directory(parent, path);
+}
+
 void write_text_atomically(const fs::path& path, std::string_view text) {
   write_atomically(path, [&](std::ostream& out) { out.write(text.data(), std::ssize(text)); });
 }

@@ -17,6 +17,11 @@ void write_atomically(const std::filesystem::path& path,
 
 void write_text_atomically(const std::filesystem::path& path, std::string_view text);
 
+// The same for a file another library writes by name (a rosbag): write(temporary) fills the
+// temporary file beside path, which is then synced and renamed onto path.
+void write_file_atomically(const std::filesystem::path& path,
+                           const std::function<void(const std::filesystem::path&)>& write);
+
 // Creates the folder (and parents, each synced into its parent); throws InputError naming it
 // if that fails or a non-folder is in the way.
 void ensure_directory(const std::filesystem::path& directory);

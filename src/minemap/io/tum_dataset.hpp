@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "minemap/geometry/rigid3.hpp"
+#include "minemap/io/rgbd_recording.hpp"
 
 namespace minemap::io {
 
@@ -37,30 +38,29 @@ struct TumDatasetConfig {
   double depth_scale = 5000.0;     // PNG units per metre (TUM)
 };
 
-struct RgbdFrame {
-  double timestamp_s = 0.0;  // the RGB image's stamp
-  double depth_timestamp_s = 0.0;
-  cv::Mat rgb;      // CV_8UC3, OpenCV's BGR order
-  cv::Mat depth_m;  // CV_32FC1 metres, 0 where invalid
-};
-
-class TumDataset {
+class TumDataset final : public RgbdRecording {
  public:
   // Reads the lists and associates them; throws InputError on a missing folder,
   // missing list, malformed list or when no pair associates (empty sequence).
   static TumDataset open(const std::filesystem::path& folder, TumDatasetConfig config = {});
 
-  [[nodiscard]] std::size_t size() const { return frames_.size(); }
+  [[nodiscard]] std::size_t size() const override { return frames_.size(); }
   [[nodiscard]] const std::filesystem::path& folder() const { return folder_; }
-  [[nodiscard]] double timestamp(std::size_t index) const {
+  [[nodiscard]] const std::filesystem::path& source() const override { return folder_; }
+  [[nodiscard]] double timestamp(std::size_t index) const override {
     return frames_.at(index).rgb_timestamp_s;
   }
   [[nodiscard]] std::filesystem::path rgb_path(std::size_t index) const;
   [[nodiscard]] std::filesystem::path depth_path(std::size_t index) const;
   // Loads and checks one frame: decodable PNGs, 16-bit depth, equal image sizes.
-  [[nodiscard]] RgbdFrame load(std::size_t index) const;
+  [[nodiscard]] RgbdFrame load(std::size_t index) const override;
+  [[nodiscard]] std::string frame_origin(std::size_t index) const override {
+    return rgb_path(index).string();
+  }
   // groundtruth.txt when present.
-  [[nodiscard]] const std::optional<Trajectory>& groundtruth() const { return groundtruth_; }
+  [[nodiscard]] const std::optional<Trajectory>& groundtruth() const override {
+    return groundtruth_;
+  }
 
  private:
   struct Frame {

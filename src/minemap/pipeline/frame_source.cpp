@@ -4,7 +4,7 @@
 
 namespace minemap::pipeline {
 
-FrameSource::FrameSource(const io::TumDataset& dataset, FrameSourceConfig config,
+FrameSource::FrameSource(const io::RgbdRecording& dataset, FrameSourceConfig config,
                          std::vector<depth::FilterStage> filters)
     : dataset_(dataset),
       config_(config),

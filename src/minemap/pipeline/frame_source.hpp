@@ -18,7 +18,7 @@
 #include <thread>
 
 #include "minemap/depth/filters.hpp"
-#include "minemap/io/tum_dataset.hpp"
+#include "minemap/io/rgbd_recording.hpp"
 
 namespace minemap::pipeline {
 
@@ -38,7 +38,7 @@ struct SourcedFrame {
 
 class FrameSource {
  public:
-  FrameSource(const io::TumDataset& dataset, FrameSourceConfig config,
+  FrameSource(const io::RgbdRecording& dataset, FrameSourceConfig config,
               std::vector<depth::FilterStage> filters);
   ~FrameSource();
   FrameSource(const FrameSource&) = delete;
@@ -54,7 +54,7 @@ class FrameSource {
   void load_all();
   [[nodiscard]] Clock::time_point due(std::size_t frame) const;  // realtime release time
 
-  const io::TumDataset& dataset_;
+  const io::RgbdRecording& dataset_;
   FrameSourceConfig config_;
   depth::DepthFilterChain filters_;  // used by the loader thread only
   tbb::task_arena arena_{1};         // the loader's, for the filters

@@ -13,6 +13,7 @@
 #include "minemap/depth/stereo_depth.hpp"
 #include "minemap/feasible/domain.hpp"
 #include "minemap/io/camera_config.hpp"
+#include "minemap/io/rgbd_recording.hpp"
 #include "minemap/io/vehicle_config.hpp"
 #include "minemap/pipeline/dense_map.hpp"
 #include "minemap/pipeline/pose_following_map.hpp"
@@ -70,6 +71,10 @@ struct RunResult {
 // Runs the pipeline and writes every output into config.out; throws InputError (naming the
 // file or value) on bad input, before anything is written where it can be.
 RunResult run_recording(const RunConfig& config);
+// The same on frames that are not a TUM folder (a rosbag): config.dataset only names the run
+// (run.json, the report); config.stereo must be false. The recording's ground truth, if any, is
+// scored against.
+RunResult run_recording(const RunConfig& config, const io::RgbdRecording& recording);
 
 // The level-camera start pose (see RunConfig::world_from_start).
 [[nodiscard]] Rigid3d level_camera_start();

@@ -54,7 +54,7 @@ json timings_json(const std::vector<report::StageTiming>& timings) {
   return j;
 }
 
-double recording_duration(const io::TumDataset& dataset, std::size_t frames) {
+double recording_duration(const io::RgbdRecording& dataset, std::size_t frames) {
   if (frames < 2) return 0.0;
   const double rate =
       (dataset.timestamp(frames - 1) - dataset.timestamp(0)) / static_cast<double>(frames - 1);

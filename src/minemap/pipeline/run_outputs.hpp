@@ -3,7 +3,7 @@
 // run.json and timings.json, and the report page.
 
 #include "minemap/feasible/planner.hpp"
-#include "minemap/io/tum_dataset.hpp"
+#include "minemap/io/rgbd_recording.hpp"
 #include "minemap/pipeline/run.hpp"
 #include "minemap/pipeline/run_evaluation.hpp"
 #include "minemap/pipeline/stage_timer.hpp"
@@ -17,7 +17,7 @@ void prepare_run_folder(const std::filesystem::path& out, bool force);
 struct RunInputs {
   const RunConfig& config;
   const RunTruth& truth;
-  const io::TumDataset& dataset;
+  const io::RgbdRecording& dataset;
   std::size_t frames = 0;   // handed to the pipeline
   std::size_t dropped = 0;  // realtime: frames the run was too late for
   double wall_s = 0.0;      // the frame loop, loading included
