@@ -36,9 +36,19 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 constexpr int kFrames = 200;
-// Played at this share of the recorded rate: the node keeps up on 2 loaded cores (docs/ros.md
-// has the figures at other rates).
-constexpr double kRate = 0.5;
+// Played at this share of the recorded rate (30 Hz): 0.25 keeps up on 2 cores shared with a
+// sanitizer build; MINEMAP_ROS_TEST_RATE sets another for measurements (docs/ros.md).
+double play_rate() {
+  const char* rate = std::getenv("MINEMAP_ROS_TEST_RATE");
+  return rate ? std::atof(rate) : 0.25;
+}
+// SLAM single-threaded in the node and offline, so that both see the same frames processed the
+// same way (threaded mapping is not deterministic: its APE on these frames varies by +-8 % from
+// run to run, docs/ros.md); MINEMAP_ROS_TEST_THREADED=1 runs both threaded instead.
+bool threaded() {
+  const char* threaded = std::getenv("MINEMAP_ROS_TEST_THREADED");
+  return threaded && std::string(threaded) == "1";
+}
 
 // What the node publishes, as it arrives.
 struct Listener {
@@ -116,10 +126,11 @@ TEST(MinemapRosNode, TracksABagPlayedThroughARealRoscore) {
   ros::init(remappings, "minemap_test_player", ros::init_options::NoSigintHandler);
   ASSERT_TRUE(wait_for([] { return ros::master::check(); }, std::chrono::seconds(30)))
       << "roscore did not start (" << (dir / "roscore.log") << ")";
-  test::ChildProcess node(
-      {MINEMAP_ROS_NODE_PATH, "__name:=minemap", "_vehicle:=config/vehicles/inspection-robot.yaml",
-       "_save_folder:=" + (dir / "maps").string(), "_floor_period:=2.0"},
-      dir / "node.log");
+  test::ChildProcess node({MINEMAP_ROS_NODE_PATH, "__name:=minemap", "_camera:=tum-fr1",
+                           std::string("_single_threaded:=") + (threaded() ? "false" : "true"),
+                           "_vehicle:=config/vehicles/inspection-robot.yaml",
+                           "_save_folder:=" + (dir / "maps").string(), "_floor_period:=2.0"},
+                          dir / "node.log");
 
   ros::NodeHandle nh;
   Listener listener;
@@ -136,22 +147,23 @@ TEST(MinemapRosNode, TracksABagPlayedThroughARealRoscore) {
   ASSERT_TRUE(wait_for(
       [&] {
         return rgb.getNumSubscribers() > 0 && depth.getNumSubscribers() > 0 &&
-               info.getNumSubscribers() > 0 && poses.getNumPublishers() > 0;
+               poses.getNumPublishers() > 0;
       },
       std::chrono::seconds(30)))
       << "the node did not subscribe (" << (dir / "node.log") << ")";
 
-  // The player: every message at its recorded time, scaled by kRate.
+  // The player: every message at its recorded time, scaled by the rate.
   std::map<std::uint64_t, Clock::time_point> sent_at;  // colour images by stamp (ns)
   {
     rosbag::Bag bag(bag_file.string());
     rosbag::View view(bag);
     const ros::Time first = view.getBeginTime();
+    const double rate = play_rate();
     const auto start = Clock::now();
     for (const rosbag::MessageInstance& m : view) {
       std::this_thread::sleep_until(
           start + std::chrono::duration_cast<Clock::duration>(
-                      std::chrono::duration<double>((m.getTime() - first).toSec() / kRate)));
+                      std::chrono::duration<double>((m.getTime() - first).toSec() / rate)));
       if (m.getTopic() == topics.camera_info) {
         info.publish(*m.instantiate<sensor_msgs::CameraInfo>());
       } else if (m.getTopic() == topics.depth) {
@@ -164,6 +176,7 @@ TEST(MinemapRosNode, TracksABagPlayedThroughARealRoscore) {
     }
   }
   const auto played = Clock::now();
+  const double rate = play_rate();
   // Poses stop coming once the node has caught up.
   std::size_t seen = 0;
   auto last_change = Clock::now();
@@ -206,9 +219,8 @@ TEST(MinemapRosNode, TracksABagPlayedThroughARealRoscore) {
       "minemap_ros: %zu frames played at %.2fx (%.1f s), poses for %zu (%.1f %%), %.1f frames/s "
       "end to end; latency image -> pose median %.1f ms, p95 %.1f ms, max %.1f ms; %zu paths, "
       "%zu clouds (%zu voxels), %zu floor grids; caught up %.1f s after the last frame\n",
-      sent_at.size(), kRate,
-      std::chrono::duration<double>(played - sent_at.begin()->second).count(), latency_ms.size(),
-      100.0 * pose_share, static_cast<double>(latency_ms.size()) / seconds,
+      sent_at.size(), rate, std::chrono::duration<double>(played - sent_at.begin()->second).count(),
+      latency_ms.size(), 100.0 * pose_share, static_cast<double>(latency_ms.size()) / seconds,
       percentile(latency_ms, 0.5), percentile(latency_ms, 0.95), percentile(latency_ms, 1.0),
       listener.paths, listener.clouds, listener.cloud_points, listener.grids,
       std::chrono::duration<double>(last_pose->second - played).count());
@@ -219,7 +231,8 @@ TEST(MinemapRosNode, TracksABagPlayedThroughARealRoscore) {
 
   // The offline run of the same pipeline on the same bag.
   write_tum(dir / "live.txt", listener.path);
-  r = test::run_cli("-q run --bag " + bag_file.string() + " --no-report --out " +
+  r = test::run_cli("-q run --bag " + bag_file.string() + " --camera tum-fr1 --no-report" +
+                    (threaded() ? "" : " --single-threaded") + " --out " +
                     (dir / "offline").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const fs::path groundtruth = data / "groundtruth.txt";

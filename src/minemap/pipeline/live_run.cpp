@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -87,26 +88,37 @@ struct LiveRun::State {
     io::RgbdFrame frame;
     Clock::time_point at;
   };
+  struct Filtered {
+    SourcedFrame sourced;
+    Clock::time_point at;  // pushed
+  };
   struct SaveRequest {
     fs::path folder;
     std::promise<std::vector<fs::path>> done;
   };
   mutable std::mutex mutex;
   std::condition_variable changed;
-  std::deque<Pushed> queue;
+  std::deque<Pushed> queue;       // pushed, to the filter thread
+  std::deque<Filtered> filtered;  // filtered, to the run's thread
   std::deque<SaveRequest> saves;
-  bool stop = false, finished = false;
+  bool stop = false, filters_done = false, finished = false;
   std::exception_ptr error;
   std::size_t pushed = 0, dropped = 0;
 
+  // The filter thread only.
+  tbb::task_arena arena{1};  // the filters' own, as FrameSource's loader
+  std::size_t filtered_count = 0;
   // The run's thread only.
   std::size_t processed = 0, next_anchor = 0;
   std::deque<Clock::time_point> anchor_pushed;  // push time of each anchor not yet published
   Clock::time_point last_map{}, last_floor{};
-  std::thread worker;
+  std::optional<Clock::time_point> first_processed;
+  std::vector<double> latencies_ms;  // push() to pose, per pose
+  std::thread filter_worker, worker;
 
+  void filter_loop();
   void loop();
-  void process(Pushed item);
+  void process(Filtered item);
   void publish_poses();
   void publish_maps(bool force);
   std::vector<fs::path> save_maps(const fs::path& folder) const;
@@ -119,9 +131,10 @@ void LiveRun::State::publish_poses() {
     if (!pose) return;  // threaded: its keyframe is not mapped yet
     const Clock::time_point at = anchor_pushed.front();
     anchor_pushed.pop_front();
+    const double latency_ms = ms_between(at, Clock::now());
+    latencies_ms.push_back(latency_ms);
     if (callbacks.pose) {
-      callbacks.pose(
-          {next_anchor, anchors[next_anchor].timestamp_s, *pose, ms_between(at, Clock::now())});
+      callbacks.pose({next_anchor, anchors[next_anchor].timestamp_s, *pose, latency_ms});
     }
     ++next_anchor;
   }
@@ -144,24 +157,32 @@ void LiveRun::State::publish_maps(bool force) {
   }
 }
 
-void LiveRun::State::process(Pushed item) {
+void LiveRun::State::process(Filtered item) {
   if (!session) session = std::make_unique<RunSession>(config, truth, StageTimer{});
-  const auto filter_start = Clock::now();
-  SourcedFrame sourced{processed, std::move(item.frame), {}, 0.0, 0.0};
-  sourced.filtered_depth =
-      config.filters.empty() ? sourced.frame.depth_m : filters.apply(sourced.frame.depth_m);
-  sourced.filter_ms = ms_between(filter_start, Clock::now());
-  sourced.late_ms = ms_between(item.at, filter_start);
+  if (!first_processed) first_processed = Clock::now();
+  SourcedFrame sourced = std::move(item.sourced);
+  sourced.late_ms = ms_between(item.at, Clock::now());
   const std::size_t anchors_before = session->slam().anchors().size();
   const slam::FrameReport report = session->process(std::move(sourced));
   if (session->slam().anchors().size() > anchors_before) anchor_pushed.push_back(item.at);
   ++processed;
   publish_poses();
   if (callbacks.status) {
-    std::lock_guard lock(mutex);
-    callbacks.status({processed - 1, report.timestamp_s, slam::to_string(report.state),
-                      session->slam().map().keyframes().size(), pushed, processed, next_anchor,
-                      dropped, report.total_ms});
+    LiveStatus status{processed - 1,
+                      report.timestamp_s,
+                      slam::to_string(report.state),
+                      session->slam().map().keyframes().size(),
+                      0,
+                      processed,
+                      next_anchor,
+                      0,
+                      report.total_ms};
+    {
+      std::lock_guard lock(mutex);
+      status.pushed = pushed;
+      status.dropped = dropped;
+    }
+    callbacks.status(status);
   }
   publish_maps(false);
 }
@@ -176,10 +197,39 @@ std::vector<fs::path> LiveRun::State::save_maps(const fs::path& folder) const {
   return {folder / "map.mmap", folder / "map.bt", folder / "trajectory.txt"};
 }
 
+// Depth filters in frame order on their own thread (overlapping with tracking, as FrameSource's
+// loader); when the run's thread is behind, the oldest filtered frame goes.
+void LiveRun::State::filter_loop() {
+  std::unique_lock lock(mutex);
+  while (true) {
+    changed.wait(lock, [&] { return stop || !queue.empty(); });
+    if (queue.empty()) break;  // stopped, nothing waiting
+    Pushed item = std::move(queue.front());
+    queue.pop_front();
+    lock.unlock();
+    const auto start = Clock::now();
+    Filtered f{{filtered_count++, std::move(item.frame), {}, 0.0, 0.0}, item.at};
+    f.sourced.filtered_depth =
+        config.filters.empty()
+            ? f.sourced.frame.depth_m
+            : arena.execute([&] { return filters.apply(f.sourced.frame.depth_m); });
+    f.sourced.filter_ms = ms_between(start, Clock::now());
+    lock.lock();
+    if (filtered.size() >= live.capacity) {
+      filtered.pop_front();
+      ++dropped;
+    }
+    filtered.push_back(std::move(f));
+    changed.notify_all();
+  }
+  filters_done = true;
+  changed.notify_all();
+}
+
 void LiveRun::State::loop() {
   std::unique_lock lock(mutex);
   while (true) {
-    changed.wait(lock, [&] { return stop || !queue.empty() || !saves.empty(); });
+    changed.wait(lock, [&] { return filters_done || !filtered.empty() || !saves.empty(); });
     if (!saves.empty()) {
       SaveRequest request = std::move(saves.front());
       saves.pop_front();
@@ -192,9 +242,9 @@ void LiveRun::State::loop() {
       lock.lock();
       continue;
     }
-    if (queue.empty()) break;  // stopped, nothing waiting
-    Pushed item = std::move(queue.front());
-    queue.pop_front();
+    if (filtered.empty()) break;  // the filters are done, nothing waiting
+    Filtered item = std::move(filtered.front());
+    filtered.pop_front();
     lock.unlock();
     process(std::move(item));
     lock.lock();
@@ -204,8 +254,17 @@ void LiveRun::State::loop() {
     session->finish();
     publish_poses();
     publish_maps(true);
-    spdlog::info("live: {} frames pushed, {} processed, {} with a pose, {} dropped", pushed,
-                 processed, next_anchor, dropped);
+    const double seconds = std::chrono::duration<double>(Clock::now() - *first_processed).count();
+    std::vector<double> sorted = latencies_ms;
+    std::sort(sorted.begin(), sorted.end());
+    const auto at = [&](double q) {
+      return sorted.empty() ? 0.0 : sorted[static_cast<std::size_t>(q * (sorted.size() - 1))];
+    };
+    spdlog::info(
+        "live: {} frames pushed, {} processed ({:.1f} frames/s), {} with a pose, {} dropped; "
+        "push to pose median {:.1f} ms, p95 {:.1f} ms",
+        pushed, processed, static_cast<double>(processed) / seconds, next_anchor, dropped, at(0.5),
+        at(0.95));
   }
 }
 
@@ -213,18 +272,25 @@ LiveRun::LiveRun(const RunConfig& config, LiveRunConfig live, LiveCallbacks call
     : state_(std::make_unique<State>(config, live, std::move(callbacks))) {
   if (config.vehicle) config.vehicle->validate();
   State& s = *state_;
-  s.worker = std::thread([&s] {
-    try {
-      s.loop();
-    } catch (...) {
-      std::lock_guard lock(s.mutex);
-      s.error = std::current_exception();
-      s.stop = true;
-      for (State::SaveRequest& r : s.saves) r.done.set_exception(s.error);
-      s.saves.clear();
-      spdlog::error("live: the run stopped");
-    }
-  });
+  const auto guarded = [&s](void (State::*body)()) {
+    return [&s, body] {
+      try {
+        (s.*body)();
+      } catch (...) {
+        std::lock_guard lock(s.mutex);
+        if (!s.error) s.error = std::current_exception();
+        s.stop = s.filters_done = true;
+        s.queue.clear();
+        s.filtered.clear();
+        for (State::SaveRequest& r : s.saves) r.done.set_exception(s.error);
+        s.saves.clear();
+        s.changed.notify_all();
+        spdlog::error("live: the run stopped");
+      }
+    };
+  };
+  s.filter_worker = std::thread(guarded(&State::filter_loop));
+  s.worker = std::thread(guarded(&State::loop));
 }
 
 LiveRun::~LiveRun() {
@@ -270,6 +336,7 @@ void LiveRun::finish() {
     state_->stop = true;
   }
   state_->changed.notify_all();
+  if (state_->filter_worker.joinable()) state_->filter_worker.join();
   if (state_->worker.joinable()) state_->worker.join();
   std::lock_guard lock(state_->mutex);
   state_->finished = true;
