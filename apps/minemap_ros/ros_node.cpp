@@ -158,15 +158,20 @@ class Node {
   // written.
   void finish() {
     std::unique_ptr<pipeline::LiveRun> run;
+    std::size_t pushed = 0;
     {
       std::lock_guard lock(mutex_);
-      run = std::move(run_);
+      run = std::move(run_);  // no frame is pushed after this
+      pushed = pushed_;
     }
     if (!run) return;
     run->finish();
-    if (p_.save_on_exit) {
-      for (const auto& file : run->save(p_.save_folder)) spdlog::info("saved {}", file.string());
+    if (!p_.save_on_exit) return;
+    if (pushed == 0) {
+      spdlog::info("minemap_ros: no frame came: nothing to save");
+      return;
     }
+    for (const auto& file : run->save(p_.save_folder)) spdlog::info("saved {}", file.string());
   }
 
  private:
@@ -204,7 +209,6 @@ class Node {
     tf.transform.translation.z = stamped.pose.position.z;
     tf.transform.rotation = stamped.pose.orientation;
     tf_.sendTransform(tf);
-    latency_ms_.push_back(pose.latency_ms);
   }
 
   void publish(const Trajectory& trajectory) {
@@ -239,6 +243,7 @@ class Node {
       return;
     }
     run_->push(std::move(frame));
+    ++pushed_;
   }
 
   void on_pair(const sensor_msgs::ImageConstPtr& rgb, const sensor_msgs::ImageConstPtr& depth) {
@@ -263,15 +268,12 @@ class Node {
   }
 
   bool on_save(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response) {
-    pipeline::LiveRun* run = nullptr;
-    {
-      std::lock_guard lock(mutex_);
-      run = run_.get();
-    }
+    // Held while saving: finish() cannot take the run away meanwhile (frames wait).
+    std::lock_guard lock(mutex_);
     try {
-      if (!run) throw InputError("no frame yet: nothing to save");
+      if (!run_) throw InputError("no frame yet: nothing to save");
       std::string files;
-      for (const auto& file : run->save(p_.save_folder)) files += file.string() + " ";
+      for (const auto& file : run_->save(p_.save_folder)) files += file.string() + " ";
       response.success = true;
       response.message = files;
     } catch (const std::exception& e) {
@@ -293,8 +295,7 @@ class Node {
   std::mutex mutex_;  // run_ and the frame callbacks
   std::unique_ptr<pipeline::LiveRun> run_;
   bool stopped_ = false;
-  std::size_t refused_ = 0;
-  std::vector<double> latency_ms_;  // the run's thread only
+  std::size_t refused_ = 0, pushed_ = 0;  // under mutex_
 };
 
 // SIGINT and SIGTERM are taken by sigwait on the main thread (blocked everywhere else), so that

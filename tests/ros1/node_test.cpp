@@ -110,6 +110,79 @@ bool wait_for(Predicate done, std::chrono::seconds limit) {
   return true;
 }
 
+struct Player {
+  ros::Publisher rgb, depth, info;
+};
+
+// Every message of the bag at its recorded time, scaled by the rate; returns when each colour
+// image was sent, by stamp (ns).
+std::map<std::uint64_t, Clock::time_point> play(const fs::path& bag_file, Player& player) {
+  const ros1::BagTopics topics;
+  std::map<std::uint64_t, Clock::time_point> sent_at;
+  rosbag::Bag bag(bag_file.string());
+  rosbag::View view(bag);
+  const ros::Time first = view.getBeginTime();
+  const double rate = play_rate();
+  const auto start = Clock::now();
+  for (const rosbag::MessageInstance& m : view) {
+    std::this_thread::sleep_until(
+        start + std::chrono::duration_cast<Clock::duration>(
+                    std::chrono::duration<double>((m.getTime() - first).toSec() / rate)));
+    if (m.getTopic() == topics.camera_info) {
+      player.info.publish(*m.instantiate<sensor_msgs::CameraInfo>());
+    } else if (m.getTopic() == topics.depth) {
+      player.depth.publish(*m.instantiate<sensor_msgs::Image>());
+    } else {
+      const auto image = m.instantiate<sensor_msgs::Image>();
+      sent_at.emplace(image->header.stamp.toNSec(), Clock::now());
+      player.rgb.publish(*image);
+    }
+  }
+  return sent_at;
+}
+
+// Until every frame has its pose or none came for 5 s (the node has caught up).
+void wait_for_poses(Listener& listener, std::size_t frames) {
+  std::size_t seen = 0;
+  auto last_change = Clock::now();
+  wait_for(
+      [&] {
+        std::lock_guard lock(listener.mutex);
+        if (listener.pose_at.size() != seen) {
+          seen = listener.pose_at.size();
+          last_change = Clock::now();
+        }
+        return seen >= frames || Clock::now() - last_change > std::chrono::seconds(5);
+      },
+      std::chrono::seconds(120));
+}
+
+// Prints the figures (docs/ros.md) and returns the share of frames with a pose.
+double report(const Listener& listener, const std::map<std::uint64_t, Clock::time_point>& sent_at,
+              Clock::time_point played) {
+  std::vector<double> latency_ms;
+  Clock::time_point last_pose = sent_at.begin()->second;
+  for (const auto& [stamp, at] : listener.pose_at) {
+    last_pose = std::max(last_pose, at);
+    if (const auto sent = sent_at.find(stamp); sent != sent_at.end()) {
+      latency_ms.push_back(std::chrono::duration<double, std::milli>(at - sent->second).count());
+    }
+  }
+  const double share = static_cast<double>(latency_ms.size()) / static_cast<double>(sent_at.size());
+  const double seconds = std::chrono::duration<double>(last_pose - sent_at.begin()->second).count();
+  std::printf(
+      "minemap_ros: %zu frames played at %.2fx (%.1f s), poses for %zu (%.1f %%), %.1f frames/s "
+      "end to end; latency image -> pose median %.1f ms, p95 %.1f ms, max %.1f ms; %zu paths, "
+      "%zu clouds (%zu voxels), %zu floor grids; caught up %.1f s after the last frame\n",
+      sent_at.size(), play_rate(),
+      std::chrono::duration<double>(played - sent_at.begin()->second).count(), latency_ms.size(),
+      100.0 * share, static_cast<double>(latency_ms.size()) / seconds, percentile(latency_ms, 0.5),
+      percentile(latency_ms, 0.95), percentile(latency_ms, 1.0), listener.paths, listener.clouds,
+      listener.cloud_points, listener.grids,
+      std::chrono::duration<double>(last_pose - played).count());
+  return share;
+}
+
 TEST(MinemapRosNode, TracksABagPlayedThroughARealRoscore) {
   MINEMAP_REQUIRE_DATA(data, "tum_rgbd_freiburg1_rpy");
   const fs::path dir = test::scratch_dir();
@@ -139,57 +212,22 @@ TEST(MinemapRosNode, TracksABagPlayedThroughARealRoscore) {
   ros::Subscriber cloud = nh.subscribe("/minemap/occupied", 5, &Listener::on_cloud, &listener);
   ros::Subscriber grid = nh.subscribe("/minemap/feasible_floor", 5, &Listener::on_grid, &listener);
   const ros1::BagTopics topics;
-  ros::Publisher rgb = nh.advertise<sensor_msgs::Image>(topics.rgb, 30);
-  ros::Publisher depth = nh.advertise<sensor_msgs::Image>(topics.depth, 30);
-  ros::Publisher info = nh.advertise<sensor_msgs::CameraInfo>(topics.camera_info, 30);
+  Player player{nh.advertise<sensor_msgs::Image>(topics.rgb, 30),
+                nh.advertise<sensor_msgs::Image>(topics.depth, 30),
+                nh.advertise<sensor_msgs::CameraInfo>(topics.camera_info, 30)};
   ros::AsyncSpinner spinner(2);
   spinner.start();
   ASSERT_TRUE(wait_for(
       [&] {
-        return rgb.getNumSubscribers() > 0 && depth.getNumSubscribers() > 0 &&
+        return player.rgb.getNumSubscribers() > 0 && player.depth.getNumSubscribers() > 0 &&
                poses.getNumPublishers() > 0;
       },
       std::chrono::seconds(30)))
       << "the node did not subscribe (" << (dir / "node.log") << ")";
 
-  // The player: every message at its recorded time, scaled by the rate.
-  std::map<std::uint64_t, Clock::time_point> sent_at;  // colour images by stamp (ns)
-  {
-    rosbag::Bag bag(bag_file.string());
-    rosbag::View view(bag);
-    const ros::Time first = view.getBeginTime();
-    const double rate = play_rate();
-    const auto start = Clock::now();
-    for (const rosbag::MessageInstance& m : view) {
-      std::this_thread::sleep_until(
-          start + std::chrono::duration_cast<Clock::duration>(
-                      std::chrono::duration<double>((m.getTime() - first).toSec() / rate)));
-      if (m.getTopic() == topics.camera_info) {
-        info.publish(*m.instantiate<sensor_msgs::CameraInfo>());
-      } else if (m.getTopic() == topics.depth) {
-        depth.publish(*m.instantiate<sensor_msgs::Image>());
-      } else {
-        const auto image = m.instantiate<sensor_msgs::Image>();
-        sent_at.emplace(image->header.stamp.toNSec(), Clock::now());
-        rgb.publish(*image);
-      }
-    }
-  }
+  const std::map<std::uint64_t, Clock::time_point> sent_at = play(bag_file, player);
   const auto played = Clock::now();
-  const double rate = play_rate();
-  // Poses stop coming once the node has caught up.
-  std::size_t seen = 0;
-  auto last_change = Clock::now();
-  wait_for(
-      [&] {
-        std::lock_guard lock(listener.mutex);
-        if (listener.pose_at.size() != seen) {
-          seen = listener.pose_at.size();
-          last_change = Clock::now();
-        }
-        return seen >= sent_at.size() || Clock::now() - last_change > std::chrono::seconds(5);
-      },
-      std::chrono::seconds(120));
+  wait_for_poses(listener, sent_at.size());
   ros::ServiceClient save = nh.serviceClient<std_srvs::Trigger>("/minemap/save_map");
   std_srvs::Trigger trigger;
   EXPECT_TRUE(save.call(trigger) && trigger.response.success) << trigger.response.message;
@@ -202,29 +240,8 @@ TEST(MinemapRosNode, TracksABagPlayedThroughARealRoscore) {
   spinner.stop();
 
   std::lock_guard lock(listener.mutex);
-  std::vector<double> latency_ms;
-  for (const auto& [stamp, at] : listener.pose_at) {
-    if (const auto sent = sent_at.find(stamp); sent != sent_at.end()) {
-      latency_ms.push_back(std::chrono::duration<double, std::milli>(at - sent->second).count());
-    }
-  }
-  const double pose_share =
-      static_cast<double>(latency_ms.size()) / static_cast<double>(sent_at.size());
-  const auto last_pose =
-      std::max_element(listener.pose_at.begin(), listener.pose_at.end(),
-                       [](const auto& a, const auto& b) { return a.second < b.second; });
-  const double seconds =
-      std::chrono::duration<double>(last_pose->second - sent_at.begin()->second).count();
-  std::printf(
-      "minemap_ros: %zu frames played at %.2fx (%.1f s), poses for %zu (%.1f %%), %.1f frames/s "
-      "end to end; latency image -> pose median %.1f ms, p95 %.1f ms, max %.1f ms; %zu paths, "
-      "%zu clouds (%zu voxels), %zu floor grids; caught up %.1f s after the last frame\n",
-      sent_at.size(), rate, std::chrono::duration<double>(played - sent_at.begin()->second).count(),
-      latency_ms.size(), 100.0 * pose_share, static_cast<double>(latency_ms.size()) / seconds,
-      percentile(latency_ms, 0.5), percentile(latency_ms, 0.95), percentile(latency_ms, 1.0),
-      listener.paths, listener.clouds, listener.cloud_points, listener.grids,
-      std::chrono::duration<double>(last_pose->second - played).count());
-  EXPECT_GE(pose_share, 0.95);
+  ASSERT_FALSE(listener.pose_at.empty()) << (dir / "node.log");
+  EXPECT_GE(report(listener, sent_at, played), 0.95);
   EXPECT_GT(listener.clouds, 0u);
   EXPECT_GT(listener.grids, 0u);
   ASSERT_GE(listener.path.poses.size(), sent_at.size() * 95 / 100);

@@ -188,8 +188,8 @@ void LiveRun::State::process(Filtered item) {
 }
 
 std::vector<fs::path> LiveRun::State::save_maps(const fs::path& folder) const {
-  io::ensure_directory(folder);
   if (!session) throw InputError(at_file(folder, "no frame processed yet: no map to save"));
+  io::ensure_directory(folder);
   const occupancy::OccupancyMap& map = session->occupancy().map();
   occupancy::save_map(folder / "map.mmap", map);
   occupancy::write_octomap_bt(folder / "map.bt", map);
