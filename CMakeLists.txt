@@ -39,8 +39,15 @@ find_package(CLI11 REQUIRED)
 find_package(Ceres 2.1 REQUIRED)
 find_package(octomap REQUIRED)
 find_package(nanoflann REQUIRED)
-# Optional: ROS 1 (rosbags, the live node); everything else builds and tests without it.
-option(MINEMAP_ROS "Build the ROS 1 parts (--bag, minemap_ros) when ROS 1 is installed" ON)
+# Optional: ROS 1 (rosbags, the live node); everything else builds and tests without it. Off by
+# default in sanitizer builds: ROS's own libraries are not instrumented, and the node's test
+# paces frames in real time (-DMINEMAP_ROS=ON builds them there too).
+set(minemap_ros_default ON)
+if(MINEMAP_SANITIZE OR MINEMAP_TSAN)
+  set(minemap_ros_default OFF)
+endif()
+option(MINEMAP_ROS "Build the ROS 1 parts (--bag, minemap_ros) when ROS 1 is installed"
+       ${minemap_ros_default})
 set(MINEMAP_ROS1_FOUND OFF)
 if(MINEMAP_ROS AND NOT MINEMAP_FUZZ)
   include(cmake/MinemapRos1.cmake)
