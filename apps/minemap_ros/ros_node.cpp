@@ -19,6 +19,7 @@
 #include <std_msgs/String.h>
 #include <std_srvs/Trigger.h>
 #include <tf2_ros/transform_broadcaster.h>
+#include <unistd.h>
 
 #include <csignal>
 #include <cstring>
@@ -154,6 +155,11 @@ class Node {
         pnh_.getNamespace(), p_.map_frame, p_.camera_frame);
   }
 
+  [[nodiscard]] bool failed() {
+    std::lock_guard lock(mutex_);
+    return failed_;
+  }
+
   // The end: the frames waiting are processed, the final maps published and (save_on_exit)
   // written.
   void finish() {
@@ -242,13 +248,27 @@ class Node {
       if (refused_++ == 0) spdlog::error("minemap_ros: frame refused: {}", e.what());
       return;
     }
+    try {
+      run_->check();
+    } catch (const std::exception& e) {
+      fail(e.what());
+      return;
+    }
     run_->push(std::move(frame));
     ++pushed_;
   }
 
+  // The node cannot go on: one line, then the main thread ends it (exit status 1).
+  void fail(const std::string& what) {
+    if (stopped_) return;
+    stopped_ = failed_ = true;
+    spdlog::error("minemap_ros: {}", what);
+    ::kill(::getpid(), SIGTERM);
+  }
+
   void on_pair(const sensor_msgs::ImageConstPtr& rgb, const sensor_msgs::ImageConstPtr& depth) {
     std::lock_guard lock(mutex_);
-    if (run_) push(*rgb, *depth);
+    if (run_ && !stopped_) push(*rgb, *depth);
   }
 
   void on_triple(const sensor_msgs::ImageConstPtr& rgb, const sensor_msgs::ImageConstPtr& depth,
@@ -258,13 +278,11 @@ class Node {
       try {
         start(ros1::camera_from_info(*info, p_.camera_info_topic));
       } catch (const InputError& e) {
-        stopped_ = true;
-        spdlog::error("minemap_ros: {}", e.what());
-        ros::shutdown();
+        fail(e.what());
         return;
       }
     }
-    if (run_) push(*rgb, *depth);
+    if (run_ && !stopped_) push(*rgb, *depth);
   }
 
   bool on_save(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response) {
@@ -294,8 +312,8 @@ class Node {
   tf2_ros::TransformBroadcaster tf_;
   std::mutex mutex_;  // run_ and the frame callbacks
   std::unique_ptr<pipeline::LiveRun> run_;
-  bool stopped_ = false;
-  std::size_t refused_ = 0, pushed_ = 0;  // under mutex_
+  bool stopped_ = false, failed_ = false;  // under mutex_
+  std::size_t refused_ = 0, pushed_ = 0;   // under mutex_
 };
 
 // SIGINT and SIGTERM are taken by sigwait on the main thread (blocked everywhere else), so that
@@ -328,7 +346,7 @@ int run_node(int argc, char** argv) {
   int signal = 0;
   sigwait(&signals, &signal);
   spdlog::info("minemap_ros: {}: finishing the run", strsignal(signal));
-  int status = 0;
+  int status = node->failed() ? 1 : 0;
   try {
     node->finish();
   } catch (const std::exception& e) {

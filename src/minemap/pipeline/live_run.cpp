@@ -162,6 +162,13 @@ void LiveRun::State::process(Filtered item) {
   if (!first_processed) first_processed = Clock::now();
   SourcedFrame sourced = std::move(item.sourced);
   sourced.late_ms = ms_between(item.at, Clock::now());
+  const PinholeCamera& camera = config.rig.color_camera();
+  if (sourced.frame.rgb.cols != camera.width || sourced.frame.rgb.rows != camera.height) {
+    throw InputError("live frame at " + std::to_string(sourced.frame.timestamp_s) + " s: is " +
+                     std::to_string(sourced.frame.rgb.cols) + "x" +
+                     std::to_string(sourced.frame.rgb.rows) + ", the camera is " +
+                     std::to_string(camera.width) + "x" + std::to_string(camera.height));
+  }
   const std::size_t anchors_before = session->slam().anchors().size();
   const slam::FrameReport report = session->process(std::move(sourced));
   if (session->slam().anchors().size() > anchors_before) anchor_pushed.push_back(item.at);
@@ -285,7 +292,11 @@ LiveRun::LiveRun(const RunConfig& config, LiveRunConfig live, LiveCallbacks call
         for (State::SaveRequest& r : s.saves) r.done.set_exception(s.error);
         s.saves.clear();
         s.changed.notify_all();
-        spdlog::error("live: the run stopped");
+        try {
+          std::rethrow_exception(s.error);
+        } catch (const std::exception& e) {
+          spdlog::error("live: the run stopped: {}", e.what());
+        }
       }
     };
   };
