@@ -18,6 +18,9 @@ struct BagOptions {
   std::string rgb_topic, depth_topic, camera_info_topic;  // empty: TUM's names
 };
 
+// Whether this minemap reads rosbags (built with ROS 1).
+[[nodiscard]] bool bags_supported();
+
 // Adds --bag FILE and the topic flags (they need --bag); nothing without ROS 1. The --bag
 // option excludes the option `dataset` (--dataset).
 void add_bag_options(CLI::App& sub, BagOptions& options, CLI::Option* dataset);

@@ -6,6 +6,8 @@
 
 namespace minemap::app {
 
+bool bags_supported() { return false; }
+
 void add_bag_options(CLI::App&, BagOptions&, CLI::Option*) {}
 
 OpenedRecording open_bag(const BagOptions& options, const std::string&) {

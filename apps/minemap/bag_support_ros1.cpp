@@ -81,6 +81,8 @@ void to_bag(const ToBagOptions& o) {
 
 }  // namespace
 
+bool bags_supported() { return true; }
+
 void add_bag_options(CLI::App& sub, BagOptions& o, CLI::Option* dataset) {
   CLI::Option* bag = sub.add_option("--bag", o.bag,
                                     "A rosbag (ROS 1) instead of --dataset: colour and depth "

@@ -46,8 +46,9 @@ void require_camera(const std::string& camera_option, const fs::path& recording)
                                  std::string(io::kRigNames) + ")");
 }
 
-void require_recording(const std::string& dataset, const std::string& bag) {
-  if (dataset.empty() && bag.empty()) throw CLI::RequiredError("--dataset (or --bag)");
+void require_recording(const std::string& dataset, const std::string& bag, bool bags) {
+  if (dataset.empty() && bag.empty())
+    throw CLI::RequiredError(bags ? "--dataset (or --bag)" : "--dataset");
 }
 
 std::string camera_option_help() {

@@ -23,8 +23,9 @@ namespace minemap::app {
 // Throws CLI::ValidationError (a usage error, exit 2).
 void require_camera(const std::string& camera_option, const std::filesystem::path& recording);
 
-// At parse time: one recording, --dataset or --bag (CLI::RequiredError, exit 2, when neither).
-void require_recording(const std::string& dataset, const std::string& bag);
+// At parse time: one recording, --dataset or (bags: this minemap reads them) --bag
+// (CLI::RequiredError, exit 2, when neither).
+void require_recording(const std::string& dataset, const std::string& bag, bool bags);
 
 // The help text of a --camera option.
 [[nodiscard]] std::string camera_option_help();

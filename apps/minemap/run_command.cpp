@@ -67,7 +67,8 @@ void add_run_command(CLI::App& root, Action& action) {
       "against ground truth when the recording has it, and report.html");
   CLI::Option* dataset =
       s->add_option("--dataset", o->dataset,
-                    "TUM-layout RGB-D folder (as minemap sim writes); required unless --bag");
+                    std::string("TUM-layout RGB-D folder (as minemap sim writes)") +
+                        (bags_supported() ? "; required unless --bag" : ""));
   add_bag_options(*s, o->bag, dataset);
   s->add_option("--camera", o->camera, camera_option_help());
   s->add_option("--vehicle", o->vehicle,
@@ -105,7 +106,7 @@ void add_run_command(CLI::App& root, Action& action) {
               "Also build the occupancy map from scratch with the final poses and report the "
               "agreement (run.json map.agreement_with_scratch)");
   s->callback([o, &action] {
-    require_recording(o->dataset, o->bag.bag);
+    require_recording(o->dataset, o->bag.bag, bags_supported());
     if (!o->bag.bag.empty() && o->stereo) {
       throw CLI::ValidationError("--stereo", "needs a stereo folder (--dataset), not --bag");
     }

@@ -301,9 +301,10 @@ void add_slam_command(CLI::App& root, Action& action) {
   auto options = std::make_shared<SlamOptions>();
   CLI::App* sub = root.add_subcommand(
       "slam", "RGB-D SLAM (ORB features, tracking, local mapping, relocalization)");
-  CLI::Option* dataset = sub->add_option("--dataset", options->dataset,
-                                         "TUM RGB-D folder (rgb.txt, depth.txt, rgb/, depth/); "
-                                         "required unless --bag");
+  CLI::Option* dataset =
+      sub->add_option("--dataset", options->dataset,
+                      std::string("TUM RGB-D folder (rgb.txt, depth.txt, rgb/, depth/)") +
+                          (bags_supported() ? "; required unless --bag" : ""));
   add_bag_options(*sub, options->bag, dataset);
   sub->add_option("--camera", options->camera, camera_option_help());
   sub->add_option("--out", options->out, "Output folder")->required();
@@ -369,7 +370,7 @@ void add_slam_command(CLI::App& root, Action& action) {
                 "mapping (needs --load)")
       ->needs(load);
   sub->callback([options, &action]() {
-    require_recording(options->dataset, options->bag.bag);
+    require_recording(options->dataset, options->bag.bag, bags_supported());
     if (options->bag.bag.empty()) require_camera(options->camera, options->dataset);
     action = [options]() { run_slam(*options); };
   });
