@@ -1,14 +1,16 @@
 // minemap_ros: the pipeline of `minemap run` as a ROS 1 node. Subscribes to colour, depth and
 // (without ~camera) camera info, time-synchronized; publishes the camera pose, tf map -> camera,
 // the trajectory, the occupied voxels, the vehicle's feasible floor and the tracking state;
-// ~save_map writes the maps. Thin: the run itself is pipeline::LiveRun (docs/ros.md).
-// C++17: ROS 1's message headers do not compile as C++20.
+// ~save_map writes the maps; ~plan (nav_msgs/GetPlan) plans a path for the vehicle. Thin: the run
+// itself is pipeline::LiveRun (docs/ros.md). C++17: ROS 1's message headers do not compile as
+// C++20.
 
 #include <geometry_msgs/PoseStamped.h>
 #include <geometry_msgs/TransformStamped.h>
 #include <message_filters/subscriber.h>
 #include <message_filters/sync_policies/approximate_time.h>
 #include <message_filters/synchronizer.h>
+#include <nav_msgs/GetPlan.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <nav_msgs/Path.h>
 #include <ros/ros.h>
@@ -21,6 +23,7 @@
 #include <tf2_ros/transform_broadcaster.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <csignal>
 #include <cstring>
 #include <mutex>
@@ -133,6 +136,7 @@ class Node {
     floor_ = pnh_.advertise<nav_msgs::OccupancyGrid>("feasible_floor", 1, true);
     state_ = pnh_.advertise<std_msgs::String>("tracking_state", 30);
     save_ = pnh_.advertiseService("save_map", &Node::on_save, this);
+    plan_ = pnh_.advertiseService("plan", &Node::on_plan, this);
     const ros::Duration max_interval(p_.max_difference_s);
     if (p_.camera.empty()) {
       info_ =
@@ -301,6 +305,45 @@ class Node {
     return true;
   }
 
+  // The vehicle's path from start to goal (their x, y and yaw in the map frame) over the map as
+  // it stands; an empty plan when there is none (the reason goes to the log). The call fails
+  // without a vehicle or before the first frame.
+  bool on_plan(nav_msgs::GetPlan::Request& request, nav_msgs::GetPlan::Response& response) {
+    std::lock_guard lock(mutex_);  // as on_save: finish() waits
+    const auto yaw = [](const geometry_msgs::Quaternion& q) {
+      return std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+    };
+    try {
+      if (!run_) throw InputError("no frame yet: no map to plan in");
+      const geometry_msgs::Pose& a = request.start.pose;
+      const geometry_msgs::Pose& b = request.goal.pose;
+      const pipeline::LivePlan plan = run_->plan(a.position.x, a.position.y, yaw(a.orientation),
+                                                 b.position.x, b.position.y, yaw(b.orientation));
+      response.plan.header.frame_id = p_.map_frame;
+      response.plan.header.stamp = ros::Time::now();
+      for (const pipeline::LivePathPose& p : plan.poses) {
+        geometry_msgs::PoseStamped s;
+        s.header = response.plan.header;
+        s.pose.position.x = p.x;
+        s.pose.position.y = p.y;
+        s.pose.position.z = p.z;
+        s.pose.orientation.z = std::sin(0.5 * p.heading_rad);
+        s.pose.orientation.w = std::cos(0.5 * p.heading_rad);
+        response.plan.poses.push_back(s);
+      }
+      if (plan.poses.empty()) {
+        spdlog::warn("minemap_ros: plan: {} ({})", plan.status, plan.reason);
+      } else {
+        spdlog::info("minemap_ros: plan: {:.2f} m, minimum clearance {:.2f} m, {:.2f} s",
+                     plan.length_m, plan.min_clearance_m, plan.seconds);
+      }
+      return true;
+    } catch (const std::exception& e) {
+      spdlog::error("minemap_ros: plan: {}", e.what());
+      return false;
+    }
+  }
+
   ros::NodeHandle nh_, pnh_;
   NodeParameters p_;
   message_filters::Subscriber<Image> rgb_, depth_;
@@ -308,7 +351,7 @@ class Node {
   std::unique_ptr<message_filters::Synchronizer<ImagePair>> pair_;
   std::unique_ptr<message_filters::Synchronizer<ImageTriple>> triple_;
   ros::Publisher pose_, path_, occupied_, floor_, state_;
-  ros::ServiceServer save_;
+  ros::ServiceServer save_, plan_;
   tf2_ros::TransformBroadcaster tf_;
   std::mutex mutex_;  // run_ and the frame callbacks
   std::unique_ptr<pipeline::LiveRun> run_;

@@ -7,6 +7,7 @@
 
 #include <geometry_msgs/PoseStamped.h>
 #include <gtest/gtest.h>
+#include <nav_msgs/GetPlan.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <nav_msgs/Path.h>
 #include <ros/ros.h>
@@ -18,6 +19,7 @@
 #include <std_srvs/Trigger.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -232,6 +234,25 @@ TEST(MinemapRosNode, TracksABagPlayedThroughARealRoscore) {
   std_srvs::Trigger trigger;
   EXPECT_TRUE(save.call(trigger) && trigger.response.success) << trigger.response.message;
   EXPECT_TRUE(fs::exists(dir / "maps" / "map.bt"));
+  // ~plan answers over the live map: from the first pose to the last. fr1_rpy is a desk seen
+  // from a hand, no floor a vehicle drives on, so "no path" (an empty plan, the reason in the
+  // node's log) is the expected answer; a plan, if any, must start and end at the poses asked.
+  ros::ServiceClient planner = nh.serviceClient<nav_msgs::GetPlan>("/minemap/plan");
+  nav_msgs::GetPlan get_plan;
+  {
+    std::lock_guard lock(listener.mutex);
+    ASSERT_FALSE(listener.pose_at.empty());
+  }
+  get_plan.request.start.pose.orientation.w = 1.0;
+  get_plan.request.goal.pose.position.x = 0.5;
+  get_plan.request.goal.pose.orientation.w = 1.0;
+  ASSERT_TRUE(planner.call(get_plan)) << "the plan service did not answer";
+  if (!get_plan.response.plan.poses.empty()) {
+    const auto& first = get_plan.response.plan.poses.front().pose.position;
+    const auto& last = get_plan.response.plan.poses.back().pose.position;
+    EXPECT_LT(std::hypot(first.x, first.y), 0.2);
+    EXPECT_LT(std::hypot(last.x - 0.5, last.y), 0.3);
+  }
 
   // The node finishes: the final trajectory (after its last bundle adjustment) is published.
   const std::size_t paths_before = listener.paths;

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <future>
 #include <mutex>
 #include <thread>
@@ -92,15 +93,17 @@ struct LiveRun::State {
     SourcedFrame sourced;
     Clock::time_point at;  // pushed
   };
-  struct SaveRequest {
-    fs::path folder;
-    std::promise<std::vector<fs::path>> done;
+  // Work for the run's thread between two frames (saving, planning): no frame changes the
+  // session meanwhile.
+  struct Job {
+    std::function<void()> work;
+    std::promise<void> done;
   };
   mutable std::mutex mutex;
   std::condition_variable changed;
   std::deque<Pushed> queue;       // pushed, to the filter thread
   std::deque<Filtered> filtered;  // filtered, to the run's thread
-  std::deque<SaveRequest> saves;
+  std::deque<Job> jobs;
   bool stop = false, filters_done = false, finished = false;
   std::exception_ptr error;
   std::size_t pushed = 0, dropped = 0;
@@ -122,6 +125,7 @@ struct LiveRun::State {
   void publish_poses();
   void publish_maps(bool force);
   std::vector<fs::path> save_maps(const fs::path& folder) const;
+  LivePlan plan_path(const feasible::Pose2& start, const feasible::Pose2& goal) const;
 };
 
 void LiveRun::State::publish_poses() {
@@ -204,6 +208,20 @@ std::vector<fs::path> LiveRun::State::save_maps(const fs::path& folder) const {
   return {folder / "map.mmap", folder / "map.bt", folder / "trajectory.txt"};
 }
 
+LivePlan LiveRun::State::plan_path(const feasible::Pose2& start,
+                                   const feasible::Pose2& goal) const {
+  if (!config.vehicle) throw InputError("plan: no vehicle configured (the node's ~vehicle)");
+  if (!session) throw InputError("plan: no frame processed yet: no map to plan in");
+  const feasible::FeasibleDomain domain(session->occupancy().map(), *config.vehicle, config.domain);
+  const feasible::PlanResult r = feasible::plan_path(domain.checker(), start, goal);
+  LivePlan out{
+      feasible::to_string(r.status), r.reason, {}, r.length_m, r.min_clearance_m, r.seconds};
+  for (const feasible::PathPose& p : r.path) {
+    out.poses.push_back({p.x, p.y, p.z, p.heading_rad, p.clearance_m, p.reverse});
+  }
+  return out;
+}
+
 // Depth filters in frame order on their own thread (overlapping with tracking, as FrameSource's
 // loader); when the run's thread is behind, the oldest filtered frame goes.
 void LiveRun::State::filter_loop() {
@@ -236,15 +254,16 @@ void LiveRun::State::filter_loop() {
 void LiveRun::State::loop() {
   std::unique_lock lock(mutex);
   while (true) {
-    changed.wait(lock, [&] { return filters_done || !filtered.empty() || !saves.empty(); });
-    if (!saves.empty()) {
-      SaveRequest request = std::move(saves.front());
-      saves.pop_front();
+    changed.wait(lock, [&] { return filters_done || !filtered.empty() || !jobs.empty(); });
+    if (!jobs.empty()) {
+      Job job = std::move(jobs.front());
+      jobs.pop_front();
       lock.unlock();
       try {
-        request.done.set_value(save_maps(request.folder));
+        job.work();
+        job.done.set_value();
       } catch (...) {
-        request.done.set_exception(std::current_exception());
+        job.done.set_exception(std::current_exception());
       }
       lock.lock();
       continue;
@@ -289,8 +308,8 @@ LiveRun::LiveRun(const RunConfig& config, LiveRunConfig live, LiveCallbacks call
         s.stop = s.filters_done = true;
         s.queue.clear();
         s.filtered.clear();
-        for (State::SaveRequest& r : s.saves) r.done.set_exception(s.error);
-        s.saves.clear();
+        for (State::Job& j : s.jobs) j.done.set_exception(s.error);
+        s.jobs.clear();
         s.changed.notify_all();
         try {
           std::rethrow_exception(s.error);
@@ -326,18 +345,44 @@ void LiveRun::push(io::RgbdFrame frame) {
   state_->changed.notify_all();
 }
 
-std::vector<fs::path> LiveRun::save(const fs::path& folder) {
-  std::future<std::vector<fs::path>> done;
+namespace {
+
+// Runs work on the run's thread between two frames (or here, once the run has finished) and
+// rethrows what it threw.
+void on_run_thread(LiveRun::State& s, std::function<void()> work) {
+  std::future<void> done;
   {
-    std::lock_guard lock(state_->mutex);
-    if (state_->error) std::rethrow_exception(state_->error);
-    if (state_->finished) return state_->save_maps(folder);
-    State::SaveRequest request{folder, {}};
-    done = request.done.get_future();
-    state_->saves.push_back(std::move(request));
+    std::lock_guard lock(s.mutex);
+    if (s.error) std::rethrow_exception(s.error);
+    if (!s.finished) {
+      LiveRun::State::Job job{std::move(work), {}};
+      done = job.done.get_future();
+      s.jobs.push_back(std::move(job));
+    }
   }
-  state_->changed.notify_all();
-  return done.get();
+  if (!done.valid()) {
+    work();
+    return;
+  }
+  s.changed.notify_all();
+  done.get();
+}
+
+}  // namespace
+
+std::vector<fs::path> LiveRun::save(const fs::path& folder) {
+  std::vector<fs::path> files;
+  on_run_thread(*state_, [&] { files = state_->save_maps(folder); });
+  return files;
+}
+
+LivePlan LiveRun::plan(double from_x, double from_y, double from_heading_rad, double to_x,
+                       double to_y, double to_heading_rad) {
+  LivePlan plan;
+  on_run_thread(*state_, [&] {
+    plan = state_->plan_path({from_x, from_y, from_heading_rad}, {to_x, to_y, to_heading_rad});
+  });
+  return plan;
 }
 
 void LiveRun::finish() {

@@ -53,6 +53,19 @@ struct FeasibleFloor {
   double seconds = 0.0;  // to compute
 };
 
+// A path for the configured vehicle over the map as it stands (feasible/planner.hpp's hybrid
+// A*, as `minemap feasible plan`), in the map's world frame.
+struct LivePathPose {
+  double x = 0.0, y = 0.0, z = 0.0, heading_rad = 0.0, clearance_m = 0.0;
+  bool reverse = false;
+};
+struct LivePlan {
+  std::string status;  // "found", "start infeasible", "goal infeasible", "no path"
+  std::string reason;  // why there is none, naming the pose and the cell's state
+  std::vector<LivePathPose> poses;
+  double length_m = 0.0, min_clearance_m = 0.0, seconds = 0.0;
+};
+
 struct LiveCallbacks {
   std::function<void(const LivePose&)> pose;
   std::function<void(const LiveStatus&)> status;
@@ -82,6 +95,11 @@ class LiveRun {
   // Writes map.mmap, map.bt (OctoMap) and trajectory.txt into folder (atomically), between two
   // frames on the run's thread; returns the files written. Rethrows what writing threw.
   std::vector<std::filesystem::path> save(const std::filesystem::path& folder);
+  // Plans from one floor pose (x, y, heading; world frame) to another over the map as it stands,
+  // between two frames on the run's thread. InputError without a vehicle in the config or before
+  // the first frame; "no path" and its reason are a result, not an error.
+  LivePlan plan(double from_x, double from_y, double from_heading_rad, double to_x, double to_y,
+                double to_heading_rad);
   // Processes the frames still waiting, finishes the run (threaded SLAM's last keyframes, the
   // map re-placed with the final poses) and publishes the final map and floor. Idempotent.
   void finish();
