@@ -141,19 +141,23 @@ void write_and_sync(const fs::path& path, int fd, const std::function<void(std::
   }
 }
 
-}  // namespace
-
-void write_atomically(const fs::path& path, const std::function<void(std::ostream&)>& write) {
+// The folder path is written into; InputError naming path when it is not a folder.
+fs::path existing_parent(const fs::path& path) {
   const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
   if (!fs::is_directory(parent)) {
     throw InputError(
         at_file(path, "cannot write: " + parent.string() +
                           (fs::exists(parent) ? " is not a folder" : " does not exist")));
   }
-  fs::path temporary;
-  const int fd = create_temporary(parent / path.filename(), temporary);
+  return parent;
+}
+
+// Runs finish (which writes and syncs the temporary file), renames the temporary file onto
+// path and syncs the folder; on any exception the temporary file is removed.
+void commit_temporary(const fs::path& temporary, const fs::path& path, const fs::path& parent,
+                      const std::function<void()>& finish) {
   try {
-    write_and_sync(path, fd, write);
+    finish();
     std::error_code error;
     fs::rename(temporary, path, error);
     if (error) throw InputError(at_file(path, "cannot rename into place: " + error.message()));
@@ -165,17 +169,21 @@ void write_atomically(const fs::path& path, const std::function<void(std::ostrea
   sync_directory(parent, path);
 }
 
+}  // namespace
+
+void write_atomically(const fs::path& path, const std::function<void(std::ostream&)>& write) {
+  const fs::path parent = existing_parent(path);
+  fs::path temporary;
+  const int fd = create_temporary(parent / path.filename(), temporary);
+  commit_temporary(temporary, path, parent, [&] { write_and_sync(path, fd, write); });
+}
+
 void write_file_atomically(const fs::path& path,
                            const std::function<void(const fs::path&)>& write) {
-  const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
-  if (!fs::is_directory(parent)) {
-    throw InputError(
-        at_file(path, "cannot write: " + parent.string() +
-                          (fs::exists(parent) ? " is not a folder" : " does not exist")));
-  }
+  const fs::path parent = existing_parent(path);
   fs::path temporary;
   ::close(create_temporary(parent / path.filename(), temporary));  // reserves the name
-  try {
+  commit_temporary(temporary, path, parent, [&] {
     write(temporary);
     const int fd = ::open(temporary.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd < 0) throw InputError(at_file(path, "written file is gone: " + system_message(errno)));
@@ -183,15 +191,7 @@ void write_file_atomically(const fs::path& path,
     if (::fsync(file.get()) != 0) {
       throw InputError(at_file(path, "cannot sync to disk: " + system_message(errno)));
     }
-    std::error_code error;
-    fs::rename(temporary, path, error);
-    if (error) throw InputError(at_file(path, "cannot rename into place: " + error.message()));
-  } catch (...) {
-    std::error_code ignored;
-    fs::remove(temporary, ignored);
-    throw;
-  }
-  sync_directory(parent, path);
+  });
 }
 
 void write_text_atomically(const fs::path& path, std::string_view text) {
