@@ -12,7 +12,7 @@ minemap_bench(bench_occupancy SOURCES bench_occupancy.cpp
   DEPS minemap::occupancy minemap::cloud minemap::io nlohmann_json::nlohmann_json)
 target_compile_definitions(bench_occupancy PRIVATE MINEMAP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 minemap_bench(bench_sim SOURCES bench_sim.cpp DEPS minemap::sim)
-minemap_bench(bench_depth SOURCES bench_depth.cpp DEPS minemap::depth)
+minemap_bench(bench_depth SOURCES bench_depth.cpp DEPS minemap::depth minemap::sim)
 minemap_bench(bench_slam SOURCES bench_slam.cpp DEPS minemap::slam)
 target_compile_definitions(bench_slam PRIVATE MINEMAP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 find_package(dynamicEDT3D REQUIRED)

@@ -12,6 +12,10 @@
 #include "minemap/depth/depth_stream.hpp"
 #include "minemap/depth/filters.hpp"
 #include "minemap/depth/stereo_depth.hpp"
+#include "minemap/sim/recording.hpp"
+#include "minemap/sim/render.hpp"
+#include "minemap/sim/rig.hpp"
+#include "minemap/sim/roadway.hpp"
 
 namespace {
 
@@ -111,6 +115,36 @@ void BM_Filter(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(chain.apply(depth_m).data);
 }
 BENCHMARK(BM_Filter)->DenseRange(0, 4)->Apply(timed);
+
+// A depth frame of the clear simulated roadway as `minemap sim` renders it (640x480, with the
+// sensor's scattered dropouts: nearly every pixel has a hole in its median window).
+cv::Mat roadway_depth() {
+  sim::RoadwayConfig config;
+  config.length_m = 30.0;
+  const sim::Roadway roadway = sim::generate_roadway(config);
+  const Trajectory poses = sim::rig_trajectory(roadway.route_xy, false, {});
+  const sim::Renderer renderer(sim::oak_rgb_camera(), {});
+  return renderer.render(roadway.world, poses.at(90).world_from_camera, 90).depth_m;
+}
+
+void BM_FilterRoadway(benchmark::State& state) {
+  const cv::Mat depth_m = roadway_depth();
+  const depth::FilterStage stage =
+      depth::default_chain().at(static_cast<std::size_t>(state.range(0)));
+  state.SetLabel(depth::stage_name(stage));
+  depth::DepthFilterChain chain({stage});
+  for (auto _ : state) benchmark::DoNotOptimize(chain.apply(depth_m).data);
+  state.counters["valid"] =
+      static_cast<double>(cv::countNonZero(depth_m > 0.0f)) / static_cast<double>(depth_m.total());
+}
+BENCHMARK(BM_FilterRoadway)->DenseRange(0, 4)->Apply(timed);
+
+void BM_FilterChainRoadway(benchmark::State& state) {
+  const cv::Mat depth_m = roadway_depth();
+  depth::DepthFilterChain chain(depth::default_chain());
+  for (auto _ : state) benchmark::DoNotOptimize(chain.apply(depth_m).data);
+}
+BENCHMARK(BM_FilterChainRoadway)->Apply(timed);
 
 void BM_FilterChain(benchmark::State& state) {
   const cv::Mat depth_m = pipeline_depth();

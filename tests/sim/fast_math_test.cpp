@@ -1,10 +1,11 @@
 // The libm-free rounding of the render kernels agrees with std::floor, std::ceil
 // and std::round everywhere, halfway cases and the edges of the exact range included.
 
-#include "minemap/sim/fast_math.hpp"
+#include "minemap/core/fast_math.hpp"
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -63,6 +64,23 @@ TEST(SimFastMath, FloatFloorToIntMatchesTheStandardFloor) {
   for (const float x : {0.0f, -0.0f, -0.5f, -1.0f, -1.00001f, 0.99999994f, 2147483520.0f}) {
     EXPECT_EQ(floor_to_int(x), static_cast<std::int32_t>(std::floor(x))) << x;
   }
+}
+
+TEST(SimFastMath, RoundToIntMatchesLround) {
+  for (const double x : probes()) {
+    if (!(std::abs(x) < 2.0e9)) continue;  // the range round_to_int is for
+    EXPECT_EQ(round_to_int(x), std::lround(x)) << x;
+  }
+}
+
+TEST(SimFastMath, Popcount64MatchesStdPopcount) {
+  for (std::uint64_t i = 0; i < 200000; ++i) {
+    const std::uint64_t x = mix64(i) & mix64(i + 1);  // fewer bits set, and every count
+    EXPECT_EQ(popcount64(x), std::popcount(x)) << x;
+    EXPECT_EQ(popcount64(~x), std::popcount(~x)) << x;
+  }
+  EXPECT_EQ(popcount64(0), 0);
+  EXPECT_EQ(popcount64(~std::uint64_t{0}), 64);
 }
 
 }  // namespace

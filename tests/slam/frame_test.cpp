@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
@@ -137,6 +139,47 @@ TEST(DustFilter, PaintsSpecksOutOfBothImagesBeforeExtraction) {
   DustFilterConfig off;
   off.enabled = false;
   EXPECT_EQ(remove_dust_specks(gray, depth, off), 0);
+}
+
+// The speck mask equals the rule written out pixel by pixel (a valid depth, at least 5 valid
+// 8-neighbours, at most one it is not well in front of) on random depths with dropouts, NaN and
+// infinity, near values and borders.
+TEST(DustFilter, MaskEqualsThePixelByPixelRule) {
+  std::mt19937 random(17);
+  std::uniform_real_distribution<float> depth(0.3f, 6.0f);
+  std::uniform_int_distribution<int> kind(0, 19);
+  cv::Mat d(61, 83, CV_32FC1);
+  for (int v = 0; v < d.rows; ++v) {
+    for (int u = 0; u < d.cols; ++u) {
+      const int k = kind(random);
+      d.at<float>(v, u) = k == 0   ? 0.0f
+                          : k == 1 ? std::numeric_limits<float>::quiet_NaN()
+                          : k == 2 ? std::numeric_limits<float>::infinity()
+                          : k < 6  ? 0.5f * depth(random)
+                                   : depth(random);
+    }
+  }
+  const DustFilterConfig config;
+  const cv::Mat mask = find_dust_specks(d, config);
+  const auto valid = [](float z) { return std::isfinite(z) && z > 0.0f; };
+  for (int v = 0; v < d.rows; ++v) {
+    for (int u = 0; u < d.cols; ++u) {
+      bool speck = false;
+      if (v > 0 && u > 0 && v + 1 < d.rows && u + 1 < d.cols && valid(d.at<float>(v, u))) {
+        int neighbours = 0, not_far = 0;
+        for (int dv = -1; dv <= 1; ++dv) {
+          for (int du = -1; du <= 1; ++du) {
+            const float n = d.at<float>(v + dv, u + du);
+            if ((du == 0 && dv == 0) || !valid(n)) continue;
+            ++neighbours;
+            if (d.at<float>(v, u) >= static_cast<float>(config.near_ratio) * n) ++not_far;
+          }
+        }
+        speck = neighbours >= 5 && not_far <= 1;
+      }
+      ASSERT_EQ(mask.at<std::uint8_t>(v, u) != 0, speck) << u << "," << v;
+    }
+  }
 }
 
 // A dim, low-contrast texture: the mean grey level is about 12.

@@ -4,3 +4,7 @@ minemap_module(depth
 # The 32-byte vectors of sgm.cpp never cross a call boundary (all inlined into its kernels):
 # the vector-ABI note does not apply.
 set_source_files_properties(sgm.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
+# The filters' kernels select with comparisons (z > 0, |a - b| <= step * min): GCC turns such
+# loops into vector code only when it may assume that a float comparison does not trap (Clang's
+# default). No result changes: no operation is reordered or contracted.
+set_source_files_properties(filters.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)

@@ -7,7 +7,12 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <limits>
 #include <opencv2/imgproc.hpp>
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
 
 #include "minemap/core/error.hpp"
 
@@ -24,37 +29,20 @@ bool close(float a, float b, float max_relative_step) {
   return std::abs(a - b) <= max_relative_step * std::min(a, b);
 }
 
-// One causal plus one anti-causal recursive pass along each of a block of up to kRowBlock rows
-// of n samples. Each row is a serial recursion; interleaving the rows lets their chains overlap.
-constexpr int kRowBlock = 8;
-
-void smooth_rows(float* const* rows, int count, int n, float alpha, float step) {
-  for (int pass = 0; pass < 2; ++pass) {
-    const int begin = pass == 0 ? 1 : n - 2, end = pass == 0 ? n : -1, dir = pass == 0 ? 1 : -1;
-    for (int i = begin; i != end; i += dir) {
-      for (int r = 0; r < count; ++r) {
-        float* line = rows[r];
-        const float z = line[i], previous = line[i - dir];
-        const bool smooth =
-            z > 0.0f && previous > 0.0f && std::abs(z - previous) <= step * std::min(z, previous);
-        line[i] = smooth ? alpha * previous + (1.0f - alpha) * z : z;
-      }
-    }
-  }
-}
-
-// The same two passes down every column of x0..x1, a row at a time (contiguous, vectorised).
+// One causal plus one anti-causal recursive pass down every column of x0..x1, a row at a
+// time: each column is a serial recursion, the columns side by side are vector lanes. The row
+// passes run on the transposed map.
 void smooth_columns(cv::Mat& depth, int x0, int x1, float alpha, float step) {
   for (int pass = 0; pass < 2; ++pass) {
     const int begin = pass == 0 ? 1 : depth.rows - 2, end = pass == 0 ? depth.rows : -1;
     const int dir = pass == 0 ? 1 : -1;
     for (int y = begin; y != end; y += dir) {
-      float* z = depth.ptr<float>(y);
-      const float* previous = depth.ptr<float>(y - dir);
+      float* __restrict z = depth.ptr<float>(y);
+      const float* __restrict previous = depth.ptr<float>(y - dir);
       for (int x = x0; x < x1; ++x) {
-        const bool smooth = z[x] > 0.0f && previous[x] > 0.0f &&
-                            std::abs(z[x] - previous[x]) <= step * std::min(z[x], previous[x]);
-        z[x] = smooth ? alpha * previous[x] + (1.0f - alpha) * z[x] : z[x];
+        const float a = z[x], b = previous[x];
+        const bool smooth = (a > 0.0f) & (b > 0.0f) & (std::abs(a - b) <= step * std::min(a, b));
+        z[x] = smooth ? alpha * b + (1.0f - alpha) * a : a;
       }
     }
   }
@@ -117,12 +105,122 @@ void check_median(const MedianConfig& config) {
   }
 }
 
-// The median of depth_m into out (not in place).
+// A comparator network that sorts the first `wires` of 32 values ascending (Batcher's odd-even
+// merge sort; the unused wires hold +infinity, so comparators that touch them do nothing and
+// are dropped), pruned to the comparators that reach outputs 0..needed-1.
+struct Comparator {
+  std::uint8_t lo, hi;
+};
+struct SortNetwork {
+  std::array<Comparator, 256> comparators{};
+  int size = 0;
+};
+
+constexpr SortNetwork make_network(int wires, int needed) {
+  SortNetwork all;
+  constexpr int n = 32;
+  for (int p = 1; p < n; p *= 2) {
+    for (int k = p; k >= 1; k /= 2) {
+      for (int j = k % p; j + k < n; j += 2 * k) {
+        for (int i = 0; i < std::min(k, n - j - k); ++i) {
+          const int a = i + j, b = i + j + k;
+          if (a / (2 * p) == b / (2 * p) && b < wires) {
+            all.comparators[static_cast<std::size_t>(all.size++)] = {static_cast<std::uint8_t>(a),
+                                                                     static_cast<std::uint8_t>(b)};
+          }
+        }
+      }
+    }
+  }
+  std::array<bool, n> used{};
+  for (int w = 0; w < needed; ++w) used[static_cast<std::size_t>(w)] = true;
+  std::array<bool, 256> keep{};
+  for (int c = all.size - 1; c >= 0; --c) {
+    const Comparator cmp = all.comparators[static_cast<std::size_t>(c)];
+    if (!used[cmp.lo] && !used[cmp.hi]) continue;
+    keep[static_cast<std::size_t>(c)] = used[cmp.lo] = used[cmp.hi] = true;
+  }
+  SortNetwork pruned;
+  for (int c = 0; c < all.size; ++c) {
+    if (keep[static_cast<std::size_t>(c)])
+      pruned.comparators[static_cast<std::size_t>(pruned.size++)] =
+          all.comparators[static_cast<std::size_t>(c)];
+  }
+  return pruned;
+}
+
+// The valid-only median ranks at most (kernel^2)/2 from the bottom: only those outputs count.
+constexpr SortNetwork kMedian3 = make_network(9, 9 / 2 + 1);
+constexpr SortNetwork kMedian5 = make_network(25, 25 / 2 + 1);
+
+// Four floats in one vector register (SSE on x86-64; GCC's and Clang's generic vectors
+// elsewhere).
+using Lane = float __attribute__((vector_size(16)));
+constexpr int kLaneWidth = 4, kLanes = 4;  // 16 neighbouring pixels at a time
+using Wire = std::array<Lane, kLanes>;
+
+void compare_exchange(Wire& a, Wire& b) {
+  for (int l = 0; l < kLanes; ++l) {
+    const Lane x = a[static_cast<std::size_t>(l)], y = b[static_cast<std::size_t>(l)];
+#if defined(__SSE__)
+    a[static_cast<std::size_t>(l)] = _mm_min_ps(x, y);
+    b[static_cast<std::size_t>(l)] = _mm_max_ps(x, y);
+#else
+    a[static_cast<std::size_t>(l)] = x < y ? x : y;
+    b[static_cast<std::size_t>(l)] = x < y ? y : x;
+#endif
+  }
+}
+
+// Row y of the valid-only median from the zero-padded map, in groups of 16 pixels, where
+// `slow` marks a pixel next to a hole (elsewhere `out` holds the whole window's median already).
+// Each window's values go through the network with the invalid ones as +infinity (sorted after
+// the valid ones), so that the median is the middle one of the valid values, whatever their
+// count.
+void median_row(const cv::Mat& padded, int y, int kernel, const SortNetwork& network,
+                const uchar* slow, const float* centre, float* out, int cols) {
+  constexpr int kPixels = kLaneWidth * kLanes;
+  constexpr float kNone = std::numeric_limits<float>::infinity();
+  std::array<Wire, 25> v;
+  alignas(16) std::array<float, kPixels> values;
+  std::array<int, kPixels> count;
+  for (int x0 = 0; x0 < cols; x0 += kPixels) {
+    const int pixels = std::min(kPixels, cols - x0);
+    if (std::none_of(slow + x0, slow + x0 + pixels, [](uchar s) { return s != 0; })) continue;
+    count.fill(0);
+    for (int dy = 0; dy < kernel; ++dy) {
+      const float* row = padded.ptr<float>(y + dy) + x0;
+      for (int dx = 0; dx < kernel; ++dx) {
+        values.fill(kNone);
+        for (int p = 0; p < pixels; ++p) {
+          const float z = row[p + dx];
+          values[static_cast<std::size_t>(p)] = z > 0.0f ? z : kNone;
+          count[static_cast<std::size_t>(p)] += z > 0.0f ? 1 : 0;
+        }
+        std::memcpy(v[static_cast<std::size_t>(dy * kernel + dx)].data(), values.data(),
+                    sizeof(values));
+      }
+    }
+    for (int c = 0; c < network.size; ++c) {
+      const Comparator cmp = network.comparators[static_cast<std::size_t>(c)];
+      compare_exchange(v[cmp.lo], v[cmp.hi]);
+    }
+    for (int p = 0; p < pixels; ++p) {
+      const Wire& middle = v[static_cast<std::size_t>(count[static_cast<std::size_t>(p)] / 2)];
+      const float median = middle[static_cast<std::size_t>(p / kLaneWidth)][p % kLaneWidth];
+      out[x0 + p] = centre[x0 + p] > 0.0f ? median : 0.0f;
+    }
+  }
+}
+
+// The median of depth_m into out (not in place): at every pixel with a reading, the median of
+// the valid readings in its window (the upper middle one of an even count); 0 where it has none.
 void median_into(const cv::Mat& depth_m, cv::Mat& out, FilterWorkspace& ws,
                  const MedianConfig& config) {
   const int half = config.kernel / 2;
-  // OpenCV's vectorised median where the whole window is valid; the valid-only median by hand
-  // at the pixels next to holes (OpenCV's would count the zeros).
+  // OpenCV's vectorised median where the whole window is valid (OpenCV's would count the
+  // zeros next to holes); the network's valid-only median in the groups of pixels that hold
+  // one next to a hole.
   cv::medianBlur(depth_m, out, config.kernel);
   cv::compare(depth_m, 0.0, ws.mask, cv::CMP_LE);
   cv::dilate(ws.mask, ws.near_hole, cv::Mat(), cv::Point(-1, -1), half, cv::BORDER_CONSTANT,
@@ -131,31 +229,14 @@ void median_into(const cv::Mat& depth_m, cv::Mat& out, FilterWorkspace& ws,
   // a clipped window and of the padded one are the same.
   cv::copyMakeBorder(depth_m, ws.padded_depth, half, half, half, half, cv::BORDER_CONSTANT,
                      cv::Scalar(0.0));
-  const int kernel = config.kernel;
-  tbb::parallel_for(0, depth_m.rows, [&](int y) {
-    std::array<float, 25> window{};
-    float* o = out.ptr<float>(y);
-    const uchar* slow = ws.near_hole.ptr<uchar>(y);
-    const float* centre = depth_m.ptr<float>(y);
-    for (int x = 0; x < depth_m.cols; ++x) {
-      if (!slow[x]) continue;
-      if (centre[x] <= 0.0f) {
-        o[x] = 0.0f;
-        continue;
-      }
-      std::size_t count = 0;  // the window's valid values, gathered without branches
-      for (int dy = 0; dy < kernel; ++dy) {
-        const float* row = ws.padded_depth.ptr<float>(y + dy) + x;
-        for (int dx = 0; dx < kernel; ++dx) {
-          window[count] = row[dx];
-          count += row[dx] > 0.0f ? 1 : 0;
+  const SortNetwork& network = config.kernel == 3 ? kMedian3 : kMedian5;
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, depth_m.rows, 8), [&](const tbb::blocked_range<int>& r) {
+        for (int y = r.begin(); y < r.end(); ++y) {
+          median_row(ws.padded_depth, y, config.kernel, network, ws.near_hole.ptr<uchar>(y),
+                     depth_m.ptr<float>(y), out.ptr<float>(y), depth_m.cols);
         }
-      }
-      const auto middle = window.begin() + static_cast<std::ptrdiff_t>(count / 2);
-      std::nth_element(window.begin(), middle, window.begin() + static_cast<std::ptrdiff_t>(count));
-      o[x] = *middle;
-    }
-  });
+      });
 }
 
 void check_spatial(const SpatialConfig& config) {
@@ -163,22 +244,21 @@ void check_spatial(const SpatialConfig& config) {
     throw InputError("spatial filter: alpha must be in [0, 1)");
 }
 
-void spatial_in_place(cv::Mat& out, const SpatialConfig& config) {
+void spatial_in_place(cv::Mat& out, FilterWorkspace& ws, const SpatialConfig& config) {
   auto* data = out.ptr<float>(0);
   const int rows = out.rows, cols = out.cols;
   const int stride = static_cast<int>(out.step1());
-  const int blocks = (rows + kRowBlock - 1) / kRowBlock;
+  const auto smooth_all_columns = [&](cv::Mat& map) {
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, map.cols, 64), [&](const tbb::blocked_range<int>& r) {
+          smooth_columns(map, r.begin(), r.end(), config.alpha, config.max_relative_step);
+        });
+  };
   for (int iteration = 0; iteration < config.iterations; ++iteration) {
-    tbb::parallel_for(0, blocks, [&](int block) {
-      std::array<float*, kRowBlock> lines{};
-      const int first = block * kRowBlock, count = std::min(kRowBlock, rows - first);
-      for (int r = 0; r < count; ++r)
-        lines[static_cast<std::size_t>(r)] = out.ptr<float>(first + r);
-      smooth_rows(lines.data(), count, cols, config.alpha, config.max_relative_step);
-    });
-    tbb::parallel_for(tbb::blocked_range<int>(0, cols, 64), [&](const tbb::blocked_range<int>& r) {
-      smooth_columns(out, r.begin(), r.end(), config.alpha, config.max_relative_step);
-    });
+    cv::transpose(out, ws.transposed);  // the rows' passes
+    smooth_all_columns(ws.transposed);
+    cv::transpose(ws.transposed, out);
+    smooth_all_columns(out);
   }
   if (config.max_hole_px > 0) {
     tbb::parallel_for(0, rows, [&](int y) {
@@ -260,7 +340,8 @@ cv::Mat spatial_filter(const cv::Mat& depth_m, const SpatialConfig& config) {
   require_depth(depth_m);
   check_spatial(config);
   cv::Mat out = depth_m.clone();
-  spatial_in_place(out, config);
+  FilterWorkspace ws;
+  spatial_in_place(out, ws, config);
   return out;
 }
 
@@ -355,7 +436,7 @@ cv::Mat DepthFilterChain::apply(const cv::Mat& depth_m) {
     }
     if (std::holds_alternative<TemporalConfig>(stage))
       temporal_[temporal_index++].apply_in_place(ws_.work);
-    if (const auto* s = std::get_if<SpatialConfig>(&stage)) spatial_in_place(ws_.work, *s);
+    if (const auto* s = std::get_if<SpatialConfig>(&stage)) spatial_in_place(ws_.work, ws_, *s);
     if (const auto* r = std::get_if<RangeConfig>(&stage)) range_in_place(ws_.work, *r);
     if (const auto* p = std::get_if<SpeckleConfig>(&stage)) speckles_in_place(ws_.work, ws_, *p);
   }

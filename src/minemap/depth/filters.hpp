@@ -76,7 +76,7 @@ using FilterStage =
 // Buffers a chain reuses from frame to frame, so that a frame allocates nothing.
 struct FilterWorkspace {
   cv::Mat work, scratch;  // CV_32FC1: the map being filtered, the median's output
-  cv::Mat mask, near_hole, padded, padded_depth;
+  cv::Mat mask, near_hole, padded, padded_depth, transposed;
   std::vector<std::uint8_t> seen;
   std::vector<int> stack, region;
 };

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <limits>
 
-#include "minemap/sim/fast_math.hpp"
+#include "minemap/core/fast_math.hpp"
 #include "minemap/sim/world.hpp"
 
 namespace minemap::sim::detail {

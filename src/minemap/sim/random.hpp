@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "minemap/sim/fast_math.hpp"
+#include "minemap/core/fast_math.hpp"
 
 namespace minemap::sim {
 

@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "minemap/core/error.hpp"
-#include "minemap/sim/fast_math.hpp"
+#include "minemap/core/fast_math.hpp"
 #include "minemap/sim/random.hpp"
 
 namespace minemap::sim {

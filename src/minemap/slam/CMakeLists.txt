@@ -7,3 +7,6 @@ minemap_module(slam
           vocabulary_training.cpp
   DEPS minemap::geometry minemap::io opencv_core opencv_imgproc opencv_features2d opencv_calib3d opencv_imgcodecs
        TBB::tbb Ceres::ceres spdlog::spdlog)
+# The speck test's comparisons vectorise only where GCC may assume that a float comparison does
+# not trap (Clang's default; see depth/CMakeLists.txt). No result changes.
+set_source_files_properties(dust_filter.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)

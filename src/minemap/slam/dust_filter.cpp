@@ -6,28 +6,38 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 
 namespace minemap::slam {
 
 namespace {
 
-bool valid_depth(float d) { return std::isfinite(d) && d > 0.0f; }
+// A positive, finite depth (NaN fails both comparisons), without branches.
+bool valid_depth(float d) { return (d > 0.0f) & (d <= std::numeric_limits<float>::max()); }
 
-bool is_speck(const cv::Mat& depth_m, int u, int v, float near_ratio) {
-  const float d = depth_m.at<float>(v, u);
-  if (!valid_depth(d)) return false;
-  int valid = 0, not_far = 0;
-  for (int dv = -1; dv <= 1; ++dv) {
-    const float* row = depth_m.ptr<float>(v + dv);
-    for (int du = -1; du <= 1; ++du) {
-      if (du == 0 && dv == 0) continue;
-      const float n = row[u + du];
-      if (!valid_depth(n)) continue;
-      ++valid;
-      if (d >= near_ratio * n) ++not_far;
-    }
+// Row v's specks: a valid depth with at least 5 valid 8-neighbours, at most one of which it is
+// not well in front of (d >= near_ratio * neighbour). Branch-free, so that it vectorises.
+void find_specks_in_row(const float* up, const float* row, const float* down, int cols,
+                        float near_ratio, std::uint8_t* out) {
+  for (int u = 1; u + 1 < cols; ++u) {
+    const float d = row[u];
+    int valid = 0, not_far = 0;
+    const auto neighbour = [&](float n) {
+      const bool ok = valid_depth(n);
+      valid += ok ? 1 : 0;
+      not_far += (ok & (d >= near_ratio * n)) ? 1 : 0;
+    };
+    neighbour(up[u - 1]);
+    neighbour(up[u]);
+    neighbour(up[u + 1]);
+    neighbour(row[u - 1]);
+    neighbour(row[u + 1]);
+    neighbour(down[u - 1]);
+    neighbour(down[u]);
+    neighbour(down[u + 1]);
+    out[u] = (valid_depth(d) & (valid >= 5) & (not_far <= 1)) ? 255 : 0;
   }
-  return valid >= 5 && not_far <= 1;
 }
 
 }  // namespace
@@ -38,10 +48,8 @@ cv::Mat find_dust_specks(const cv::Mat& depth_m, const DustFilterConfig& config)
   const auto ratio = static_cast<float>(config.near_ratio);
   tbb::parallel_for(tbb::blocked_range<int>(1, depth_m.rows - 1, 32), [&](const auto& rows) {
     for (int v = rows.begin(); v < rows.end(); ++v) {
-      auto* out = mask.ptr<std::uint8_t>(v);
-      for (int u = 1; u + 1 < depth_m.cols; ++u) {
-        if (is_speck(depth_m, u, v, ratio)) out[u] = 255;
-      }
+      find_specks_in_row(depth_m.ptr<float>(v - 1), depth_m.ptr<float>(v),
+                         depth_m.ptr<float>(v + 1), depth_m.cols, ratio, mask.ptr<std::uint8_t>(v));
     }
   });
   return mask;

@@ -65,8 +65,8 @@ Descriptor steered_brief(const cv::Mat& blurred, int x, int y, float angle,
                          const std::vector<std::array<int, 4>>& pattern) {
   const double c = std::cos(angle), s = std::sin(angle);
   auto at = [&](int px, int py) {
-    const int u = static_cast<int>(std::lround(px * c - py * s));
-    const int v = static_cast<int>(std::lround(px * s + py * c));
+    const int u = round_to_int(px * c - py * s);
+    const int v = round_to_int(px * s + py * c);
     return blurred.at<std::uint8_t>(y + v, x + u);
   };
   Descriptor d{0, 0, 0, 0};

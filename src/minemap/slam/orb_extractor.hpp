@@ -4,10 +4,11 @@
 
 #include <Eigen/Core>
 #include <array>
-#include <bit>
 #include <cstdint>
 #include <opencv2/core.hpp>
 #include <vector>
+
+#include "minemap/core/fast_math.hpp"
 
 namespace minemap::slam {
 
@@ -15,8 +16,8 @@ namespace minemap::slam {
 using Descriptor = std::array<std::uint64_t, 4>;
 
 [[nodiscard]] inline int hamming_distance(const Descriptor& a, const Descriptor& b) {
-  return std::popcount(a[0] ^ b[0]) + std::popcount(a[1] ^ b[1]) + std::popcount(a[2] ^ b[2]) +
-         std::popcount(a[3] ^ b[3]);
+  return popcount64(a[0] ^ b[0]) + popcount64(a[1] ^ b[1]) + popcount64(a[2] ^ b[2]) +
+         popcount64(a[3] ^ b[3]);
 }
 
 struct OrbConfig {
