@@ -14,6 +14,7 @@
 #include "minemap/feasible/distance_field.hpp"
 #include "minemap/feasible/domain.hpp"
 #include "minemap/occupancy/octomap_interop.hpp"
+#include "minemap/pipeline/feasible_stage.hpp"
 #include "minemap/pipeline/sim_mapping.hpp"
 #include "minemap/sim/rig.hpp"
 #include "minemap/sim/roadway.hpp"
@@ -241,6 +242,42 @@ void BM_PlanAlongTheRoadway(benchmark::State& state) {
   state.counters["expansions"] = static_cast<double>(plan.expansions);
 }
 BENCHMARK(BM_PlanAlongTheRoadway)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
+// The same planner from the first to the last route pose where the robot fits on the world's
+// exact occupancy (pipeline::truth_map): the whole 100 m roadway, through its junctions.
+void BM_PlanAcrossTheRoadwayOnTheTrueWorld(benchmark::State& state) {
+  const sim::Roadway roadway = sim::generate_roadway({});  // the clear 100 m roadway, seed 7
+  const Trajectory poses = sim::rig_trajectory(roadway.route_xy, false, {});
+  const occupancy::OccupancyMap exact = pipeline::truth_map(roadway.world, 0.05);
+  const feasible::FeasibleDomain d(exact, inspection_robot(), {{}, 1});
+  std::optional<feasible::Pose2> start, goal;
+  double route_m = 0.0, start_s = -1.0, goal_s = 0.0;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const Eigen::Vector3d t = poses[i].world_from_camera.translation();
+    if (i > 0) route_m += (t - poses[i - 1].world_from_camera.translation()).head<2>().norm();
+    const Eigen::Vector3d f = poses[i].world_from_camera.rotation() * Eigen::Vector3d::UnitZ();
+    const feasible::Pose2 p{t.x(), t.y(), std::atan2(f.y(), f.x())};
+    if (d.checker().fits(p)) {
+      if (!start) {
+        start = p;
+        start_s = route_m;
+      }
+      goal = p;
+      goal_s = route_m;
+    }
+  }
+  feasible::PlanResult plan;
+  for (auto _ : state) plan = feasible::plan_path(d.checker(), *start, *goal);
+  state.counters["found"] = plan.status == feasible::PlanStatus::kFound;
+  state.counters["length_m"] = plan.length_m;
+  state.counters["route_between_m"] = goal_s - start_s;
+  state.counters["expansions"] = static_cast<double>(plan.expansions);
+  state.counters["junctions"] = roadway.summary.t_junctions + roadway.summary.cross_junctions;
+}
+BENCHMARK(BM_PlanAcrossTheRoadwayOnTheTrueWorld)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(3);
 
 }  // namespace
 

@@ -15,6 +15,9 @@
 #include "minemap/io/atomic_file.hpp"
 #include "minemap/io/image_io.hpp"
 #include "minemap/occupancy/octomap_interop.hpp"
+#include "minemap/pipeline/feasible_stage.hpp"
+#include "minemap/sim/recording.hpp"
+#include "minemap/sim/roadway.hpp"
 
 namespace minemap::app {
 
@@ -66,14 +69,27 @@ Pose2 parse_pose(const std::string& flag, const std::string& text) {
 
 struct GridOptions {
   DomainOptions domain;
-  std::string out, from;
+  std::string out, from, truth;
 };
 
+// The simulated world of a `minemap sim` recording (its metadata.json); InputError otherwise.
+sim::World recorded_world(const std::string& recording) {
+  const std::optional<sim::RoadwayConfig> config = sim::recorded_roadway_config(recording);
+  if (!config) {
+    throw InputError("--truth " + recording +
+                     ": not a minemap sim recording (no roadway config in metadata.json)");
+  }
+  return sim::generate_roadway(*config).world;
+}
+
 void run_grid(const GridOptions& o) {
+  const std::optional<sim::World> world =
+      o.truth.empty() ? std::nullopt : std::optional(recorded_world(o.truth));
   const FeasibleDomain d = build_domain(o.domain);
   io::ensure_directory(o.out);
   const fs::path out(o.out);
   nlohmann::json summary = d.summary();
+  if (world) summary.update(pipeline::score_against_world(d, *world, 2).report);
   std::optional<ReachableRegion> reachable;
   TopViewLayers layers{&d.headings(), nullptr, nullptr, std::nullopt, std::nullopt};
   if (!o.from.empty()) {
@@ -101,6 +117,14 @@ void run_grid(const GridOptions& o) {
         d.vehicle().name, d.headings().cells_with_any_heading(),
         summary["vehicle_feasible_area_m2"].get<double>(), d.floor_seconds(), d.headings().bins,
         d.headings_seconds(), out.string());
+    if (world) {
+      spdlog::info(
+          "feasible: against the world of {}: false feasible {} of {} poses, recall "
+          "{:.1f} %",
+          o.truth, summary["false_feasible"].get<std::size_t>(),
+          summary["map_feasible_poses"].get<std::size_t>(),
+          100.0 * summary["feasible_recall"].get<double>());
+    }
   }
 }
 
@@ -213,6 +237,9 @@ void add_feasible_command(CLI::App& root, Action& action) {
   g->add_option("--out", grid->out, "Output folder (only the four feasible.* files are written)")
       ->required();
   g->add_option("--from", grid->from, "Start pose x,y,heading_deg: also the reachable region");
+  g->add_option("--truth", grid->truth,
+                "A minemap sim recording whose world the map is of: score false feasible and "
+                "recall against it (feasible.json)");
   g->callback([grid, &action] { action = [grid] { run_grid(*grid); }; });
 
   auto check = std::make_shared<CheckOptions>();

@@ -21,6 +21,7 @@ struct RunOptions {
   std::size_t checkpoint_every = pipeline::RunConfig{}.checkpoint_every_keyframes;
   int occupancy_every = 3;
   double resolution_m = 0.05;
+  double edge_depth_jump = slam::RgbdCameraConfig{}.edge_depth_jump;
   std::string filters = "default";
   BagOptions bag;  // --bag instead of --dataset
 };
@@ -45,6 +46,7 @@ void run(const RunOptions& o) {
   if (o.filters == "none") config.filters.clear();
   config.slam.threaded = !o.single_threaded;
   config.slam.loop_closing.enabled = !o.no_loop_closing;
+  config.slam.rgbd.edge_depth_jump = o.edge_depth_jump;
   config.occupancy_every = o.occupancy_every;
   config.occupancy.occupancy.resolution_m = o.resolution_m;
   config.dense.output_voxel_m = o.resolution_m;
@@ -108,6 +110,11 @@ void add_run_command(CLI::App& root, Action& action) {
       ->check(CLI::IsMember({"default", "none"}));
   s->add_flag("--no-loop-closing", o->no_loop_closing,
               "No loop detection or correction in SLAM (it is on by default)");
+  s->add_option("--edge-depth-jump", o->edge_depth_jump,
+                "SLAM: keypoints whose depths within 2 px differ by more than this share keep "
+                "no depth (occluding edges; 0: off; as minemap slam, docs/slam.md)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   s->add_flag("--single-threaded", o->single_threaded,
               "Local mapping on the tracking thread (deterministic, slower)");
   s->add_flag("--stereo", o->stereo,

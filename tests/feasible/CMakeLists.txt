@@ -7,3 +7,4 @@ minemap_test(feasible_course_tests SOURCES course_test.cpp DEPS minemap::pipelin
 minemap_test(feasible_cli_tests SOURCES feasible_cli_test.cpp
   DEPS minemap::feasible nlohmann_json::nlohmann_json)
 add_dependencies(feasible_cli_tests minemap)
+target_compile_definitions(feasible_cli_tests PRIVATE MINEMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

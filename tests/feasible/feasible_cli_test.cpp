@@ -135,6 +135,35 @@ TEST(FeasibleCli, BadVehicleFilesNameTheFileAndTheKey) {
   }
 }
 
+// --truth: a map of a short simulated roadway, made from the recording's true poses, scored
+// against the recording's own world: nothing feasible that the world rejects, most of what
+// it accepts found; a folder that is not a simulated recording is refused by name.
+TEST(FeasibleCli, GridScoresAgainstTheWorldOfASimulatedRecording) {
+  const Files f = files();
+  const fs::path rec = f.dir / "roadway", map = f.dir / "roadway.mmap";
+  auto r = minemap::test::run_cli("sim roadway --out " + rec.string() +
+                                  " --length 12 --junction-spacing 0 --frames 60 --rate 10");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = minemap::test::run_cli("map integrate --dataset " + rec.string() + " --trajectory " +
+                             (rec / "groundtruth.txt").string() + " --out " + map.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const fs::path robot = fs::path(MINEMAP_SOURCE_DIR) / "config/vehicles/inspection-robot.yaml";
+  r = minemap::test::run_cli("feasible grid --map " + map.string() + " --vehicle " +
+                             robot.string() + " --out " + (f.dir / "scored").string() +
+                             " --truth " + rec.string() + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(r.output.substr(r.output.find('{')));
+  EXPECT_GT(j["map_feasible_poses"].get<int>(), 100);
+  EXPECT_EQ(j["false_feasible"].get<int>(), 0) << j["false_feasible_examples"].dump();
+  EXPECT_TRUE(j["false_feasible_examples"].empty());
+  EXPECT_GT(j["feasible_recall"].get<double>(), 0.5);
+
+  r = minemap::test::run_cli("feasible grid" + args(f, f.map) + " --out " +
+                             (f.dir / "g2").string() + " --truth " + f.dir.string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("not a minemap sim recording"), std::string::npos) << r.output;
+}
+
 TEST(FeasibleCli, BadMapsPosesAndFlags) {
   const Files f = files();
   write(f.dir / "junk.mmap", "not a map");

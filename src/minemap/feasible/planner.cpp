@@ -275,12 +275,17 @@ PlanResult plan_path(const FootprintChecker& checker, const Pose2& start, const 
     for (const Motion& m : search.motions()) {
       const Pose2 next = advance(node.pose, m.curvature, m.step);
       const double h = heuristic.at(next);
-      if (!std::isfinite(h) || !search.arc_fits(node.pose, m)) continue;
+      if (!std::isfinite(h)) continue;
+      // The collision check (the costly part) only for a move that would improve its state.
       const double g = node.g + search.edge_cost(node, m);
-      const auto [it, inserted] = best.try_emplace(search.key(next), g);
-      if (!inserted) {
-        if (g >= it->second) continue;
-        it->second = g;
+      const std::uint64_t key = search.key(next);
+      const auto known = best.find(key);
+      if (known != best.end() && g >= known->second) continue;
+      if (!search.arc_fits(node.pose, m)) continue;
+      if (known != best.end()) {
+        known->second = g;
+      } else {
+        best.emplace(key, g);
       }
       nodes.push_back({next, g, index, m.curvature, m.step});
       open.push({g + h, static_cast<std::int32_t>(nodes.size() - 1)});

@@ -125,9 +125,14 @@ FeasibleScore score_feasible(const FeasibleDomain& domain, const TruthColumns& t
               const bool fully_seen = seen.fits(pose);
               if (!map_fits && !fully_seen) continue;
               ++s.poses;
-              const bool fits = truth_fits(truth, domain.vehicle(), pose);
+              const char* misfit = truth_misfit(truth, domain.vehicle(), pose);
+              const bool fits = misfit == nullptr;
               s.map_feasible += map_fits;
               s.false_feasible += map_fits && !fits;
+              if (map_fits && !fits &&
+                  s.false_feasible_examples.size() < FeasibleScore::kMaxExamples) {
+                s.false_feasible_examples.push_back({pose, misfit});
+              }
               if (fits && fully_seen) {
                 ++s.truth_feasible;
                 s.recalled += map_fits;
@@ -143,6 +148,10 @@ FeasibleScore score_feasible(const FeasibleDomain& domain, const TruthColumns& t
         a.false_feasible += b.false_feasible;
         a.truth_feasible += b.truth_feasible;
         a.recalled += b.recalled;
+        for (const FalseFeasiblePose& e : b.false_feasible_examples) {
+          if (a.false_feasible_examples.size() < FeasibleScore::kMaxExamples)
+            a.false_feasible_examples.push_back(e);
+        }
         return a;
       });
 }

@@ -47,12 +47,20 @@ struct TruthColumns {
 [[nodiscard]] bool truth_fits(const TruthColumns& truth, const io::VehicleConfig& vehicle,
                               const Pose2& pose);
 
+// A pose the map calls feasible that the truth rejects, and the truth's reason.
+struct FalseFeasiblePose {
+  Pose2 pose;
+  const char* reason = "";
+};
+
 struct FeasibleScore {
-  std::size_t poses = 0;           // poses scored (cells x headings)
-  std::size_t map_feasible = 0;    // of those, called feasible by the map
+  static constexpr std::size_t kMaxExamples = 50;  // the first ones in grid order
+  std::size_t poses = 0;                           // poses scored (cells x headings)
+  std::size_t map_feasible = 0;                    // of those, called feasible by the map
   std::size_t false_feasible = 0;  // ... where the truth says the vehicle does not fit
   std::size_t truth_feasible = 0;  // poses the truth calls feasible, footprint fully observed
   std::size_t recalled = 0;        // ... and the map too
+  std::vector<FalseFeasiblePose> false_feasible_examples;  // at most kMaxExamples
   [[nodiscard]] double false_feasible_rate() const {
     return map_feasible == 0
                ? 0.0

@@ -57,6 +57,32 @@ std::optional<Pose2> first_fitting(const FootprintChecker& checker, const Trajec
 
 }  // namespace
 
+WorldScore score_against_world(const FeasibleDomain& domain, const sim::World& world, int stride) {
+  const FloorGrid& grid = domain.floor();
+  const Eigen::AlignedBox2d box(
+      grid.center(0, 0) - Eigen::Vector2d::Constant(1.0),
+      grid.center(grid.nx - 1, grid.ny - 1) + Eigen::Vector2d::Constant(1.0));
+  const auto t0 = std::chrono::steady_clock::now();
+  WorldScore out{{}, sample_truth_columns(probe_of(world), box, 0.7)};
+  const FeasibleScore score = score_feasible(domain, out.truth, stride);
+  nlohmann::json& r = out.report;
+  r["false_feasible"] = score.false_feasible;
+  r["false_feasible_rate"] = score.false_feasible_rate();
+  r["feasible_recall"] = score.recall();
+  r["scored_poses"] = score.poses;
+  r["map_feasible_poses"] = score.map_feasible;
+  r["truth_feasible_observed_poses"] = score.truth_feasible;
+  r["false_feasible_examples"] = nlohmann::json::array();
+  for (const FalseFeasiblePose& e : score.false_feasible_examples) {
+    r["false_feasible_examples"].push_back({{"x", e.pose.x},
+                                            {"y", e.pose.y},
+                                            {"heading_deg", e.pose.heading_rad * 180.0 / M_PI},
+                                            {"reason", e.reason}});
+  }
+  r["score_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
 FeasibleStageResult run_feasible_stage(const occupancy::OccupancyMap& map, const sim::World* world,
                                        const Trajectory& route, const FeasibleStageConfig& config,
                                        const fs::path& out) {
@@ -65,23 +91,11 @@ FeasibleStageResult run_feasible_stage(const occupancy::OccupancyMap& map, const
   const FeasibleDomain domain(map, config.vehicle, config.domain);
   nlohmann::json report = domain.summary();
 
-  const FloorGrid& grid = domain.floor();
   std::optional<TruthColumns> truth;
   if (world) {
-    const Eigen::AlignedBox2d box(
-        grid.center(0, 0) - Eigen::Vector2d::Constant(1.0),
-        grid.center(grid.nx - 1, grid.ny - 1) + Eigen::Vector2d::Constant(1.0));
-    const auto t0 = std::chrono::steady_clock::now();
-    truth = sample_truth_columns(probe_of(*world), box, 0.7);
-    const FeasibleScore score = score_feasible(domain, *truth, config.score_stride);
-    report["false_feasible"] = score.false_feasible;
-    report["false_feasible_rate"] = score.false_feasible_rate();
-    report["feasible_recall"] = score.recall();
-    report["scored_poses"] = score.poses;
-    report["map_feasible_poses"] = score.map_feasible;
-    report["truth_feasible_observed_poses"] = score.truth_feasible;
-    report["score_seconds"] =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    WorldScore score = score_against_world(domain, *world, config.score_stride);
+    report.update(score.report);
+    truth = std::move(score.truth);
   }
 
   const std::optional<Pose2> start = first_fitting(domain.checker(), route, false);
@@ -110,6 +124,7 @@ FeasibleStageResult run_feasible_stage(const occupancy::OccupancyMap& map, const
   } else {
     report["path"] = {{"status", "no route pose where the vehicle fits"}};
   }
+  const FloorGrid& grid = domain.floor();
   const TopViewLayers layers{&domain.headings(), nullptr, plan.path.empty() ? nullptr : &plan.path,
                              start, goal};
   io::write_image(out / "feasible.png",

@@ -26,6 +26,17 @@ struct FeasibleStageConfig {
 // open space free): the map a perfect sensor would build.
 [[nodiscard]] occupancy::OccupancyMap truth_map(const sim::World& world, double resolution_m);
 
+// The domain scored against the world (every stride-th cell, all headings): false_feasible,
+// its rate, feasible_recall, the pose counts, the first false-feasible poses with the world's
+// reason (false_feasible_examples: x, y, heading_deg, reason) and the time it took. The
+// truth columns come back too, for scoring paths.
+struct WorldScore {
+  nlohmann::json report;
+  feasible::TruthColumns truth;
+};
+[[nodiscard]] WorldScore score_against_world(const feasible::FeasibleDomain& domain,
+                                             const sim::World& world, int stride);
+
 struct FeasibleStageResult {
   nlohmann::json report;
   std::vector<feasible::PathPose> path;  // empty when none was found

@@ -82,6 +82,7 @@ nlohmann::json fingerprint(const RunConfig& c, const std::filesystem::path& sour
           {"depth_filters", c.filters.size()},
           {"threaded", c.slam.threaded},
           {"loop_closing", c.slam.loop_closing.enabled},
+          {"edge_depth_jump", c.slam.rgbd.edge_depth_jump},
           {"occupancy_every", c.occupancy_every},
           {"resolution_m", c.occupancy.occupancy.resolution_m},
           {"camera_fx", c.rig.color_camera().fx},
