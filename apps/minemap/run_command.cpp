@@ -20,6 +20,7 @@ struct RunOptions {
   std::size_t max_frames = 0;
   std::size_t checkpoint_every = pipeline::RunConfig{}.checkpoint_every_keyframes;
   int occupancy_every = 3;
+  int occupancy_min_inliers = pipeline::RunConfig{}.occupancy_min_inliers;
   double resolution_m = 0.05;
   double edge_depth_jump = slam::RgbdCameraConfig{}.edge_depth_jump;
   std::string filters = "default";
@@ -48,6 +49,7 @@ void run(const RunOptions& o) {
   config.slam.loop_closing.enabled = !o.no_loop_closing;
   config.slam.rgbd.edge_depth_jump = o.edge_depth_jump;
   config.occupancy_every = o.occupancy_every;
+  config.occupancy_min_inliers = o.occupancy_min_inliers;
   config.occupancy.occupancy.resolution_m = o.resolution_m;
   config.dense.output_voxel_m = o.resolution_m;
   if (!o.vehicle.empty()) config.vehicle = io::read_vehicle_config(o.vehicle);
@@ -98,6 +100,10 @@ void add_run_command(CLI::App& root, Action& action) {
       ->capture_default_str();
   s->add_option("--max-frames", o->max_frames, "Stop after this many frames (0: all)")
       ->capture_default_str();
+  s->add_option("--occupancy-min-inliers", o->occupancy_min_inliers,
+                "Occupancy takes only frames tracked with at least this many inliers (0: all)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   s->add_option("--occupancy-every", o->occupancy_every,
                 "Integrate every keyframe and every n-th other tracked frame")
       ->capture_default_str()

@@ -190,6 +190,27 @@ TEST(Run, RefusesAFolderWithAnEarlierRunUnlessForcedAndKeepsForeignFiles) {
   EXPECT_EQ(read_json(out / "run.json")["stages_skipped"].size(), 1u);
 }
 
+// A frame tracked with fewer inliers than occupancy_min_inliers reaches the dense cloud but
+// not the occupancy map: with a threshold above every frame's count, no frame is integrated.
+TEST(Run, WeaklyTrackedFramesStayOutOfTheOccupancyMap) {
+  const auto integrated = [](int min_inliers) {
+    RunConfig config =
+        run_config(test::scratch_dir() / ("run-inliers-" + std::to_string(min_inliers)));
+    config.max_frames = 30;
+    config.vehicle.reset();
+    config.check_map = false;
+    config.write_report = false;
+    config.slam.threaded = false;
+    config.occupancy_min_inliers = min_inliers;
+    (void)run_recording(config);
+    const nlohmann::json map = read_json(config.out / "run.json")["map"];
+    EXPECT_GT(map["dense_points"].get<std::size_t>(), 1000u) << min_inliers;
+    return map["frames_integrated"].get<std::size_t>();
+  };
+  EXPECT_GE(integrated(0), 10u);  // every keyframe and every 3rd other frame of 30
+  EXPECT_EQ(integrated(100000), 0u);
+}
+
 TEST(Run, BadVehicleFailsBeforeAnythingIsWritten) {
   const fs::path out = test::scratch_dir() / "never";
   RunConfig config = run_config(out);

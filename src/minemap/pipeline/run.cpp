@@ -84,6 +84,7 @@ nlohmann::json fingerprint(const RunConfig& c, const std::filesystem::path& sour
           {"loop_closing", c.slam.loop_closing.enabled},
           {"edge_depth_jump", c.slam.rgbd.edge_depth_jump},
           {"occupancy_every", c.occupancy_every},
+          {"occupancy_min_inliers", c.occupancy_min_inliers},
           {"resolution_m", c.occupancy.occupancy.resolution_m},
           {"camera_fx", c.rig.color_camera().fx},
           {"camera_width", c.rig.color_camera().width}};

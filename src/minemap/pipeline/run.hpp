@@ -42,8 +42,12 @@ struct RunConfig {
 
   std::vector<depth::FilterStage> filters = depth::default_chain();
   slam::SlamConfig slam = threaded_slam();
-  // Occupancy: every keyframe and every n-th other tracked frame.
+  // Occupancy: every keyframe and every n-th other tracked frame, of those tracked with at least
+  // occupancy_min_inliers inlier matches (0: all). A weakly tracked frame (the last ones before
+  // tracking is lost, say) has the least certain pose, and a pose off along the view carves
+  // free space into the rock it sees: such frames add to the dense cloud but not to the map.
   int occupancy_every = 3;
+  int occupancy_min_inliers = 100;
   PoseFollowingConfig occupancy;
   DenseMapConfig dense;
   std::optional<io::VehicleConfig> vehicle;  // the feasible stage runs with one

@@ -150,7 +150,8 @@ void RunSession::place_pending(StageTimer& timer) {
         return 0;
       });
     }
-    if (keyframe || ++frames_since_occupancy_ >= config_.occupancy_every) {
+    const bool certain = slam_.reports()[f.report].inliers >= config_.occupancy_min_inliers;
+    if (certain && (keyframe || ++frames_since_occupancy_ >= config_.occupancy_every)) {
       frames_since_occupancy_ = 0;
       occupancy_.add_frame(f.depth_m, anchor.reference, anchor.keyframe_from_camera);
     }
