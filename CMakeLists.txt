@@ -13,6 +13,7 @@ option(MINEMAP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(MINEMAP_BUILD_BENCH "Build the benchmarks" ON)
 option(MINEMAP_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(MINEMAP_TSAN "Build with ThreadSanitizer" OFF)
+set(MINEMAP_TEST_TIMEOUT_SCALE 1 CACHE STRING "Multiplies every test's ctest time limit (sanitizer presets)")
 # The libFuzzer harnesses in fuzz/ and only the libraries they read files with (clang only).
 option(MINEMAP_FUZZ "Build the libFuzzer harnesses (and only the parser libraries)" OFF)
 if(MINEMAP_FUZZ)
