@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
@@ -153,6 +154,19 @@ TEST(DepthFilters, MedianNextToHolesIsTheMedianOfTheValidPixels) {
       }
     }
   }
+}
+
+// NaN is no reading, as 0 is: it stays invalid and takes no part in its neighbours' medians.
+TEST(DepthFilters, MedianTreatsNanAsNoReading) {
+  cv::Mat d(9, 9, CV_32FC1, cv::Scalar(2.0f));
+  d.at<float>(4, 4) = std::numeric_limits<float>::quiet_NaN();
+  d.at<float>(4, 5) = 9.0f;
+  const cv::Mat m = median_filter(d, MedianConfig{5});
+  EXPECT_EQ(m.at<float>(4, 4), 0.0f);
+  for (int y = 0; y < d.rows; ++y) {
+    for (int x = 0; x < d.cols; ++x) EXPECT_FALSE(std::isnan(m.at<float>(y, x))) << x << "," << y;
+  }
+  EXPECT_EQ(m.at<float>(4, 3), 2.0f);
 }
 
 // The per-stage effect on the three conditions, printed for docs/depth.md.

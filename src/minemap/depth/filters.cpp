@@ -222,7 +222,8 @@ void median_into(const cv::Mat& depth_m, cv::Mat& out, FilterWorkspace& ws,
   // zeros next to holes); the network's valid-only median in the groups of pixels that hold
   // one next to a hole.
   cv::medianBlur(depth_m, out, config.kernel);
-  cv::compare(depth_m, 0.0, ws.mask, cv::CMP_LE);
+  cv::compare(depth_m, 0.0, ws.mask, cv::CMP_GT);  // a reading; not NaN, 0 or negative
+  cv::bitwise_not(ws.mask, ws.mask);
   cv::dilate(ws.mask, ws.near_hole, cv::Mat(), cv::Point(-1, -1), half, cv::BORDER_CONSTANT,
              cv::Scalar(255));
   // Zeros (no reading) around the image, so that every window is whole: the valid values of
