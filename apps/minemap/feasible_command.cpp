@@ -89,7 +89,10 @@ void run_grid(const GridOptions& o) {
   io::ensure_directory(o.out);
   const fs::path out(o.out);
   nlohmann::json summary = d.summary();
-  if (world) summary.update(pipeline::score_against_world(d, *world, 2).report);
+  if (world)
+    summary.update(
+        pipeline::score_against_world(d, *world, pipeline::FeasibleStageConfig{}.score_stride)
+            .report);
   std::optional<ReachableRegion> reachable;
   TopViewLayers layers{&d.headings(), nullptr, nullptr, std::nullopt, std::nullopt};
   if (!o.from.empty()) {
