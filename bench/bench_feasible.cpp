@@ -131,7 +131,7 @@ void BM_EsdfUpdateOurs(benchmark::State& state) {
   const Scene& s = scene();
   const cloud::RayGrid rays(sim::oak_rgb_camera());
   std::vector<double> ms;
-  double changed_voxels = 0, moved = 0, window = 0;
+  double changed_voxels = 0, moved = 0, window = 0, pass_changes[3] = {0, 0, 0};
   for (auto _ : state) {
     state.PauseTiming();
     OccupancyMap map = s.before;
@@ -147,6 +147,7 @@ void BM_EsdfUpdateOurs(benchmark::State& state) {
       changed_voxels += static_cast<double>(u.changed_voxels);
       moved += static_cast<double>(u.moved_voxels);
       window += static_cast<double>(u.window_voxels);
+      for (int a = 0; a < 3; ++a) pass_changes[a] += static_cast<double>(u.pass_changes[a]);
       ms.push_back(ms_since(t0));
     }
     state.ResumeTiming();
@@ -156,6 +157,9 @@ void BM_EsdfUpdateOurs(benchmark::State& state) {
   state.counters["changed_per_frame"] = changed_voxels / frames;
   state.counters["moved_per_frame"] = moved / frames;
   state.counters["window_voxels_per_frame"] = window / frames;
+  state.counters["x_pass_changes_per_frame"] = pass_changes[0] / frames;
+  state.counters["xy_pass_changes_per_frame"] = pass_changes[1] / frames;
+  state.counters["distance_changes_per_frame"] = pass_changes[2] / frames;
 }
 BENCHMARK(BM_EsdfUpdateOurs)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 

@@ -116,8 +116,11 @@ TEST(DistanceField, CapsDistancesAndReportsObstacles) {
 }
 
 TEST(DistanceField, IncrementalUpdatesEqualFullRebuilds) {
-  for (const bool unknown_is_obstacle : {true, false}) {
-    OccupancyMap map = random_room(4, -10, 30, 0.003, 0.0);
+  // Dense obstacles, both unknown rules; then sparse ones, where many distances reach the cap
+  // and a window one voxel short would show.
+  for (const auto& [unknown_is_obstacle, share] :
+       {std::pair{true, 0.003}, std::pair{false, 0.003}, std::pair{true, 0.0002}}) {
+    OccupancyMap map = random_room(4, -10, 30, share, 0.0);
     DistanceField field(map, {0.6, unknown_is_obstacle});
     std::mt19937 rng(5);
     std::uniform_int_distribution<int> coordinate(-12, 34);
@@ -125,14 +128,31 @@ TEST(DistanceField, IncrementalUpdatesEqualFullRebuilds) {
     for (int step = 0; step < 12; ++step) {
       std::vector<VoxelKey> changed;
       const VoxelKey centre{coordinate(rng), coordinate(rng), coordinate(rng)};
-      for (int i = 0; i < 60; ++i) {  // a cluster of changes, some outside the old map
-        const VoxelKey k{centre.x + coordinate(rng) % 5, centre.y + coordinate(rng) % 5,
-                         centre.z + coordinate(rng) % 5};
+      // Even steps: a cluster of changes, some outside the old map; odd steps: changes
+      // scattered over the room, several on one line more than twice the cap apart.
+      const bool scattered = step % 2 == 1;
+      for (int i = 0; i < 60; ++i) {
+        const VoxelKey k =
+            scattered ? VoxelKey{coordinate(rng), i % 2 == 0 ? centre.y : coordinate(rng),
+                                 i % 3 == 0 ? centre.z : coordinate(rng)}
+                      : VoxelKey{centre.x + coordinate(rng) % 5, centre.y + coordinate(rng) % 5,
+                                 centre.z + coordinate(rng) % 5};
         const int v = value(rng);
         map.set_log_odds(k, v == 0   ? map.model().min
                             : v == 1 ? map.model().max
                                      : occupancy::kUnknownLogOdds);
         changed.push_back(k);
+      }
+      if (step >= 10) {  // a slab of 7 200 voxels (the update sorts large change sets apart)
+        for (int z = 0; z < 8; ++z) {
+          for (int y = -5; y < 25; ++y) {
+            for (int x = -5; x < 25; ++x) {
+              map.set_log_odds({x, y, z},
+                               step == 10 ? occupancy::kUnknownLogOdds : map.model().min);
+              changed.push_back({x, y, z});
+            }
+          }
+        }
       }
       field.update(map, changed);
       const DistanceField rebuilt(map, field.config());
@@ -143,6 +163,51 @@ TEST(DistanceField, IncrementalUpdatesEqualFullRebuilds) {
             const auto a = field.squared_cells(k), b = rebuilt.squared_cells(k);
             if (map.state(k) == VoxelState::kFree) {
               ASSERT_EQ(a, b) << "step " << step << " at " << x << "," << y << "," << z;
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
+// An obstacle appears and goes again at twice the cap from the centre, along each axis, with
+// and without an obstacle at the centre: the voxel between them is at exactly the cap from
+// the change (it must be updated) and from the centre (which the update must read).
+TEST(DistanceField, IncrementalUpdatesReachExactlyTheCap) {
+  constexpr int kCap = 10;  // 0.5 m at 0.05 m
+  OccupancyMap map = random_room(6, -30, 30, 0.0, 0.0);
+  const float occupied = map.model().max, free = map.model().min;
+  DistanceField field(map, {0.5, true});
+  for (int round = 0; round < 6; ++round) {
+    const int axis = round % 3;
+    const bool centre = round >= 3;
+    if (round == 3) {
+      map.set_log_odds({0, 0, 0}, occupied);
+      const std::vector<VoxelKey> changed{{0, 0, 0}};
+      field.update(map, changed);
+    }
+    for (const int sign : {-1, 1}) {
+      VoxelKey k{0, 0, 0};
+      k[axis] = sign * 2 * kCap;
+      for (const float value : {occupied, free}) {
+        map.set_log_odds(k, value);
+        const std::vector<VoxelKey> changed{k};
+        field.update(map, changed);
+        const DistanceField rebuilt(map, field.config());
+        VoxelKey between{0, 0, 0};
+        between[axis] = sign * kCap;
+        if (centre || value == occupied) {
+          EXPECT_EQ(field.squared_cells(between), kCap * kCap);
+        } else {
+          EXPECT_EQ(field.squared_cells(between), DistanceField::kBeyond);
+        }
+        for (int z = -30; z <= 30; ++z) {
+          for (int y = -30; y <= 30; ++y) {
+            for (int x = -30; x <= 30; ++x) {
+              const VoxelKey v{x, y, z};
+              ASSERT_EQ(field.squared_cells(v), rebuilt.squared_cells(v))
+                  << "axis " << axis << " at " << x << "," << y << "," << z;
             }
           }
         }

@@ -10,6 +10,7 @@
 #include <limits>
 #include <vector>
 
+#include "minemap/core/radix_sort.hpp"
 #include "minemap/sim/random.hpp"
 
 namespace minemap::sim {
@@ -81,6 +82,29 @@ TEST(SimFastMath, Popcount64MatchesStdPopcount) {
   }
   EXPECT_EQ(popcount64(0), 0);
   EXPECT_EQ(popcount64(~std::uint64_t{0}), 64);
+}
+
+// The radix sort against std::sort + std::unique: key widths from one digit to four, with
+// duplicates, constant digits, and sizes on both sides of the std::sort threshold.
+TEST(RadixSort, SortsAndDropsDuplicatesLikeStdSort) {
+  std::uint64_t state = 11;
+  for (const int bits : {1, 13, 16, 17, 28, 40, 63, 64}) {
+    for (const std::size_t n :
+         {std::size_t{0}, std::size_t{100}, std::size_t{5000}, std::size_t{70000}}) {
+      std::vector<std::uint64_t> keys(n);
+      const std::uint64_t mask = bits == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << bits) - 1;
+      for (std::uint64_t& k : keys) {
+        k = mix64(++state) & mask;
+        if (bits > 20) k &= ~(std::uint64_t{0xFF} << 8);  // a digit's bits constant
+      }
+      for (std::size_t i = 0; i + 7 < n; i += 7) keys[i + 3] = keys[i];  // duplicates
+      std::vector<std::uint64_t> expected = keys;
+      std::sort(expected.begin(), expected.end());
+      expected.erase(std::unique(expected.begin(), expected.end()), expected.end());
+      sort_unique(keys, bits);
+      EXPECT_EQ(keys, expected) << bits << " bits, " << n << " keys";
+    }
+  }
 }
 
 }  // namespace

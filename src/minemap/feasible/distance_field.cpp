@@ -31,26 +31,31 @@ std::uint64_t pack(const VoxelKey& b) {
 
 int floor_div(int v, int d) { return v >= 0 ? v / d : -((-v + d - 1) / d); }
 
-// The three separable passes over a dense grid, x fastest. Lines along y and z are visited
-// with x innermost, so neighbouring lines share cache lines.
-void squared_distance_3d(std::vector<std::int32_t>& g, int nx, int ny, int nz, std::int32_t cap) {
-  const std::ptrdiff_t sx = 1, sy = nx, sz = static_cast<std::ptrdiff_t>(nx) * ny;
-  tbb::parallel_for(tbb::blocked_range<int>(0, ny * nz), [&](const tbb::blocked_range<int>& r) {
+// One separable pass over a dense grid, x fastest, along the given axis. Lines along y and
+// z are visited with x innermost, so neighbouring lines share cache lines.
+void squared_distance_pass(std::vector<std::int32_t>& g, int nx, int ny, int nz, int axis,
+                           std::int32_t cap) {
+  const std::ptrdiff_t sy = nx, sz = static_cast<std::ptrdiff_t>(nx) * ny;
+  if (axis == 0) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, ny * nz), [&](const tbb::blocked_range<int>& r) {
+      EnvelopeScratch s;
+      for (int line = r.begin(); line < r.end(); ++line) {
+        squared_distance_1d(g.data() + static_cast<std::ptrdiff_t>(line) * nx, nx, 1, cap, s);
+      }
+    });
+    return;
+  }
+  const int outer = axis == 1 ? nz : ny;
+  tbb::parallel_for(tbb::blocked_range<int>(0, outer), [&](const tbb::blocked_range<int>& r) {
     EnvelopeScratch s;
-    for (int line = r.begin(); line < r.end(); ++line) {
-      squared_distance_1d(g.data() + static_cast<std::ptrdiff_t>(line) * nx, nx, sx, cap, s);
-    }
-  });
-  tbb::parallel_for(tbb::blocked_range<int>(0, nz), [&](const tbb::blocked_range<int>& r) {
-    EnvelopeScratch s;
-    for (int z = r.begin(); z < r.end(); ++z) {
-      for (int x = 0; x < nx; ++x) squared_distance_1d(g.data() + z * sz + x, ny, sy, cap, s);
-    }
-  });
-  tbb::parallel_for(tbb::blocked_range<int>(0, ny), [&](const tbb::blocked_range<int>& r) {
-    EnvelopeScratch s;
-    for (int y = r.begin(); y < r.end(); ++y) {
-      for (int x = 0; x < nx; ++x) squared_distance_1d(g.data() + y * sy + x, nz, sz, cap, s);
+    for (int o = r.begin(); o < r.end(); ++o) {
+      for (int x = 0; x < nx; ++x) {
+        if (axis == 1) {
+          squared_distance_1d(g.data() + o * sz + x, ny, sy, cap, s);
+        } else {
+          squared_distance_1d(g.data() + o * sy + x, nz, sz, cap, s);
+        }
+      }
     }
   });
 }
@@ -74,6 +79,7 @@ DistanceField::DistanceField(double resolution_m, DistanceFieldConfig config)
 
 DistanceField::DistanceField(const OccupancyMap& map, DistanceFieldConfig config)
     : DistanceField(map.resolution(), config) {
+  keeps_passes_ = config_.unknown_is_obstacle;
   for (std::size_t i = 0; i < map.block_count(); ++i) {
     const BlockData b = map.block(i);
     if (!stores(map, b)) continue;
@@ -115,6 +121,11 @@ std::int32_t DistanceField::allocate(const VoxelKey& block) {
     coords_.push_back(block);
     values_.emplace_back();
     values_.back().fill(kObstacle);
+    if (keeps_passes_) {
+      passes_.emplace_back();
+      passes_.back().x.fill(kObstacle);
+      passes_.back().xy.fill(kObstacle);
+    }
     const VoxelKey lo{block.x * kBlockEdge, block.y * kBlockEdge, block.z * kBlockEdge};
     const VoxelKey hi{lo.x + kBlockEdge - 1, lo.y + kBlockEdge - 1, lo.z + kBlockEdge - 1};
     if (!domain_) {
@@ -174,25 +185,35 @@ void DistanceField::compute(const OccupancyMap& map, const Box& out) {
       }
     }
   });
-  squared_distance_3d(grid, nx, ny, nz, cap_cells_ * cap_cells_);
-  tbb::parallel_for(floor_div(out.lo.y, 8), floor_div(out.hi.y, 8) + 1, [&](int by) {
-    for (int bz = floor_div(out.lo.z, 8); bz <= floor_div(out.hi.z, 8); ++bz) {
-      for (int bx = floor_div(out.lo.x, 8); bx <= floor_div(out.hi.x, 8); ++bx) {
-        const std::int32_t b = find({bx, by, bz});
-        if (b < 0) continue;
-        BlockValues& values = values_[static_cast<std::size_t>(b)];
-        for (int i = 0; i < 512; ++i) {
-          const int x = bx * 8 + (i & 7), y = by * 8 + ((i >> 3) & 7), z = bz * 8 + (i >> 6);
-          if (x < out.lo.x || x > out.hi.x || y < out.lo.y || y > out.hi.y || z < out.lo.z ||
-              z > out.hi.z) {
-            continue;
+  // Pass results go back into the blocks of out, each block row by its own task.
+  const auto write_back = [&](auto&& target) {
+    tbb::parallel_for(floor_div(out.lo.y, 8), floor_div(out.hi.y, 8) + 1, [&](int by) {
+      for (int bz = floor_div(out.lo.z, 8); bz <= floor_div(out.hi.z, 8); ++bz) {
+        for (int bx = floor_div(out.lo.x, 8); bx <= floor_div(out.hi.x, 8); ++bx) {
+          const std::int32_t b = find({bx, by, bz});
+          if (b < 0) continue;
+          BlockValues& values = target(b);
+          for (int i = 0; i < 512; ++i) {
+            const int x = bx * 8 + (i & 7), y = by * 8 + ((i >> 3) & 7), z = bz * 8 + (i >> 6);
+            if (x < out.lo.x || x > out.hi.x || y < out.lo.y || y > out.hi.y || z < out.lo.z ||
+                z > out.hi.z) {
+              continue;
+            }
+            const std::int32_t d = grid[at(x, y, z)];
+            values[static_cast<std::size_t>(i)] =
+                d >= kFar ? kBeyond : static_cast<std::uint16_t>(d);
           }
-          const std::int32_t d = grid[at(x, y, z)];
-          values[static_cast<std::size_t>(i)] = d >= kFar ? kBeyond : static_cast<std::uint16_t>(d);
         }
       }
-    }
-  });
+    });
+  };
+  const std::int32_t cap = cap_cells_ * cap_cells_;
+  squared_distance_pass(grid, nx, ny, nz, 0, cap);
+  if (keeps_passes_) write_back([&](std::int32_t b) -> BlockValues& { return passes_[b].x; });
+  squared_distance_pass(grid, nx, ny, nz, 1, cap);
+  if (keeps_passes_) write_back([&](std::int32_t b) -> BlockValues& { return passes_[b].xy; });
+  squared_distance_pass(grid, nx, ny, nz, 2, cap);
+  write_back([&](std::int32_t b) -> BlockValues& { return values_[b]; });
 }
 
 // Splits out into tiles of kTileEdge^2 columns aligned to the tile grid and computes the
@@ -228,19 +249,14 @@ DistanceFieldUpdate DistanceField::update(const OccupancyMap& map,
   stats.changed_voxels = changed.size();
   // Only a change of obstacle status moves distances (unknown -> occupied does not when
   // unknown is an obstacle); the field's own values tell the old status.
-  std::optional<Box> moved;
+  std::vector<SiteChange> moved;
   const occupancy::LogOddsModel& model = map.model();
   for (const VoxelKey& k : changed) {
     const bool site_now = is_site(model, map.log_odds(k));
     const std::optional<std::uint16_t> old = squared_cells(k);
     const bool site_before = old && *old == kObstacle;
     if (site_now == site_before && old) continue;
-    ++stats.moved_voxels;
-    if (!moved) moved = Box{k, k};
-    for (int a = 0; a < 3; ++a) {
-      moved->lo[a] = std::min(moved->lo[a], k[a]);
-      moved->hi[a] = std::max(moved->hi[a], k[a]);
-    }
+    moved.push_back({k, site_now});
     const VoxelKey b = occupancy::block_of(k);
     if (find(b) >= 0) continue;
     const std::optional<BlockData> data = map.find_block_data(b);
@@ -249,11 +265,15 @@ DistanceFieldUpdate DistanceField::update(const OccupancyMap& map,
       ++stats.new_blocks;
     }
   }
-  if (!domain_ || !moved) return stats;
-  Box out = *moved;
-  for (int a = 0; a < 3; ++a) {
-    out.lo[a] -= cap_cells_;
-    out.hi[a] += cap_cells_;
+  if (!domain_ || moved.empty()) return stats;
+  if (keeps_passes_ && update_lines(moved, stats)) return stats;
+  stats.moved_voxels = moved.size();
+  Box out{moved.front().key, moved.front().key};
+  for (const SiteChange& m : moved) {
+    for (int a = 0; a < 3; ++a) {
+      out.lo[a] = std::min(out.lo[a], m.key[a] - cap_cells_);
+      out.hi[a] = std::max(out.hi[a], m.key[a] + cap_cells_);
+    }
   }
   stats.window_voxels = static_cast<std::size_t>(out.hi.x - out.lo.x + 1) *
                         static_cast<std::size_t>(out.hi.y - out.lo.y + 1) *
@@ -310,7 +330,7 @@ Eigen::Vector3d DistanceField::gradient(const Eigen::Vector3d& point) const {
 
 std::size_t DistanceField::memory_bytes() const {
   return sizeof(*this) + values_.capacity() * sizeof(BlockValues) +
-         coords_.capacity() * sizeof(VoxelKey) +
+         passes_.capacity() * sizeof(BlockPasses) + coords_.capacity() * sizeof(VoxelKey) +
          index_.size() * (sizeof(std::uint64_t) + sizeof(std::int32_t) + 2 * sizeof(void*)) +
          index_.bucket_count() * sizeof(void*);
 }

@@ -7,6 +7,11 @@
 // envelopes (edt.hpp) over windows that hold every obstacle within the cap, so a full
 // build and any sequence of incremental updates give the same values, equal to a
 // brute-force search.
+//
+// Incremental updates (unknown as obstacle, the default) keep the results of the first two
+// separable passes per voxel and redo each pass only on the lines where its input changed,
+// within the cap of each change (distance_field_update.cpp): the work follows the voxels
+// whose distance changes, not the box around the changes.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -31,7 +36,8 @@ struct DistanceFieldConfig {
 struct DistanceFieldUpdate {
   std::size_t changed_voxels = 0;
   std::size_t moved_voxels = 0;   // of those, voxels whose obstacle status changed
-  std::size_t window_voxels = 0;  // voxels of the recomputed output box
+  std::size_t window_voxels = 0;  // voxels recomputed (box update), or of the lines redone
+  std::size_t pass_changes[3] = {0, 0, 0};  // voxels whose x, xy, xyz pass value changed
   std::size_t new_blocks = 0;
 };
 
@@ -46,6 +52,8 @@ class DistanceField {
   DistanceField(double resolution_m, DistanceFieldConfig config);
 
   // Recomputes what the voxels whose state changed can affect (OccupancyMap::take_changes).
+  // Line by line where the field keeps its pass results (built from a map with unknown as
+  // obstacle); otherwise over the box of the changes grown by the cap.
   DistanceFieldUpdate update(const occupancy::OccupancyMap& map, std::span<const VoxelKey> changed);
 
   [[nodiscard]] const DistanceFieldConfig& config() const { return config_; }
@@ -76,12 +84,31 @@ class DistanceField {
 
  private:
   using BlockValues = std::array<std::uint16_t, 512>;
+  // Squared distances after the separable pass along x, and after the passes along x and y.
+  struct BlockPasses {
+    BlockValues x, xy;
+  };
   struct Box {
     VoxelKey lo, hi;  // inclusive
   };
+  struct SiteChange {
+    VoxelKey key;
+    bool site = false;  // obstacle after the change
+  };
+  class LineCache;
+  class LinePass;
   [[nodiscard]] std::int32_t find(const VoxelKey& block) const;
   std::int32_t allocate(const VoxelKey& block);
   void compute(const occupancy::OccupancyMap& map, const Box& out);
+  // False (nothing done) when the domain is too large for the packed line order.
+  bool update_lines(std::span<const SiteChange> moved, DistanceFieldUpdate& stats);
+  // Redoes one separable pass (axis 0, 1, 2) on the lines through the voxels whose input
+  // changed, keys packed in the pass's order (for the x pass: the voxels whose obstacle
+  // status changed, flagged when they are obstacles now); returns the voxels whose output
+  // changed, packed in the next pass's order.
+  std::vector<std::uint64_t> redo_pass(int axis, std::span<const std::uint64_t> keys,
+                                       DistanceFieldUpdate& stats);
+  [[nodiscard]] std::uint16_t* pass_values(int axis, std::int32_t block);
   void compute_tiled(const occupancy::OccupancyMap& map, const Box& out, bool parallel_tiles);
   [[nodiscard]] bool stores(const occupancy::OccupancyMap& map,
                             const occupancy::BlockData& b) const;
@@ -92,6 +119,8 @@ class DistanceField {
   std::int32_t cap_cells_ = 40;
   std::optional<Box> domain_;  // free voxels (or known ones), grown by updates
   std::vector<BlockValues> values_;
+  bool keeps_passes_ = false;  // passes_ is held (and exact) for every block
+  std::vector<BlockPasses> passes_;
   std::vector<VoxelKey> coords_;
   std::unordered_map<std::uint64_t, std::int32_t> index_;
 };

@@ -5,7 +5,6 @@
 
 #include <cstdint>
 #include <limits>
-#include <span>
 #include <vector>
 
 namespace minemap::feasible {
@@ -13,55 +12,52 @@ namespace minemap::feasible {
 inline constexpr std::int32_t kFar = std::numeric_limits<std::int32_t>::max() / 4;
 
 // In place along one line (f[i] at stride): f[i] <- min_j (i - j)^2 + f[j], then values
-// above cap become kFar. Scratch buffers are the caller's, sized n and n + 1.
+// above cap become kFar. Scratch buffers are the caller's.
+//
+// Integer arithmetic throughout: where the parabolas of sites p < q meet is the rational
+// (F(q) - F(p)) / 2 (q - p) with F(i) = f[i] + i^2, and its comparisons are made by cross
+// multiplication in 64 bits, so no division and no rounding.
 struct EnvelopeScratch {
   std::vector<std::int32_t> values, sites;
-  std::vector<double> bounds;
   void reserve(std::size_t n) {
     values.resize(n);
     sites.resize(n);
-    bounds.resize(n + 1);
   }
 };
 
 inline void squared_distance_1d(std::int32_t* f, std::size_t n, std::ptrdiff_t stride,
                                 std::int32_t cap, EnvelopeScratch& s) {
   s.reserve(n);
-  // The parabolas of finite values: site q with height f[q].
-  std::size_t k = 0;
-  bool any = false;
+  const auto F = [&](std::int64_t i) { return s.values[static_cast<std::size_t>(i)] + i * i; };
+  // The lower envelope's parabolas, left to right: sites[0..count).
+  std::size_t count = 0;
   for (std::size_t q = 0; q < n; ++q) {
     const std::int32_t fq = f[static_cast<std::ptrdiff_t>(q) * stride];
     s.values[q] = fq;
     if (fq >= kFar) continue;
-    const auto iq = static_cast<double>(q);
-    if (!any) {
-      any = true;
-      s.sites[0] = static_cast<std::int32_t>(q);
-      s.bounds[0] = -std::numeric_limits<double>::infinity();
-      s.bounds[1] = std::numeric_limits<double>::infinity();
-      continue;
+    const auto iq = static_cast<std::int64_t>(q);
+    const std::int64_t fq2 = F(iq);
+    // Drop the last parabola while q's meets the one before it no later than it did:
+    // (F(q) - F(p)) / (q - p) <= (F(p) - F(r)) / (p - r).
+    while (count >= 2) {
+      const std::int64_t p = s.sites[count - 1], r = s.sites[count - 2];
+      if ((fq2 - F(p)) * (p - r) > (F(p) - F(r)) * (iq - p)) break;
+      --count;
     }
-    double z = 0.0;
-    for (;;) {  // bounds[0] is -inf: the loop stops at k == 0 at the latest
-      const std::int32_t p = s.sites[k];
-      const auto ip = static_cast<double>(p);
-      z = ((fq + iq * iq) - (s.values[p] + ip * ip)) / (2.0 * (iq - ip));
-      if (z > s.bounds[k]) break;
-      --k;
-    }
-    ++k;
-    s.sites[k] = static_cast<std::int32_t>(q);
-    s.bounds[k] = z;
-    s.bounds[k + 1] = std::numeric_limits<double>::infinity();
+    s.sites[count++] = static_cast<std::int32_t>(q);
   }
-  if (!any) return;  // every value stays kFar
-  k = 0;
+  if (count == 0) return;  // every value stays kFar
+  std::size_t k = 0;
   for (std::size_t q = 0; q < n; ++q) {
-    const auto iq = static_cast<double>(q);
-    while (s.bounds[k + 1] < iq) ++k;
-    const std::int64_t d = static_cast<std::int64_t>(q) - s.sites[k];
-    const std::int64_t v = d * d + s.values[s.sites[k]];
+    const auto iq = static_cast<std::int64_t>(q);
+    // Move on while the next parabola takes over before q: (F(b) - F(a)) < 2 q (b - a).
+    while (k + 1 < count) {
+      const std::int64_t a = s.sites[k], b = s.sites[k + 1];
+      if (F(b) - F(a) >= 2 * iq * (b - a)) break;
+      ++k;
+    }
+    const std::int64_t d = iq - s.sites[k];
+    const std::int64_t v = d * d + s.values[static_cast<std::size_t>(s.sites[k])];
     f[static_cast<std::ptrdiff_t>(q) * stride] = v > cap ? kFar : static_cast<std::int32_t>(v);
   }
 }
