@@ -223,6 +223,50 @@ BENCHMARK(BM_FeasibilityGrid16Headings)
     ->UseRealTime()
     ->Iterations(3);
 
+// The feasible domain (floor grid, footprint distances, 16 headings) updated from each of the
+// last frames' changed voxels, against the full build on the same maps
+// (BM_FeasibilityGrid16Headings).
+void BM_FeasibilityGridUpdate(benchmark::State& state) {
+  const io::VehicleConfig v = state.range(0) == 0 ? inspection_robot() : shuttle_car();
+  const Scene& s = scene();
+  const cloud::RayGrid rays(sim::oak_rgb_camera());
+  std::vector<double> ms;
+  double tiles = 0, status = 0, masks = 0, grew = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    OccupancyMap map = s.before;
+    feasible::FeasibleDomain domain(map, v);
+    (void)map.take_changes();
+    for (std::size_t i = 0; i < s.last_depth.size(); ++i) {
+      map.integrate_depth(s.last_depth[i], rays, s.last_pose[i]);
+      const std::vector<occupancy::VoxelKey> changed = map.take_changes();
+      const auto t0 = std::chrono::steady_clock::now();
+      state.ResumeTiming();
+      const feasible::FeasibleDomain::Update u = domain.update(map, changed);
+      state.PauseTiming();
+      ms.push_back(ms_since(t0));
+      tiles += static_cast<double>(u.tiles_classified);
+      status += static_cast<double>(u.status_changes);
+      masks += static_cast<double>(u.masks_recomputed);
+      grew += u.grew ? 1.0 : 0.0;
+    }
+    state.ResumeTiming();
+  }
+  report_frame_times(state, ms);
+  const auto frames = static_cast<double>(ms.size());
+  state.counters["tiles_classified_per_frame"] = tiles / frames;
+  state.counters["status_changes_per_frame"] = status / frames;
+  state.counters["masks_per_frame"] = masks / frames;
+  state.counters["grew_frames"] = grew;
+  state.SetLabel(v.name);
+}
+BENCHMARK(BM_FeasibilityGridUpdate)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1);
+
 // From the first to the last route pose where the robot fits, across the roadway.
 void BM_PlanAlongTheRoadway(benchmark::State& state) {
   const feasible::FeasibleDomain d(scene().full, inspection_robot());

@@ -1,5 +1,5 @@
 minemap_test(feasible_tests
-  SOURCES distance_field_test.cpp floor_footprint_test.cpp planner_test.cpp
+  SOURCES distance_field_test.cpp domain_update_test.cpp floor_footprint_test.cpp planner_test.cpp
   DEPS minemap::feasible)
 # Each renders and maps the 55 m feasibility course: minutes in Release, hours under ASan.
 minemap_test(feasible_course_tests SOURCES course_test.cpp DEPS minemap::pipeline TIMEOUT 600

@@ -1,6 +1,9 @@
 #include "minemap/feasible/domain.hpp"
 
+#include <tbb/parallel_for.h>
+
 #include <chrono>
+#include <cmath>
 #include <sstream>
 
 namespace minemap::feasible {
@@ -13,14 +16,70 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 FeasibleDomain::FeasibleDomain(const occupancy::OccupancyMap& map, const io::VehicleConfig& vehicle,
                                DomainConfig config)
-    : config_(config) {
+    : config_(config), builder_(vehicle, config.floor) {
   const auto t0 = std::chrono::steady_clock::now();
-  floor_ = std::make_unique<FloorGrid>(build_floor_grid(map, vehicle, config.floor));
+  floor_ = std::make_unique<FloorGrid>(builder_.build(map));
   checker_ = std::make_unique<FootprintChecker>(*floor_, vehicle);
   floor_seconds_ = seconds_since(t0);
   const auto t1 = std::chrono::steady_clock::now();
   headings_ = compute_heading_grid(*checker_, config.heading_bins);
   headings_seconds_ = seconds_since(t1);
+}
+
+FeasibleDomain::Update FeasibleDomain::update(const occupancy::OccupancyMap& map,
+                                              std::span<const occupancy::VoxelKey> changed) {
+  const int old_nx = floor_->nx, old_ny = floor_->ny;
+  const FloorBuilder::Update f = builder_.update(map, changed, *floor_);
+  Update u;
+  u.tiles_scanned = f.tiles_scanned;
+  u.tiles_classified = f.tiles_classified;
+  u.status_changes = f.status_changed.size();
+  u.grew = f.grew;
+  const FloorGrid& g = *floor_;
+  if (f.grew) {
+    checker_->rebuild();
+    std::vector<std::uint32_t> masks(g.cells.size(), 0);
+    for (int iy = 0; iy < old_ny; ++iy) {
+      for (int ix = 0; ix < old_nx; ++ix) {
+        masks[static_cast<std::size_t>(iy + f.shift.y()) * static_cast<std::size_t>(g.nx) +
+              static_cast<std::size_t>(ix + f.shift.x())] =
+            headings_.masks[static_cast<std::size_t>(iy) * static_cast<std::size_t>(old_nx) +
+                            static_cast<std::size_t>(ix)];
+      }
+    }
+    headings_.masks = std::move(masks);
+  } else {
+    checker_->update(f.status_changed);
+  }
+  // A pose's fit depends on the statuses of the cells within the footprint's circumradius
+  // of its centre: redo the cells that near a changed one, tile by tile.
+  const int reach = static_cast<int>(std::ceil(checker_->circumradius() / g.resolution_m)) + 1;
+  const int ntx = g.nx / 8, nty = g.ny / 8;
+  std::vector<std::uint8_t> in(static_cast<std::size_t>(ntx) * static_cast<std::size_t>(nty), 0);
+  std::vector<int> tiles;
+  for (const Eigen::Vector2i& c : f.status_changed) {
+    for (int ty = std::max(0, (c.y() - reach) / 8); ty <= std::min(nty - 1, (c.y() + reach) / 8);
+         ++ty) {
+      for (int tx = std::max(0, (c.x() - reach) / 8); tx <= std::min(ntx - 1, (c.x() + reach) / 8);
+           ++tx) {
+        const int t = ty * ntx + tx;
+        if (in[static_cast<std::size_t>(t)] != 0) continue;
+        in[static_cast<std::size_t>(t)] = 1;
+        tiles.push_back(t);
+      }
+    }
+  }
+  u.masks_recomputed = tiles.size() * 64;
+  tbb::parallel_for(std::size_t{0}, tiles.size(), [&](std::size_t i) {
+    const int tx = tiles[i] % ntx, ty = tiles[i] / ntx;
+    for (int j = 0; j < 64; ++j) {
+      const int ix = tx * 8 + (j & 7), iy = ty * 8 + (j >> 3);
+      headings_.masks[static_cast<std::size_t>(iy) * static_cast<std::size_t>(g.nx) +
+                      static_cast<std::size_t>(ix)] =
+          heading_mask(*checker_, headings_.bins, ix, iy);
+    }
+  });
+  return u;
 }
 
 nlohmann::json FeasibleDomain::summary() const {

@@ -5,6 +5,7 @@
 
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <span>
 
 #include "minemap/feasible/footprint.hpp"
 #include "minemap/feasible/planner.hpp"
@@ -33,8 +34,20 @@ class FeasibleDomain {
   // Grid size, cells per status and per heading, feasible area, timings.
   [[nodiscard]] nlohmann::json summary() const;
 
+  struct Update {
+    std::size_t tiles_scanned = 0, tiles_classified = 0;  // floor tiles of 8 x 8 cells
+    std::size_t status_changes = 0;                       // floor cells whose status changed
+    std::size_t masks_recomputed = 0;                     // cells whose headings were redone
+    bool grew = false;  // the grid grew (and the footprint checker was rebuilt)
+  };
+  // From the voxels whose state changed (OccupancyMap::take_changes) of the map this domain
+  // was built from: the same floor grid and headings as a new build, on a grid that grows
+  // with slack (cells beyond the map are unknown, as beyond a grid's edge).
+  Update update(const occupancy::OccupancyMap& map, std::span<const occupancy::VoxelKey> changed);
+
  private:
   DomainConfig config_;
+  FloorBuilder builder_;
   std::unique_ptr<FloorGrid> floor_;
   std::unique_ptr<FootprintChecker> checker_;
   HeadingGrid headings_;

@@ -4,8 +4,10 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <map>
 #include <optional>
+#include <span>
 #include <string>
 
 #include "minemap/core/error.hpp"
@@ -108,10 +110,11 @@ void scan_column(const Column& col, double resolution, int max_gap, bool unknown
   cell.status = CellStatus::kFeasible;  // refined with the neighbours
 }
 
-// Fills floor heights and headroom column by column, one block column (8 x 8) per task.
-void scan_columns(const OccupancyMap& map, int max_gap, const FloorConfig& config,
-                  FloorGrid& grid) {
-  const bool unknown_is_free = config.unknown_is_free;
+// The 64 columns of one block column (8 x 8 cells) from its blocks at rows bzs, floor heights
+// and headroom only (the status is refined with the neighbours).
+std::array<FloorCell, 64> scan_block_column(const OccupancyMap& map, int bx, int by,
+                                            std::span<const int> bzs, int max_gap,
+                                            const FloorConfig& config, double resolution) {
   // Free for the vehicle only when confidently free: a voxel whose evidence is mixed (a thin
   // cable hit in some frames and passed by most rays) counts as unknown.
   const float free_below =
@@ -120,38 +123,31 @@ void scan_columns(const OccupancyMap& map, int max_gap, const FloorConfig& confi
     const VoxelState s = map.model().classify(value);
     return s == VoxelState::kFree && value >= free_below ? VoxelState::kUnknown : s;
   };
-  std::map<std::pair<int, int>, std::vector<int>> block_columns;
-  for (std::size_t i = 0; i < map.block_count(); ++i) {
-    const VoxelKey b = map.block(i).block;
-    block_columns[{b.x, b.y}].push_back(b.z);
+  std::array<FloorCell, 64> cells{};
+  if (bzs.empty()) return cells;
+  const auto [lo, hi] = std::minmax_element(bzs.begin(), bzs.end());
+  const int nz = (*hi - *lo + 1) * occupancy::kBlockEdge;
+  std::vector<Column> columns(64);
+  for (Column& c : columns) {
+    c = {*lo * occupancy::kBlockEdge,
+         std::vector<VoxelState>(static_cast<std::size_t>(nz), VoxelState::kUnknown)};
   }
-  std::vector<std::pair<std::pair<int, int>, std::vector<int>>> list(block_columns.begin(),
-                                                                     block_columns.end());
-  tbb::parallel_for(std::size_t{0}, list.size(), [&](std::size_t i) {
-    const auto [bx, by] = list[i].first;
-    const auto [lo, hi] = std::minmax_element(list[i].second.begin(), list[i].second.end());
-    const int nz = (*hi - *lo + 1) * occupancy::kBlockEdge;
-    std::vector<Column> columns(64);
-    for (Column& c : columns)
-      c = {*lo * occupancy::kBlockEdge,
-           std::vector<VoxelState>(static_cast<std::size_t>(nz), VoxelState::kUnknown)};
-    for (int bz : list[i].second) {
-      const occupancy::BlockData data = *map.find_block_data({bx, by, bz});
-      for (int c = 0; c < occupancy::kBlockChildren; ++c) {
-        for (int v = 0; v < occupancy::kChildVoxels; ++v) {
-          const VoxelKey k = occupancy::voxel_in_child(data.block, c, v);
-          const float value = data.dense[c] ? data.dense[c][v] : data.uniform[c];
-          columns[static_cast<std::size_t>((k.y & 7) * 8 + (k.x & 7))]
-              .states[static_cast<std::size_t>(k.z - columns[0].z0)] = classify(value);
-        }
+  for (int bz : bzs) {
+    const occupancy::BlockData data = *map.find_block_data({bx, by, bz});
+    for (int c = 0; c < occupancy::kBlockChildren; ++c) {
+      for (int v = 0; v < occupancy::kChildVoxels; ++v) {
+        const VoxelKey k = occupancy::voxel_in_child(data.block, c, v);
+        const float value = data.dense[c] ? data.dense[c][v] : data.uniform[c];
+        columns[static_cast<std::size_t>((k.y & 7) * 8 + (k.x & 7))]
+            .states[static_cast<std::size_t>(k.z - columns[0].z0)] = classify(value);
       }
     }
-    for (int j = 0; j < 64; ++j) {
-      const int ix = bx * 8 + (j & 7) - grid.x0, iy = by * 8 + (j >> 3) - grid.y0;
-      scan_column(columns[static_cast<std::size_t>(j)], grid.resolution_m, max_gap, unknown_is_free,
-                  grid.at(ix, iy));
-    }
-  });
+  }
+  for (int j = 0; j < 64; ++j) {
+    scan_column(columns[static_cast<std::size_t>(j)], resolution, max_gap, config.unknown_is_free,
+                cells[static_cast<std::size_t>(j)]);
+  }
+  return cells;
 }
 
 // Slope of the least-squares plane through the floor heights within radius cells that lie
@@ -179,118 +175,338 @@ float plane_slope_deg(const FloorGrid& grid, int ix, int iy, int radius, double 
   return static_cast<float>(std::atan(std::hypot(p.x(), p.y())) * 180.0 / M_PI);
 }
 
-// The local ground level: the lowest (median-filtered) floor within a square of half-size radius
-// cells (two separable running minima). Rails and stones rise above it; a ramp's lower side sets
-// it, which makes the headroom and bump tests conservative on slopes.
-std::vector<float> ground_level(const FloorGrid& grid, int radius) {
-  const float none = std::numeric_limits<float>::infinity();
-  std::vector<float> rows(grid.cells.size(), none), out(grid.cells.size(), none);
-  const auto idx = [&](int ix, int iy) {
-    return static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx) +
-           static_cast<std::size_t>(ix);
-  };
-  // An isolated low cell (a noisy floor voxel) supports nothing: the median of each
-  // cell's 3 x 3 floors is the height a wheel meets.
-  std::vector<float> median(grid.cells.size(), none);
-  tbb::parallel_for(0, grid.ny, [&](int iy) {
-    std::array<float, 9> h{};
-    for (int ix = 0; ix < grid.nx; ++ix) {
-      if (!grid.at(ix, iy).has_floor()) continue;
-      std::size_t n = 0;
-      for (int d = 0; d < 9; ++d) {
-        const int x = ix + d % 3 - 1, y = iy + d / 3 - 1;
-        if (grid.contains(x, y) && grid.at(x, y).has_floor()) h[n++] = grid.at(x, y).floor_z;
-      }
-      std::nth_element(h.begin(), h.begin() + static_cast<std::ptrdiff_t>(n / 2),
-                       h.begin() + static_cast<std::ptrdiff_t>(n));
-      median[idx(ix, iy)] = h[n / 2];
+// The local ground level: the lowest (median-filtered) floor within a square of half-size
+// radius cells (two separable running minima). Rails and stones rise above it; a ramp's lower
+// side sets it, which makes the headroom and bump tests conservative on slopes. An isolated
+// low cell (a noisy floor voxel) supports nothing: the median of each cell's 3 x 3 floors is
+// the height a wheel meets. Each value is inf where there is none.
+float median_floor(const FloorGrid& grid, int ix, int iy) {
+  if (!grid.at(ix, iy).has_floor()) return std::numeric_limits<float>::infinity();
+  std::array<float, 9> h{};
+  std::size_t n = 0;
+  for (int d = 0; d < 9; ++d) {
+    const int x = ix + d % 3 - 1, y = iy + d / 3 - 1;
+    if (grid.contains(x, y) && grid.at(x, y).has_floor()) h[n++] = grid.at(x, y).floor_z;
+  }
+  std::nth_element(h.begin(), h.begin() + static_cast<std::ptrdiff_t>(n / 2),
+                   h.begin() + static_cast<std::ptrdiff_t>(n));
+  return h[n / 2];
+}
+
+// The minimum of values over cells (ix +- radius, iy) (along x) or (ix, iy +- radius).
+float running_min(const FloorGrid& grid, const std::vector<float>& values, int ix, int iy,
+                  int radius, bool along_x) {
+  float m = std::numeric_limits<float>::infinity();
+  if (along_x) {
+    const std::size_t row = static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx);
+    for (int d = std::max(0, ix - radius); d <= std::min(grid.nx - 1, ix + radius); ++d) {
+      m = std::min(m, values[row + static_cast<std::size_t>(d)]);
     }
-  });
-  tbb::parallel_for(0, grid.ny, [&](int iy) {
-    for (int ix = 0; ix < grid.nx; ++ix) {
-      float m = none;
-      for (int d = std::max(0, ix - radius); d <= std::min(grid.nx - 1, ix + radius); ++d) {
-        m = std::min(m, median[idx(d, iy)]);
-      }
-      rows[idx(ix, iy)] = m;
+  } else {
+    for (int d = std::max(0, iy - radius); d <= std::min(grid.ny - 1, iy + radius); ++d) {
+      m = std::min(m, values[static_cast<std::size_t>(d) * static_cast<std::size_t>(grid.nx) +
+                             static_cast<std::size_t>(ix)]);
     }
-  });
-  tbb::parallel_for(0, grid.ny, [&](int iy) {
-    for (int ix = 0; ix < grid.nx; ++ix) {
-      float m = none;
-      for (int d = std::max(0, iy - radius); d <= std::min(grid.ny - 1, iy + radius); ++d) {
-        m = std::min(m, rows[idx(ix, d)]);
-      }
-      out[idx(ix, iy)] = m;
-    }
-  });
-  return out;
+  }
+  return m;
 }
 
 // The vehicle's body is a box from ground + ground clearance to ground + height + margin:
 // a cell is feasible when its floor stays below the body (no obstacle), the wheels can
 // climb to every neighbour (no step), the floor is not too steep and the free space
 // above it reaches the top of the box.
-void classify_cells(const io::VehicleConfig& vehicle, const FloorConfig& config, FloorGrid& grid) {
+void classify_cell(const io::VehicleConfig& vehicle, int slope_radius, float ground,
+                   FloorGrid& grid, int ix, int iy) {
   constexpr float kTolerance = 1e-3f;  // float heights of whole voxels
-  // The slope the vehicle feels: over half its width at least.
-  const double slope_radius = std::max(config.slope_radius_m, 0.5 * vehicle.width_m);
-  const int radius = std::max(1, static_cast<int>(std::lround(slope_radius / grid.resolution_m)));
-  const int ground_radius =
-      std::max(1, static_cast<int>(std::ceil(0.5 * vehicle.width_m / grid.resolution_m)));
-  const std::vector<float> ground = ground_level(grid, ground_radius);
+  FloorCell& cell = grid.at(ix, iy);
+  if (!cell.has_floor()) return;
+  float step = 0.0f;
+  for (int d = 0; d < 9; ++d) {
+    const int nx = ix + d % 3 - 1, ny = iy + d / 3 - 1;
+    if (!grid.contains(nx, ny) || !grid.at(nx, ny).has_floor()) continue;
+    step = std::max(step, std::abs(cell.floor_z - grid.at(nx, ny).floor_z));
+  }
+  cell.step_m = step;
+  cell.slope_deg = plane_slope_deg(grid, ix, iy, slope_radius, vehicle.max_step_m);
   const double top = vehicle.height_m + vehicle.margin_m;
-  tbb::parallel_for(0, grid.ny, [&](int iy) {
-    for (int ix = 0; ix < grid.nx; ++ix) {
-      FloorCell& cell = grid.at(ix, iy);
-      if (!cell.has_floor()) continue;
-      float step = 0.0f;
-      for (int d = 0; d < 9; ++d) {
-        const int nx = ix + d % 3 - 1, ny = iy + d / 3 - 1;
-        if (!grid.contains(nx, ny) || !grid.at(nx, ny).has_floor()) continue;
-        step = std::max(step, std::abs(cell.floor_z - grid.at(nx, ny).floor_z));
-      }
-      cell.step_m = step;
-      cell.slope_deg = plane_slope_deg(grid, ix, iy, radius, vehicle.max_step_m);
-      const float g = ground[static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx) +
-                             static_cast<std::size_t>(ix)];
-      if (cell.floor_z - g > vehicle.ground_clearance_m + kTolerance) {
-        cell.status = CellStatus::kObstacle;
-      } else if (step > vehicle.max_step_m + kTolerance) {
-        cell.status = CellStatus::kStep;
-      } else if (cell.slope_deg > vehicle.max_slope_deg) {
-        cell.status = CellStatus::kSlope;
-      } else if (cell.floor_z + cell.headroom_m - g + kTolerance < top) {
-        cell.status = CellStatus::kHeadroom;
-      }
-    }
-  });
+  cell.status = CellStatus::kFeasible;
+  if (cell.floor_z - ground > vehicle.ground_clearance_m + kTolerance) {
+    cell.status = CellStatus::kObstacle;
+  } else if (step > vehicle.max_step_m + kTolerance) {
+    cell.status = CellStatus::kStep;
+  } else if (cell.slope_deg > vehicle.max_slope_deg) {
+    cell.status = CellStatus::kSlope;
+  } else if (cell.floor_z + cell.headroom_m - ground + kTolerance < top) {
+    cell.status = CellStatus::kHeadroom;
+  }
+}
+
+std::size_t cell_index(const FloorGrid& grid, int ix, int iy) {
+  return static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx) +
+         static_cast<std::size_t>(ix);
 }
 
 }  // namespace
 
 FloorGrid build_floor_grid(const OccupancyMap& map, const io::VehicleConfig& vehicle,
                            FloorConfig config) {
-  vehicle.validate();
-  config.validate();
+  return FloorBuilder(vehicle, config).build(map);
+}
+
+FloorBuilder::FloorBuilder(const io::VehicleConfig& vehicle, FloorConfig config)
+    : vehicle_(vehicle), config_(config) {
+  vehicle_.validate();
+  config_.validate();
+}
+
+FloorGrid FloorBuilder::build(const OccupancyMap& map) {
   FloorGrid grid;
   grid.resolution_m = map.resolution();
+  max_gap_ = static_cast<int>(std::floor(vehicle_.ground_clearance_m / grid.resolution_m));
+  // The slope the vehicle feels: over half its width at least.
+  const double slope_radius = std::max(config_.slope_radius_m, 0.5 * vehicle_.width_m);
+  slope_radius_ = std::max(1, static_cast<int>(std::lround(slope_radius / grid.resolution_m)));
+  ground_radius_ =
+      std::max(1, static_cast<int>(std::ceil(0.5 * vehicle_.width_m / grid.resolution_m)));
   if (map.block_count() == 0) return grid;
   VoxelKey lo = map.block(0).block, hi = lo;
+  std::map<std::pair<int, int>, std::vector<int>> block_columns;
   for (std::size_t i = 0; i < map.block_count(); ++i) {
     const VoxelKey b = map.block(i).block;
-    lo = {std::min(lo.x, b.x), std::min(lo.y, b.y), 0};
-    hi = {std::max(hi.x, b.x), std::max(hi.y, b.y), 0};
+    lo = {std::min(lo.x, b.x), std::min(lo.y, b.y), std::min(lo.z, b.z)};
+    hi = {std::max(hi.x, b.x), std::max(hi.y, b.y), std::max(hi.z, b.z)};
+    block_columns[{b.x, b.y}].push_back(b.z);
   }
+  block_z_lo_ = lo.z;
+  block_z_hi_ = hi.z;
   grid.x0 = lo.x * 8;
   grid.y0 = lo.y * 8;
   grid.nx = (hi.x - lo.x + 1) * 8;
   grid.ny = (hi.y - lo.y + 1) * 8;
   grid.cells.assign(static_cast<std::size_t>(grid.nx) * static_cast<std::size_t>(grid.ny), {});
-  const int max_gap = static_cast<int>(std::floor(vehicle.ground_clearance_m / grid.resolution_m));
-  scan_columns(map, max_gap, config, grid);
-  classify_cells(vehicle, config, grid);
+  const std::vector<std::pair<std::pair<int, int>, std::vector<int>>> list(block_columns.begin(),
+                                                                           block_columns.end());
+  tbb::parallel_for(std::size_t{0}, list.size(), [&](std::size_t i) {
+    const auto [bx, by] = list[i].first;
+    const std::array<FloorCell, 64> cells =
+        scan_block_column(map, bx, by, list[i].second, max_gap_, config_, grid.resolution_m);
+    for (int j = 0; j < 64; ++j) {
+      grid.at(bx * 8 + (j & 7) - grid.x0, by * 8 + (j >> 3) - grid.y0) =
+          cells[static_cast<std::size_t>(j)];
+    }
+  });
+  const float none = std::numeric_limits<float>::infinity();
+  median_.assign(grid.cells.size(), none);
+  rows_.assign(grid.cells.size(), none);
+  ground_.assign(grid.cells.size(), none);
+  const auto each_cell = [&](auto&& f) {
+    tbb::parallel_for(0, grid.ny, [&](int iy) {
+      for (int ix = 0; ix < grid.nx; ++ix) f(ix, iy);
+    });
+  };
+  each_cell(
+      [&](int ix, int iy) { median_[cell_index(grid, ix, iy)] = median_floor(grid, ix, iy); });
+  each_cell([&](int ix, int iy) {
+    rows_[cell_index(grid, ix, iy)] = running_min(grid, median_, ix, iy, ground_radius_, true);
+  });
+  each_cell([&](int ix, int iy) {
+    ground_[cell_index(grid, ix, iy)] = running_min(grid, rows_, ix, iy, ground_radius_, false);
+  });
+  each_cell([&](int ix, int iy) {
+    classify_cell(vehicle_, slope_radius_, ground_[cell_index(grid, ix, iy)], grid, ix, iy);
+  });
   return grid;
+}
+
+namespace {
+
+// A set of 8 x 8 tiles of a grid (tile (tx, ty) holds cells 8 tx .. 8 tx + 7, likewise y).
+struct TileSet {
+  int ntx = 0, nty = 0;
+  std::vector<std::uint8_t> in;
+  std::vector<int> list;  // tile indices, ty * ntx + tx
+  TileSet(int nx, int ny) : ntx(nx / 8), nty(ny / 8), in(static_cast<std::size_t>(ntx * nty), 0) {}
+  void add(int t) {
+    if (in[static_cast<std::size_t>(t)] != 0) return;
+    in[static_cast<std::size_t>(t)] = 1;
+    list.push_back(t);
+  }
+  // The tiles within `cells` cells of this set's tiles.
+  [[nodiscard]] TileSet dilated(int cells) const {
+    const int r = (cells + 7) / 8;
+    TileSet out(ntx * 8, nty * 8);
+    for (const int t : list) {
+      const int tx = t % ntx, ty = t / ntx;
+      for (int y = std::max(0, ty - r); y <= std::min(nty - 1, ty + r); ++y) {
+        for (int x = std::max(0, tx - r); x <= std::min(ntx - 1, tx + r); ++x) out.add(y * ntx + x);
+      }
+    }
+    return out;
+  }
+  void merge(const TileSet& other) {
+    for (const int t : other.list) add(t);
+  }
+  template <class F>
+  void for_each_cell(F&& f) const {
+    tbb::parallel_for(std::size_t{0}, list.size(), [&](std::size_t i) {
+      const int tx = list[i] % ntx, ty = list[i] / ntx;
+      for (int j = 0; j < 64; ++j) f(tx * 8 + (j & 7), ty * 8 + (j >> 3));
+    });
+  }
+};
+
+bool same_floor(const FloorCell& a, const FloorCell& b) {
+  return a.has_floor() == b.has_floor() && (!a.has_floor() || a.floor_z == b.floor_z);
+}
+
+}  // namespace
+
+void FloorBuilder::grow(const Eigen::Vector2i& lo, const Eigen::Vector2i& hi, FloorGrid& grid,
+                        Update& u) {
+  // lo, hi: the cells the grid must hold. Slack of half the grid (at least 64 cells) on each
+  // side that grows, so that growing stays rare as a roadway extends.
+  int x0 = grid.x0, y0 = grid.y0, x1 = grid.x0 + grid.nx, y1 = grid.y0 + grid.ny;
+  const int slack_x = std::max(64, grid.nx / 16 * 8), slack_y = std::max(64, grid.ny / 16 * 8);
+  if (lo.x() < x0) x0 = lo.x() - slack_x;
+  if (lo.y() < y0) y0 = lo.y() - slack_y;
+  if (hi.x() >= x1) x1 = hi.x() + 1 + slack_x;
+  if (hi.y() >= y1) y1 = hi.y() + 1 + slack_y;
+  if (x0 == grid.x0 && y0 == grid.y0 && x1 == grid.x0 + grid.nx && y1 == grid.y0 + grid.ny) return;
+  FloorGrid bigger;
+  bigger.resolution_m = grid.resolution_m;
+  bigger.x0 = x0;
+  bigger.y0 = y0;
+  bigger.nx = x1 - x0;
+  bigger.ny = y1 - y0;
+  bigger.cells.assign(static_cast<std::size_t>(bigger.nx) * static_cast<std::size_t>(bigger.ny),
+                      {});
+  u.shift = {grid.x0 - x0, grid.y0 - y0};
+  const float none = std::numeric_limits<float>::infinity();
+  std::vector<float> median(bigger.cells.size(), none), rows(median), ground(median);
+  for (int iy = 0; iy < grid.ny; ++iy) {
+    for (int ix = 0; ix < grid.nx; ++ix) {
+      const std::size_t from = cell_index(grid, ix, iy);
+      const std::size_t to = cell_index(bigger, ix + u.shift.x(), iy + u.shift.y());
+      bigger.cells[to] = grid.cells[from];
+      median[to] = median_[from];
+      rows[to] = rows_[from];
+      ground[to] = ground_[from];
+    }
+  }
+  grid = std::move(bigger);
+  median_ = std::move(median);
+  rows_ = std::move(rows);
+  ground_ = std::move(ground);
+  u.grew = true;
+}
+
+FloorBuilder::Update FloorBuilder::update(const OccupancyMap& map,
+                                          std::span<const VoxelKey> changed, FloorGrid& grid) {
+  Update u;
+  if (changed.empty()) return u;
+  if (grid.nx == 0) {  // nothing built yet: a first build
+    grid = build(map);
+    u.grew = true;
+    for (int iy = 0; iy < grid.ny; ++iy) {
+      for (int ix = 0; ix < grid.nx; ++ix) u.status_changed.emplace_back(ix, iy);
+    }
+    return u;
+  }
+  Eigen::Vector2i lo(changed[0].x, changed[0].y), hi = lo;
+  for (const VoxelKey& k : changed) {
+    lo = lo.cwiseMin(Eigen::Vector2i(k.x >> 3 << 3, k.y >> 3 << 3));
+    hi = hi.cwiseMax(Eigen::Vector2i((k.x >> 3 << 3) + 7, (k.y >> 3 << 3) + 7));
+    block_z_lo_ = std::min(block_z_lo_, k.z >> 3);
+    block_z_hi_ = std::max(block_z_hi_, k.z >> 3);
+  }
+  grow(lo, hi, grid, u);
+  TileSet scanned(grid.nx, grid.ny);
+  for (const VoxelKey& k : changed) {
+    scanned.add(((k.y - grid.y0) >> 3) * (grid.nx / 8) + ((k.x - grid.x0) >> 3));
+  }
+  u.tiles_scanned = scanned.list.size();
+  // Statuses before, per tile touched, to tell which cells changed.
+  std::map<int, std::array<CellStatus, 64>> before;
+  const auto remember = [&](const TileSet& tiles) {
+    for (const int t : tiles.list) {
+      if (before.count(t) != 0) continue;
+      std::array<CellStatus, 64>& s = before[t];
+      for (int j = 0; j < 64; ++j) {
+        s[static_cast<std::size_t>(j)] =
+            grid.at((t % scanned.ntx) * 8 + (j & 7), (t / scanned.ntx) * 8 + (j >> 3)).status;
+      }
+    }
+  };
+  remember(scanned);
+  // Rescan; a tile whose floor heights changed moves its neighbours' ground, step and slope,
+  // one whose headroom alone changed only its own cells.
+  std::vector<std::uint8_t> floor_moved(scanned.list.size(), 0), headroom_moved(floor_moved);
+  tbb::parallel_for(std::size_t{0}, scanned.list.size(), [&](std::size_t i) {
+    const int tx = scanned.list[i] % scanned.ntx, ty = scanned.list[i] / scanned.ntx;
+    const int bx = (grid.x0 >> 3) + tx, by = (grid.y0 >> 3) + ty;
+    std::vector<int> bzs;
+    for (int bz = block_z_lo_; bz <= block_z_hi_; ++bz) {
+      if (map.find_block_data({bx, by, bz})) bzs.push_back(bz);
+    }
+    const std::array<FloorCell, 64> cells =
+        scan_block_column(map, bx, by, bzs, max_gap_, config_, grid.resolution_m);
+    for (int j = 0; j < 64; ++j) {
+      FloorCell& cell = grid.at(tx * 8 + (j & 7), ty * 8 + (j >> 3));
+      const FloorCell& now = cells[static_cast<std::size_t>(j)];
+      if (!same_floor(cell, now)) {
+        floor_moved[i] = 1;
+      } else if (now.has_floor() && cell.headroom_m != now.headroom_m) {
+        headroom_moved[i] = 1;
+      }
+      if (!now.has_floor()) {
+        cell = now;  // rock or unknown: final
+      } else {
+        cell.floor_z = now.floor_z;
+        cell.headroom_m = now.headroom_m;
+      }
+    }
+  });
+  TileSet floors(grid.nx, grid.ny), classify(grid.nx, grid.ny);
+  for (std::size_t i = 0; i < scanned.list.size(); ++i) {
+    if (floor_moved[i] != 0) floors.add(scanned.list[i]);
+    if (headroom_moved[i] != 0) classify.add(scanned.list[i]);
+  }
+  // A median moves within a cell of a moved floor; a row minimum within the ground radius
+  // along x of a moved median, and the ground within the radius along y of that: within the
+  // square of the radius around the medians, which `rows` (dilated in both axes) covers.
+  const TileSet medians = floors.dilated(1);
+  const TileSet rows = medians.dilated(ground_radius_);
+  const TileSet& grounds = rows;
+  classify.merge(grounds);
+  classify.merge(floors.dilated(std::max(1, slope_radius_)));
+  remember(classify);
+  u.tiles_classified = classify.list.size();
+  medians.for_each_cell(
+      [&](int ix, int iy) { median_[cell_index(grid, ix, iy)] = median_floor(grid, ix, iy); });
+  rows.for_each_cell([&](int ix, int iy) {
+    rows_[cell_index(grid, ix, iy)] = running_min(grid, median_, ix, iy, ground_radius_, true);
+  });
+  grounds.for_each_cell([&](int ix, int iy) {
+    ground_[cell_index(grid, ix, iy)] = running_min(grid, rows_, ix, iy, ground_radius_, false);
+  });
+  classify.for_each_cell([&](int ix, int iy) {
+    FloorCell& cell = grid.at(ix, iy);
+    if (!cell.has_floor()) {
+      cell.step_m = 0.0f;
+      cell.slope_deg = 0.0f;
+      return;
+    }
+    classify_cell(vehicle_, slope_radius_, ground_[cell_index(grid, ix, iy)], grid, ix, iy);
+  });
+  for (const auto& [t, statuses] : before) {
+    for (int j = 0; j < 64; ++j) {
+      const int ix = (t % scanned.ntx) * 8 + (j & 7), iy = (t / scanned.ntx) * 8 + (j >> 3);
+      if (grid.at(ix, iy).status != statuses[static_cast<std::size_t>(j)]) {
+        u.status_changed.emplace_back(ix, iy);
+      }
+    }
+  }
+  return u;
 }
 
 }  // namespace minemap::feasible

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <span>
 #include <vector>
 
 #include "minemap/io/vehicle_config.hpp"
@@ -84,5 +85,39 @@ struct FloorGrid {
 // Throws InputError for a bad config.
 [[nodiscard]] FloorGrid build_floor_grid(const occupancy::OccupancyMap& map,
                                          const io::VehicleConfig& vehicle, FloorConfig config = {});
+
+// Builds a floor grid and keeps what its derivation needs (the local ground level) to update
+// it from the voxels whose state changed, with the same result as a new build. The grid it
+// updates grows with slack where the map grows: a cell beyond the map is unknown and has no
+// floor, which is what every derivation assumes beyond a grid's edge.
+class FloorBuilder {
+ public:
+  // Throws InputError for a bad vehicle or config.
+  FloorBuilder(const io::VehicleConfig& vehicle, FloorConfig config);
+
+  [[nodiscard]] FloorGrid build(const occupancy::OccupancyMap& map);
+
+  struct Update {
+    std::vector<Eigen::Vector2i> status_changed;  // cells, in the grid after any growth
+    Eigen::Vector2i shift{0, 0};                  // old cell (ix, iy) is new cell (ix, iy) + shift
+    bool grew = false;
+    std::size_t tiles_scanned = 0, tiles_classified = 0;  // of 8 x 8 cells
+  };
+  // Rescans the columns of the changed voxels in a grid this builder built and re-derives
+  // the cells they can affect.
+  Update update(const occupancy::OccupancyMap& map, std::span<const occupancy::VoxelKey> changed,
+                FloorGrid& grid);
+
+ private:
+  void grow(const Eigen::Vector2i& lo, const Eigen::Vector2i& hi, FloorGrid& grid, Update& u);
+
+  io::VehicleConfig vehicle_;
+  FloorConfig config_;
+  int max_gap_ = 0, slope_radius_ = 1, ground_radius_ = 1;  // cells
+  int block_z_lo_ = 0, block_z_hi_ = -1;                    // the map's block rows
+  // Per cell: the median floor of its 3 x 3 cells, its row minimum over the ground radius,
+  // and the ground level (inf where none).
+  std::vector<float> median_, rows_, ground_;
+};
 
 }  // namespace minemap::feasible

@@ -14,19 +14,26 @@ namespace minemap::feasible {
 
 namespace {
 
-// Distances (m) from each cell centre to the nearest infeasible cell centre, cells beyond
-// the grid counting as infeasible; capped at cap_cells.
-std::vector<float> infeasible_distance(const FloorGrid& grid, std::int32_t cap_cells) {
-  const int nx = grid.nx + 2, ny = grid.ny + 2;  // a border of infeasible cells
+// Distances (m) from the centres of cells [x0, x1) x [y0, y1) to the nearest infeasible cell
+// centre, cells beyond the grid counting as infeasible, capped at cap_cells; into distance
+// (grid-sized). The transform runs over the box grown by the cap (one cell beyond the grid
+// at most), which holds every infeasible cell within the cap.
+void infeasible_distance(const FloorGrid& grid, std::int32_t cap_cells, int x0, int y0, int x1,
+                         int y1, std::vector<float>& distance) {
+  const int wx0 = std::max(x0 - cap_cells, -1), wy0 = std::max(y0 - cap_cells, -1);
+  const int wx1 = std::min(x1 + cap_cells, grid.nx + 1),
+            wy1 = std::min(y1 + cap_cells, grid.ny + 1);
+  const int nx = wx1 - wx0, ny = wy1 - wy0;
   std::vector<std::int32_t> f(static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny), 0);
-  for (int iy = 0; iy < grid.ny; ++iy) {
-    for (int ix = 0; ix < grid.nx; ++ix) {
-      if (grid.at(ix, iy).status == CellStatus::kFeasible) {
-        f[static_cast<std::size_t>(iy + 1) * static_cast<std::size_t>(nx) +
-          static_cast<std::size_t>(ix + 1)] = kFar;
-      }
+  const auto at = [&](int ix, int iy) {
+    return static_cast<std::size_t>(iy - wy0) * static_cast<std::size_t>(nx) +
+           static_cast<std::size_t>(ix - wx0);
+  };
+  tbb::parallel_for(wy0, wy1, [&](int iy) {
+    for (int ix = wx0; ix < wx1; ++ix) {
+      if (grid.status(ix, iy) == CellStatus::kFeasible) f[at(ix, iy)] = kFar;
     }
-  }
+  });
   const std::int32_t cap = cap_cells * cap_cells;
   tbb::parallel_for(0, ny, [&](int y) {
     EnvelopeScratch s;
@@ -37,19 +44,15 @@ std::vector<float> infeasible_distance(const FloorGrid& grid, std::int32_t cap_c
     EnvelopeScratch s;
     squared_distance_1d(f.data() + x, static_cast<std::size_t>(ny), nx, cap, s);
   });
-  std::vector<float> distance(static_cast<std::size_t>(grid.nx) *
-                              static_cast<std::size_t>(grid.ny));
-  for (int iy = 0; iy < grid.ny; ++iy) {
-    for (int ix = 0; ix < grid.nx; ++ix) {
-      const std::int32_t v = f[static_cast<std::size_t>(iy + 1) * static_cast<std::size_t>(nx) +
-                               static_cast<std::size_t>(ix + 1)];
+  tbb::parallel_for(std::max(y0, 0), std::min(y1, grid.ny), [&](int iy) {
+    for (int ix = std::max(x0, 0); ix < std::min(x1, grid.nx); ++ix) {
+      const std::int32_t v = f[at(ix, iy)];
       distance[static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx) +
                static_cast<std::size_t>(ix)] =
           static_cast<float>((v >= kFar ? cap_cells : std::sqrt(static_cast<double>(v))) *
                              grid.resolution_m);
     }
-  }
-  return distance;
+  });
 }
 
 }  // namespace
@@ -72,30 +75,68 @@ FootprintChecker::FootprintChecker(const FloorGrid& grid, const io::VehicleConfi
       std::sqrt(std::pow(half_width_ + slack, 2) - half_width_ * half_width_);
   discs_ = std::max(1, static_cast<int>(std::ceil(half_length_ / half_spacing)));
   disc_radius_ = std::hypot(half_width_, half_length_ / discs_);
-  const auto cap = static_cast<std::int32_t>(std::ceil((circumradius_ + 1.0) / grid.resolution_m));
-  distance_ = infeasible_distance(grid, cap);
+  cap_cells_ = static_cast<std::int32_t>(std::ceil((circumradius_ + 1.0) / grid.resolution_m));
+  rebuild();
+}
 
-  buckets_x_ = (grid.nx + kBucketEdge - 1) / kBucketEdge;
-  buckets_y_ = (grid.ny + kBucketEdge - 1) / kBucketEdge;
-  border_.resize(static_cast<std::size_t>(buckets_x_) * static_cast<std::size_t>(buckets_y_));
-  // Infeasible cells next to feasible ones, the ring just outside the grid included: a
-  // footprint whose centre cell is feasible and that holds an infeasible cell holds one of
-  // these (the footprint's cells are 8-connected).
-  for (int iy = -1; iy <= grid.ny; ++iy) {
-    for (int ix = -1; ix <= grid.nx; ++ix) {
-      if (grid.status(ix, iy) == CellStatus::kFeasible) continue;
+void FootprintChecker::rebuild() {
+  distance_.assign(grid_.cells.size(), 0.0f);
+  infeasible_distance(grid_, cap_cells_, 0, 0, grid_.nx, grid_.ny, distance_);
+  buckets_x_ = (grid_.nx + kBucketEdge - 1) / kBucketEdge;
+  buckets_y_ = (grid_.ny + kBucketEdge - 1) / kBucketEdge;
+  border_.assign(static_cast<std::size_t>(buckets_x_) * static_cast<std::size_t>(buckets_y_), {});
+  fill_buckets(0, 0, buckets_x_ - 1, buckets_y_ - 1);
+}
+
+// Infeasible cells next to feasible ones, the ring just outside the grid included: a
+// footprint whose centre cell is feasible and that holds an infeasible cell holds one of
+// these (the footprint's cells are 8-connected). Buckets [bx0, bx1] x [by0, by1], emptied
+// and filled in row order (the ring cells go to the buckets at the grid's edge).
+void FootprintChecker::fill_buckets(int bx0, int by0, int bx1, int by1) {
+  if (buckets_x_ == 0 || buckets_y_ == 0) return;
+  for (int by = by0; by <= by1; ++by) {
+    for (int bx = bx0; bx <= bx1; ++bx) {
+      border_[static_cast<std::size_t>(by) * static_cast<std::size_t>(buckets_x_) +
+              static_cast<std::size_t>(bx)]
+          .clear();
+    }
+  }
+  const int ylo = by0 == 0 ? -1 : by0 * kBucketEdge;
+  const int yhi = by1 == buckets_y_ - 1 ? grid_.ny : (by1 + 1) * kBucketEdge - 1;
+  const int xlo = bx0 == 0 ? -1 : bx0 * kBucketEdge;
+  const int xhi = bx1 == buckets_x_ - 1 ? grid_.nx : (bx1 + 1) * kBucketEdge - 1;
+  for (int iy = ylo; iy <= yhi; ++iy) {
+    for (int ix = xlo; ix <= xhi; ++ix) {
+      if (grid_.status(ix, iy) == CellStatus::kFeasible) continue;
       bool border = false;
       for (int d = 0; d < 9 && !border; ++d) {
-        border = grid.status(ix + d % 3 - 1, iy + d / 3 - 1) == CellStatus::kFeasible;
+        border = grid_.status(ix + d % 3 - 1, iy + d / 3 - 1) == CellStatus::kFeasible;
       }
       if (!border) continue;
-      const int bx = std::clamp(ix, 0, grid.nx - 1) / kBucketEdge;
-      const int by = std::clamp(iy, 0, grid.ny - 1) / kBucketEdge;
+      const int bx = std::clamp(ix, 0, grid_.nx - 1) / kBucketEdge;
+      const int by = std::clamp(iy, 0, grid_.ny - 1) / kBucketEdge;
       border_[static_cast<std::size_t>(by) * static_cast<std::size_t>(buckets_x_) +
               static_cast<std::size_t>(bx)]
           .emplace_back(ix, iy);
     }
   }
+}
+
+void FootprintChecker::update(std::span<const Eigen::Vector2i> status_changed) {
+  if (status_changed.empty()) return;
+  Eigen::Vector2i lo = status_changed.front(), hi = lo;
+  for (const Eigen::Vector2i& c : status_changed) {
+    lo = lo.cwiseMin(c);
+    hi = hi.cwiseMax(c);
+  }
+  infeasible_distance(grid_, cap_cells_, lo.x() - cap_cells_, lo.y() - cap_cells_,
+                      hi.x() + cap_cells_ + 1, hi.y() + cap_cells_ + 1, distance_);
+  // A cell's border membership depends on its 3 x 3 neighbours.
+  const auto bucket = [](int cell, int cells) {
+    return std::clamp(cell, 0, cells - 1) / kBucketEdge;
+  };
+  fill_buckets(bucket(lo.x() - 1, grid_.nx), bucket(lo.y() - 1, grid_.ny),
+               bucket(hi.x() + 1, grid_.nx), bucket(hi.y() + 1, grid_.ny));
 }
 
 double FootprintChecker::lower_bound(const Eigen::Vector2d& p) const {
@@ -211,6 +252,21 @@ std::size_t HeadingGrid::cells_with_any_heading() const {
       std::count_if(masks.begin(), masks.end(), [](std::uint32_t m) { return m != 0; }));
 }
 
+std::uint32_t heading_mask(const FootprintChecker& checker, int bins, int ix, int iy) {
+  const FloorGrid& grid = checker.grid();
+  if (grid.at(ix, iy).status != CellStatus::kFeasible) return 0;
+  const Eigen::Vector2d c = grid.center(ix, iy);
+  // The footprint is symmetric: heading k and k + bins / 2 cover the same cells.
+  const int distinct = bins % 2 == 0 ? bins / 2 : bins;
+  std::uint32_t mask = 0;
+  for (int k = 0; k < distinct; ++k) {
+    if (!checker.fits({c.x(), c.y(), 2.0 * M_PI * k / bins})) continue;
+    mask |= 1u << k;
+    if (distinct < bins) mask |= 1u << (k + distinct);
+  }
+  return mask;
+}
+
 HeadingGrid compute_heading_grid(const FootprintChecker& checker, int bins) {
   if (bins < 1 || bins > 32) {
     throw InputError("feasible: heading bins " + std::to_string(bins) + " must be in [1, 32]");
@@ -221,18 +277,8 @@ HeadingGrid compute_heading_grid(const FootprintChecker& checker, int bins) {
   out.masks.assign(grid.cells.size(), 0);
   tbb::parallel_for(0, grid.ny, [&](int iy) {
     for (int ix = 0; ix < grid.nx; ++ix) {
-      if (grid.at(ix, iy).status != CellStatus::kFeasible) continue;
-      const Eigen::Vector2d c = grid.center(ix, iy);
-      // The footprint is symmetric: heading k and k + bins / 2 cover the same cells.
-      const int distinct = bins % 2 == 0 ? bins / 2 : bins;
-      std::uint32_t mask = 0;
-      for (int k = 0; k < distinct; ++k) {
-        if (!checker.fits({c.x(), c.y(), out.heading(k)})) continue;
-        mask |= 1u << k;
-        if (distinct < bins) mask |= 1u << (k + distinct);
-      }
       out.masks[static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid.nx) +
-                static_cast<std::size_t>(ix)] = mask;
+                static_cast<std::size_t>(ix)] = heading_mask(checker, bins, ix, iy);
     }
   });
   return out;

@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "minemap/feasible/floor_grid.hpp"
@@ -50,6 +51,13 @@ class FootprintChecker {
   }
   [[nodiscard]] const FloorGrid& grid() const { return grid_; }
   [[nodiscard]] const io::VehicleConfig& vehicle() const { return vehicle_; }
+  // The radius around a pose's centre within which cells decide whether it fits.
+  [[nodiscard]] double circumradius() const { return circumradius_; }
+
+  // After the grid's cells changed status: redoes the distances and border cells around
+  // them. After the grid changed size or origin: rebuild().
+  void update(std::span<const Eigen::Vector2i> status_changed);
+  void rebuild();
 
  private:
   [[nodiscard]] std::size_t index(int ix, int iy) const {
@@ -61,8 +69,11 @@ class FootprintChecker {
   [[nodiscard]] double upper_bound(const Eigen::Vector2d& p) const;
   [[nodiscard]] std::optional<Eigen::Vector2i> exact_blocking(const Pose2& pose) const;
 
+  void fill_buckets(int bx0, int by0, int bx1, int by1);
+
   const FloorGrid& grid_;
   io::VehicleConfig vehicle_;
+  std::int32_t cap_cells_ = 1;                   // of distance_
   double half_length_ = 0.0, half_width_ = 0.0;  // the footprint's, grown
   double circumradius_ = 0.0;
   int discs_ = 1;
@@ -85,5 +96,7 @@ struct HeadingGrid {
 
 // Throws InputError unless 1 <= bins <= 32.
 [[nodiscard]] HeadingGrid compute_heading_grid(const FootprintChecker& checker, int bins = 16);
+// The headings that fit at one cell's centre (0 unless the cell is feasible).
+[[nodiscard]] std::uint32_t heading_mask(const FootprintChecker& checker, int bins, int ix, int iy);
 
 }  // namespace minemap::feasible
