@@ -78,12 +78,14 @@ std::pair<octomap::point3d, octomap::point3d> bounds(const OccupancyMap& map) {
 
 void BM_EsdfFullOurs(benchmark::State& state) {
   const OccupancyMap& map = scene().full;
-  std::size_t blocks = 0;
+  std::size_t blocks = 0, bytes = 0;
   for (auto _ : state) {
     const feasible::DistanceField field(map);
     blocks = field.block_count();
+    bytes = field.memory_bytes();
   }
   state.counters["blocks"] = static_cast<double>(blocks);
+  state.counters["memory_mb"] = static_cast<double>(bytes) / 1e6;
   state.counters["map_blocks"] = static_cast<double>(map.block_count());
 }
 BENCHMARK(BM_EsdfFullOurs)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);

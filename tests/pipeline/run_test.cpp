@@ -211,6 +211,24 @@ TEST(Run, WeaklyTrackedFramesStayOutOfTheOccupancyMap) {
   EXPECT_EQ(integrated(100000), 0u);
 }
 
+// In real time the recording's span counts the frames the run was too late for as well: the
+// real-time factor is that span over the wall time, not the processed frames' span.
+TEST(Run, RealTimeFactorSpansTheFramesDroppedToo) {
+  RunConfig config = run_config(test::scratch_dir() / "run-realtime");
+  config.max_frames = 45;
+  config.vehicle.reset();
+  config.check_map = false;
+  config.write_report = false;
+  config.realtime = true;
+  (void)run_recording(config);
+  const nlohmann::json run = read_json(config.out / "run.json");
+  const nlohmann::json& slam = run["slam"];
+  EXPECT_EQ(slam["frames"].get<std::size_t>() + slam["dropped_realtime"].get<std::size_t>(), 45u);
+  EXPECT_NEAR(run["recording_seconds"].get<double>(), 45.0 / 30.0, 1e-6);
+  EXPECT_NEAR(run["real_time_factor"].get<double>(),
+              run["recording_seconds"].get<double>() / run["wall_seconds"].get<double>(), 1e-9);
+}
+
 TEST(Run, BadVehicleFailsBeforeAnythingIsWritten) {
   const fs::path out = test::scratch_dir() / "never";
   RunConfig config = run_config(out);

@@ -193,15 +193,16 @@ void DistanceField::compute(const OccupancyMap& map, const Box& out) {
           const std::int32_t b = find({bx, by, bz});
           if (b < 0) continue;
           BlockValues& values = target(b);
-          for (int i = 0; i < 512; ++i) {
-            const int x = bx * 8 + (i & 7), y = by * 8 + ((i >> 3) & 7), z = bz * 8 + (i >> 6);
-            if (x < out.lo.x || x > out.hi.x || y < out.lo.y || y > out.hi.y || z < out.lo.z ||
-                z > out.hi.z) {
-              continue;
+          // Rows of 8 along x, clipped to out.
+          const int x0 = std::max(bx * 8, out.lo.x), x1 = std::min(bx * 8 + 7, out.hi.x);
+          for (int z = std::max(bz * 8, out.lo.z); z <= std::min(bz * 8 + 7, out.hi.z); ++z) {
+            for (int y = std::max(by * 8, out.lo.y); y <= std::min(by * 8 + 7, out.hi.y); ++y) {
+              const std::int32_t* row = grid.data() + at(x0, y, z);
+              std::uint16_t* dst = values.data() + ((z & 7) << 6) + ((y & 7) << 3);
+              for (int x = x0; x <= x1; ++x, ++row) {
+                dst[x & 7] = *row >= kFar ? kBeyond : static_cast<std::uint16_t>(*row);
+              }
             }
-            const std::int32_t d = grid[at(x, y, z)];
-            values[static_cast<std::size_t>(i)] =
-                d >= kFar ? kBeyond : static_cast<std::uint16_t>(d);
           }
         }
       }

@@ -123,7 +123,9 @@ RunResult write_run_outputs(const RunInputs& in, const RunProducts& p, StageTime
   occupancy::write_octomap_bt(out / "map.bt", map);
   const double bt_s = std::chrono::duration<double>(StageTimer::Clock::now() - bt_start).count();
 
-  const double duration = recording_duration(in.dataset, in.frames);
+  // The recording's span the run went through: in real time that includes the frames it was
+  // too late for, so that a run that drops frames does not look slower than one that keeps up.
+  const double duration = recording_duration(in.dataset, in.frames + in.dropped);
   json summary = {{"dataset", in.config.dataset.string()},
                   {"frames", in.frames},
                   {"recording_seconds", duration},
