@@ -318,23 +318,21 @@ FloorGrid FloorBuilder::build(const OccupancyMap& map) {
   return grid;
 }
 
-namespace {
-
 // A set of 8 x 8 tiles of a grid (tile (tx, ty) holds cells 8 tx .. 8 tx + 7, likewise y).
-struct TileSet {
+struct FloorBuilder::Tiles {
   int ntx = 0, nty = 0;
   std::vector<std::uint8_t> in;
   std::vector<int> list;  // tile indices, ty * ntx + tx
-  TileSet(int nx, int ny) : ntx(nx / 8), nty(ny / 8), in(static_cast<std::size_t>(ntx * nty), 0) {}
+  Tiles(int nx, int ny) : ntx(nx / 8), nty(ny / 8), in(static_cast<std::size_t>(ntx * nty), 0) {}
   void add(int t) {
     if (in[static_cast<std::size_t>(t)] != 0) return;
     in[static_cast<std::size_t>(t)] = 1;
     list.push_back(t);
   }
   // The tiles within `cells` cells of this set's tiles.
-  [[nodiscard]] TileSet dilated(int cells) const {
+  [[nodiscard]] Tiles dilated(int cells) const {
     const int r = (cells + 7) / 8;
-    TileSet out(ntx * 8, nty * 8);
+    Tiles out(ntx * 8, nty * 8);
     for (const int t : list) {
       const int tx = t % ntx, ty = t / ntx;
       for (int y = std::max(0, ty - r); y <= std::min(nty - 1, ty + r); ++y) {
@@ -343,7 +341,7 @@ struct TileSet {
     }
     return out;
   }
-  void merge(const TileSet& other) {
+  void merge(const Tiles& other) {
     for (const int t : other.list) add(t);
   }
   template <class F>
@@ -354,6 +352,8 @@ struct TileSet {
     });
   }
 };
+
+namespace {
 
 bool same_floor(const FloorCell& a, const FloorCell& b) {
   return a.has_floor() == b.has_floor() && (!a.has_floor() || a.floor_z == b.floor_z);
@@ -420,14 +420,14 @@ FloorBuilder::Update FloorBuilder::update(const OccupancyMap& map,
     block_z_hi_ = std::max(block_z_hi_, k.z >> 3);
   }
   grow(lo, hi, grid, u);
-  TileSet scanned(grid.nx, grid.ny);
+  Tiles scanned(grid.nx, grid.ny);
   for (const VoxelKey& k : changed) {
     scanned.add(((k.y - grid.y0) >> 3) * (grid.nx / 8) + ((k.x - grid.x0) >> 3));
   }
   u.tiles_scanned = scanned.list.size();
   // Statuses before, per tile touched, to tell which cells changed.
   std::map<int, std::array<CellStatus, 64>> before;
-  const auto remember = [&](const TileSet& tiles) {
+  const auto remember = [&](const Tiles& tiles) {
     for (const int t : tiles.list) {
       if (before.count(t) != 0) continue;
       std::array<CellStatus, 64>& s = before[t];
@@ -438,8 +438,34 @@ FloorBuilder::Update FloorBuilder::update(const OccupancyMap& map,
     }
   };
   remember(scanned);
-  // Rescan; a tile whose floor heights changed moves its neighbours' ground, step and slope,
-  // one whose headroom alone changed only its own cells.
+  Tiles floors(grid.nx, grid.ny), classify(grid.nx, grid.ny);
+  rescan(map, scanned, floors, classify, grid);
+  // A median moves within a cell of a moved floor; a row minimum within the ground radius
+  // along x of a moved median, and the ground within the radius along y of that: within the
+  // square of the radius around the medians, which the row tiles (dilated in both axes) cover.
+  const Tiles medians = floors.dilated(1);
+  const Tiles rows = medians.dilated(ground_radius_);
+  classify.merge(rows);
+  classify.merge(floors.dilated(std::max(1, slope_radius_)));
+  remember(classify);
+  u.tiles_classified = classify.list.size();
+  rederive(medians, rows, classify, grid);
+  for (const auto& [t, statuses] : before) {
+    for (int j = 0; j < 64; ++j) {
+      const int ix = (t % scanned.ntx) * 8 + (j & 7), iy = (t / scanned.ntx) * 8 + (j >> 3);
+      if (grid.at(ix, iy).status != statuses[static_cast<std::size_t>(j)]) {
+        u.status_changed.emplace_back(ix, iy);
+      }
+    }
+  }
+  return u;
+}
+
+// Rescans the columns of the scanned tiles; a tile whose floor heights changed goes to floors
+// (it moves its neighbours' ground, step and slope), one whose headroom alone changed to
+// headroom (only its own cells).
+void FloorBuilder::rescan(const OccupancyMap& map, const Tiles& scanned, Tiles& floors,
+                          Tiles& headroom, FloorGrid& grid) const {
   std::vector<std::uint8_t> floor_moved(scanned.list.size(), 0), headroom_moved(floor_moved);
   tbb::parallel_for(std::size_t{0}, scanned.list.size(), [&](std::size_t i) {
     const int tx = scanned.list[i] % scanned.ntx, ty = scanned.list[i] / scanned.ntx;
@@ -466,27 +492,22 @@ FloorBuilder::Update FloorBuilder::update(const OccupancyMap& map,
       }
     }
   });
-  TileSet floors(grid.nx, grid.ny), classify(grid.nx, grid.ny);
   for (std::size_t i = 0; i < scanned.list.size(); ++i) {
     if (floor_moved[i] != 0) floors.add(scanned.list[i]);
-    if (headroom_moved[i] != 0) classify.add(scanned.list[i]);
+    if (headroom_moved[i] != 0) headroom.add(scanned.list[i]);
   }
-  // A median moves within a cell of a moved floor; a row minimum within the ground radius
-  // along x of a moved median, and the ground within the radius along y of that: within the
-  // square of the radius around the medians, which `rows` (dilated in both axes) covers.
-  const TileSet medians = floors.dilated(1);
-  const TileSet rows = medians.dilated(ground_radius_);
-  const TileSet& grounds = rows;
-  classify.merge(grounds);
-  classify.merge(floors.dilated(std::max(1, slope_radius_)));
-  remember(classify);
-  u.tiles_classified = classify.list.size();
+}
+
+// The medians, then the row minima and the ground (both over the row tiles), then step, slope
+// and status.
+void FloorBuilder::rederive(const Tiles& medians, const Tiles& rows, const Tiles& classify,
+                            FloorGrid& grid) {
   medians.for_each_cell(
       [&](int ix, int iy) { median_[cell_index(grid, ix, iy)] = median_floor(grid, ix, iy); });
   rows.for_each_cell([&](int ix, int iy) {
     rows_[cell_index(grid, ix, iy)] = running_min(grid, median_, ix, iy, ground_radius_, true);
   });
-  grounds.for_each_cell([&](int ix, int iy) {
+  rows.for_each_cell([&](int ix, int iy) {
     ground_[cell_index(grid, ix, iy)] = running_min(grid, rows_, ix, iy, ground_radius_, false);
   });
   classify.for_each_cell([&](int ix, int iy) {
@@ -498,15 +519,6 @@ FloorBuilder::Update FloorBuilder::update(const OccupancyMap& map,
     }
     classify_cell(vehicle_, slope_radius_, ground_[cell_index(grid, ix, iy)], grid, ix, iy);
   });
-  for (const auto& [t, statuses] : before) {
-    for (int j = 0; j < 64; ++j) {
-      const int ix = (t % scanned.ntx) * 8 + (j & 7), iy = (t / scanned.ntx) * 8 + (j >> 3);
-      if (grid.at(ix, iy).status != statuses[static_cast<std::size_t>(j)]) {
-        u.status_changed.emplace_back(ix, iy);
-      }
-    }
-  }
-  return u;
 }
 
 }  // namespace minemap::feasible

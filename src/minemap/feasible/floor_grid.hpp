@@ -109,7 +109,11 @@ class FloorBuilder {
                 FloorGrid& grid);
 
  private:
+  struct Tiles;  // a set of 8 x 8-cell tiles of a grid
   void grow(const Eigen::Vector2i& lo, const Eigen::Vector2i& hi, FloorGrid& grid, Update& u);
+  void rescan(const occupancy::OccupancyMap& map, const Tiles& scanned, Tiles& floors,
+              Tiles& headroom, FloorGrid& grid) const;
+  void rederive(const Tiles& medians, const Tiles& rows, const Tiles& classify, FloorGrid& grid);
 
   io::VehicleConfig vehicle_;
   FloorConfig config_;
