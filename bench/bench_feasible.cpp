@@ -128,32 +128,48 @@ void report_frame_times(benchmark::State& state, std::vector<double> ms) {
   state.counters["max_ms_per_frame"] = ms.back();
 }
 
-// Per-frame incremental updates over the last frames of the run.
-void BM_EsdfUpdateOurs(benchmark::State& state) {
+// Times update(target, map, changes) once for each of the scene's last frames, the frame
+// integrated into a copy of the map first (untimed); make(map) builds the target, record(result)
+// keeps the update's figures (untimed). Returns the milliseconds per frame.
+template <class Make, class Update, class Record>
+std::vector<double> time_frame_updates(benchmark::State& state, Make make, Update update,
+                                       Record record) {
   const Scene& s = scene();
   const cloud::RayGrid rays(sim::oak_rgb_camera());
   std::vector<double> ms;
-  double changed_voxels = 0, moved = 0, window = 0, pass_changes[3] = {0, 0, 0};
   for (auto _ : state) {
     state.PauseTiming();
     OccupancyMap map = s.before;
-    feasible::DistanceField field(map);
+    auto target = make(map);
     (void)map.take_changes();
     for (std::size_t i = 0; i < s.last_depth.size(); ++i) {
       map.integrate_depth(s.last_depth[i], rays, s.last_pose[i]);
       const std::vector<occupancy::VoxelKey> changed = map.take_changes();
       const auto t0 = std::chrono::steady_clock::now();
       state.ResumeTiming();
-      const feasible::DistanceFieldUpdate u = field.update(map, changed);
+      const auto result = update(target, map, changed);
       state.PauseTiming();
-      changed_voxels += static_cast<double>(u.changed_voxels);
-      moved += static_cast<double>(u.moved_voxels);
-      window += static_cast<double>(u.window_voxels);
-      for (int a = 0; a < 3; ++a) pass_changes[a] += static_cast<double>(u.pass_changes[a]);
       ms.push_back(ms_since(t0));
+      record(result);
     }
     state.ResumeTiming();
   }
+  return ms;
+}
+
+// Per-frame incremental updates over the last frames of the run.
+void BM_EsdfUpdateOurs(benchmark::State& state) {
+  double changed_voxels = 0, moved = 0, window = 0, pass_changes[3] = {0, 0, 0};
+  const std::vector<double> ms = time_frame_updates(
+      state, [](const OccupancyMap& map) { return feasible::DistanceField(map); },
+      [](feasible::DistanceField& field, const OccupancyMap& map,
+         const std::vector<occupancy::VoxelKey>& changed) { return field.update(map, changed); },
+      [&](const feasible::DistanceFieldUpdate& u) {
+        changed_voxels += static_cast<double>(u.changed_voxels);
+        moved += static_cast<double>(u.moved_voxels);
+        window += static_cast<double>(u.window_voxels);
+        for (int a = 0; a < 3; ++a) pass_changes[a] += static_cast<double>(u.pass_changes[a]);
+      });
   report_frame_times(state, ms);
   const auto frames = static_cast<double>(ms.size());
   state.counters["changed_per_frame"] = changed_voxels / frames;
@@ -230,30 +246,17 @@ BENCHMARK(BM_FeasibilityGrid16Headings)
 // (BM_FeasibilityGrid16Headings).
 void BM_FeasibilityGridUpdate(benchmark::State& state) {
   const io::VehicleConfig v = state.range(0) == 0 ? inspection_robot() : shuttle_car();
-  const Scene& s = scene();
-  const cloud::RayGrid rays(sim::oak_rgb_camera());
-  std::vector<double> ms;
   double tiles = 0, status = 0, masks = 0, grew = 0;
-  for (auto _ : state) {
-    state.PauseTiming();
-    OccupancyMap map = s.before;
-    feasible::FeasibleDomain domain(map, v);
-    (void)map.take_changes();
-    for (std::size_t i = 0; i < s.last_depth.size(); ++i) {
-      map.integrate_depth(s.last_depth[i], rays, s.last_pose[i]);
-      const std::vector<occupancy::VoxelKey> changed = map.take_changes();
-      const auto t0 = std::chrono::steady_clock::now();
-      state.ResumeTiming();
-      const feasible::FeasibleDomain::Update u = domain.update(map, changed);
-      state.PauseTiming();
-      ms.push_back(ms_since(t0));
-      tiles += static_cast<double>(u.tiles_classified);
-      status += static_cast<double>(u.status_changes);
-      masks += static_cast<double>(u.masks_recomputed);
-      grew += u.grew ? 1.0 : 0.0;
-    }
-    state.ResumeTiming();
-  }
+  const std::vector<double> ms = time_frame_updates(
+      state, [&](const OccupancyMap& map) { return feasible::FeasibleDomain(map, v); },
+      [](feasible::FeasibleDomain& domain, const OccupancyMap& map,
+         const std::vector<occupancy::VoxelKey>& changed) { return domain.update(map, changed); },
+      [&](const feasible::FeasibleDomain::Update& u) {
+        tiles += static_cast<double>(u.tiles_classified);
+        status += static_cast<double>(u.status_changes);
+        masks += static_cast<double>(u.masks_recomputed);
+        grew += u.grew ? 1.0 : 0.0;
+      });
   report_frame_times(state, ms);
   const auto frames = static_cast<double>(ms.size());
   state.counters["tiles_classified_per_frame"] = tiles / frames;
