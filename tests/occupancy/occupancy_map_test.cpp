@@ -247,5 +247,35 @@ TEST(Changes, ReportExactlyTheVoxelsWhoseStateChanged) {
   EXPECT_TRUE(map.take_changes().empty());
 }
 
+// Replacing a block (as the pose-following map re-places a region) records the voxels whose
+// state the new values change, and only those.
+TEST(Changes, ReplacingABlockReportsTheVoxelsWhoseStateChanged) {
+  OccupancyConfig config;
+  config.track_changes = true;
+  OccupancyMap map(config);
+  const std::vector<Eigen::Vector3f> scan{{1.0f, 0.01f, 0.01f}, {0.2f, 0.3f, 0.01f}};
+  map.integrate_scan(scan, Eigen::Vector3d(0.01, 0.01, 0.01));
+  (void)map.take_changes();
+  OccupancyMap other;  // the same block of another map: one voxel free there, the rest unknown
+  other.set_log_odds({1, 2, 3}, other.model().min);
+  const std::optional<occupancy::BlockData> replacement = other.find_block_data({0, 0, 0});
+  ASSERT_TRUE(replacement.has_value());
+  std::map<VoxelKey, VoxelState> before;
+  for (int z = 0; z < 8; ++z) {
+    for (int y = 0; y < 8; ++y) {
+      for (int x = 0; x < 8; ++x) before[{x, y, z}] = map.state(VoxelKey{x, y, z});
+    }
+  }
+  map.set_block(*replacement);
+  std::vector<VoxelKey> expected;
+  for (const auto& [k, s] : before) {
+    if (map.state(k) != s) expected.push_back(k);
+  }
+  EXPECT_FALSE(expected.empty());
+  EXPECT_EQ(map.take_changes(), expected);
+  map.set_block(*replacement);  // the same values again: nothing changes
+  EXPECT_TRUE(map.take_changes().empty());
+}
+
 }  // namespace
 }  // namespace minemap::occupancy

@@ -8,6 +8,8 @@
 #include <random>
 
 #include "minemap/core/error.hpp"
+#include "minemap/feasible/domain.hpp"
+#include "minemap/io/vehicle_config.hpp"
 #include "minemap/sim/render.hpp"
 #include "minemap/sim/rig.hpp"
 #include "minemap/sim/roadway.hpp"
@@ -111,6 +113,65 @@ TEST(PoseFollowingMap, AgreesWithAMapFromScratchAfterKeyframesMove) {
   // The perturbation matters: the map built with the first poses differs clearly.
   const occupancy::OccupancyMap stale = map.rebuild_from_scratch(estimate.poses());
   EXPECT_LT(agreement(stale, scratch), 0.99);
+}
+
+// Cells where the two domains disagree (status or headings), compared over the fresh build's
+// grid by world position; the updated grid's cells beyond it must be unknown and fit nothing.
+std::size_t disagreements(const feasible::FeasibleDomain& updated,
+                          const feasible::FeasibleDomain& fresh) {
+  const feasible::FloorGrid &a = updated.floor(), &b = fresh.floor();
+  std::size_t bad = 0;
+  for (int iy = 0; iy < a.ny; ++iy) {
+    for (int ix = 0; ix < a.nx; ++ix) {
+      const std::size_t i = static_cast<std::size_t>(iy) * a.nx + ix;
+      const int bx = ix + a.x0 - b.x0, by = iy + a.y0 - b.y0;
+      if (!b.contains(bx, by)) {
+        bad += a.cells[i].status != feasible::CellStatus::kUnknown || updated.headings().masks[i];
+        continue;
+      }
+      const std::size_t j = static_cast<std::size_t>(by) * b.nx + bx;
+      bad += a.cells[i].status != b.cells[j].status ||
+             updated.headings().masks[i] != fresh.headings().masks[j];
+    }
+  }
+  return bad;
+}
+
+// With change tracking on, the voxels the map reports as changed, by integration and by the
+// re-placement of moved keyframes, keep a feasible domain equal to one built anew.
+TEST(PoseFollowingMap, ItsChangesKeepAFeasibleDomainUpToDate) {
+  const Scene& s = scene();
+  std::mt19937 rng(7);
+  Keyframes estimate, corrected;
+  for (std::size_t i = 0; i < s.poses.size(); i += kFramesPerKeyframe) {
+    const auto id = static_cast<std::int64_t>(i / kFramesPerKeyframe);
+    estimate.world_from_keyframe[id] = perturbed(s.poses[i].world_from_camera, rng, 0.06, 1.5);
+    corrected.world_from_keyframe[id] = s.poses[i].world_from_camera;
+  }
+  PoseFollowingConfig config;
+  config.settle_keyframes = 0;
+  config.occupancy.track_changes = true;
+  PoseFollowingMap map(sim::oak_rgb_camera(), config);
+  const io::VehicleConfig robot = io::read_vehicle_config("config/vehicles/inspection-robot.yaml");
+  add_frames(map, 0, 8);
+  (void)map.update(estimate.poses(), 1000);
+  feasible::FeasibleDomain domain(map.map(), robot);
+  (void)map.take_changes();
+  std::size_t fits = 0, replaced = 0;
+  for (std::size_t begin = 8; begin < s.poses.size(); begin += 8) {
+    add_frames(map, begin, std::min(begin + 8, s.poses.size()));
+    // Halfway, the estimate's keyframes move to the truth: their regions are re-placed.
+    const bool correct = begin == 32;
+    const RebuildStats r = map.update(correct ? corrected.poses() : estimate.poses(), 1000);
+    replaced += r.blocks_replaced;
+    if (correct) estimate = corrected;
+    domain.update(map.map(), map.take_changes());
+    const feasible::FeasibleDomain fresh(map.map(), robot);
+    ASSERT_EQ(disagreements(domain, fresh), 0u) << "after frame " << begin;
+    fits = fresh.headings().cells_with_any_heading();
+  }
+  EXPECT_GT(replaced, 100u);
+  EXPECT_GT(fits, 50u);
 }
 
 // final: the keyframes' poses at the end, each moved from where its frames were placed by

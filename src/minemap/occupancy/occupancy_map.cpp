@@ -140,7 +140,18 @@ void OccupancyMap::set_cube(const VoxelKey& lo, int level, float value) {
 }
 
 void OccupancyMap::set_block(const BlockData& data) {
-  Block& b = blocks_[get_or_create_block(data.block)];
+  const std::uint32_t index = get_or_create_block(data.block);
+  Block& b = blocks_[index];
+  if (config_.track_changes) {  // the voxels whose state the new values change
+    for (int c = 0; c < kBlockChildren; ++c) {
+      for (int v = 0; v < kChildVoxels; ++v) {
+        const float now = data.dense[c] ? data.dense[c][v] : data.uniform[c];
+        if (model_.classify(child_value(b, c, v)) != model_.classify(now)) {
+          changes_.push_back(voxel_in_child(data.block, c, v));
+        }
+      }
+    }
+  }
   for (int c = 0; c < kBlockChildren; ++c) {
     if (b.dense[c] != kUniform) release_child(b.dense[c]);
     b.dense[c] = kUniform;

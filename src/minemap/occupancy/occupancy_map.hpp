@@ -152,7 +152,8 @@ class OccupancyMap {
   void set_log_odds(const VoxelKey& key, float value);
   // Sets the aligned cube of 2^level voxels along each edge whose lowest voxel is lo.
   void set_cube(const VoxelKey& lo, int level, float value);
-  // Replaces one block's children (file loading); dense children are copied.
+  // Replaces one block's children (file loading, re-placed map regions); dense children are
+  // copied. With track_changes, the voxels whose state changes are recorded.
   void set_block(const BlockData& data);
   // Collapses every dense child whose 64 values are equal. Integration does this itself
   // for the blocks it touches.

@@ -41,13 +41,11 @@ OccupiedVoxels occupied_voxels(const occupancy::OccupancyMap& map) {
   return out;
 }
 
-FeasibleFloor feasible_floor(const occupancy::OccupancyMap& map, const io::VehicleConfig& vehicle,
-                             const feasible::DomainConfig& config) {
-  const auto start = Clock::now();
-  const feasible::FeasibleDomain domain(map, vehicle, config);
+// The floor message of a domain; seconds: since start (the domain's update included).
+FeasibleFloor feasible_floor(const feasible::FeasibleDomain& domain, Clock::time_point start) {
   const feasible::FloorGrid& grid = domain.floor();
   FeasibleFloor out;
-  out.vehicle = vehicle.name;
+  out.vehicle = domain.vehicle().name;
   out.resolution_m = grid.resolution_m;
   out.origin_x_m = grid.x0 * grid.resolution_m;
   out.origin_y_m = grid.y0 * grid.resolution_m;
@@ -76,6 +74,8 @@ struct LiveRun::State {
   State(const RunConfig& c, LiveRunConfig l, LiveCallbacks cb)
       : config(c), live(l), callbacks(std::move(cb)), filters(config.filters) {
     config.realtime = true;  // what run.json would say; frames come at the camera's pace
+    // The feasible domain follows the map's changed voxels (taken at each floor or plan).
+    config.occupancy.occupancy.track_changes = config.vehicle.has_value();
   }
 
   RunConfig config;
@@ -125,8 +125,25 @@ struct LiveRun::State {
   void publish_poses();
   void publish_maps(bool force);
   std::vector<fs::path> save_maps(const fs::path& folder) const;
-  LivePlan plan_path(const feasible::Pose2& start, const feasible::Pose2& goal) const;
+  LivePlan plan_path(const feasible::Pose2& start, const feasible::Pose2& goal);
+  const feasible::FeasibleDomain& current_domain();
+
+  // The run's thread only: the vehicle's feasible domain, kept up to date from the occupancy
+  // map's changed voxels (equal to a new build; feasible/domain.hpp) instead of rebuilt for
+  // every floor and plan.
+  std::optional<feasible::FeasibleDomain> domain;
 };
+
+const feasible::FeasibleDomain& LiveRun::State::current_domain() {
+  const occupancy::OccupancyMap& map = session->occupancy().map();
+  const std::vector<occupancy::VoxelKey> voxels = session->take_occupancy_changes();
+  if (!domain) {
+    domain.emplace(map, *config.vehicle, config.domain);
+  } else {
+    domain->update(map, voxels);
+  }
+  return *domain;
+}
 
 void LiveRun::State::publish_poses() {
   const auto& anchors = session->slam().anchors();
@@ -156,7 +173,8 @@ void LiveRun::State::publish_maps(bool force) {
       (force || now - last_floor >= std::chrono::duration<double>(live.floor_period_s))) {
     last_floor = now;
     if (session->occupancy().frames_integrated() > 0) {
-      callbacks.floor(feasible_floor(map, *config.vehicle, config.domain));
+      const auto start = Clock::now();
+      callbacks.floor(feasible_floor(current_domain(), start));
     }
   }
 }
@@ -208,12 +226,10 @@ std::vector<fs::path> LiveRun::State::save_maps(const fs::path& folder) const {
   return {folder / "map.mmap", folder / "map.bt", folder / "trajectory.txt"};
 }
 
-LivePlan LiveRun::State::plan_path(const feasible::Pose2& start,
-                                   const feasible::Pose2& goal) const {
+LivePlan LiveRun::State::plan_path(const feasible::Pose2& start, const feasible::Pose2& goal) {
   if (!config.vehicle) throw InputError("plan: no vehicle configured (the node's ~vehicle)");
   if (!session) throw InputError("plan: no frame processed yet: no map to plan in");
-  const feasible::FeasibleDomain domain(session->occupancy().map(), *config.vehicle, config.domain);
-  const feasible::PlanResult r = feasible::plan_path(domain.checker(), start, goal);
+  const feasible::PlanResult r = feasible::plan_path(current_domain().checker(), start, goal);
   LivePlan out{
       feasible::to_string(r.status), r.reason, {}, r.length_m, r.min_clearance_m, r.seconds};
   for (const feasible::PathPose& p : r.path) {

@@ -220,7 +220,7 @@ RebuildStats PoseFollowingMap::replace_moved(const KeyframePoses& poses, double 
     region.push_back(reach(frame, *frame.placed_world_from_camera));
   }
   // Every placed frame that reaches the region, integrated again in order.
-  occupancy::OccupancyMap scratch(config_.occupancy);
+  occupancy::OccupancyMap scratch(scratch_config());
   for (std::size_t i = 0; i < integrated_; ++i) {
     const StoredFrame& frame = frames_[i];
     const Eigen::AlignedBox3d box = reach(frame, *frame.placed_world_from_camera);
@@ -276,8 +276,16 @@ RebuildStats PoseFollowingMap::finish(const KeyframePoses& poses) {
   return stats;
 }
 
+// The map's configuration for scratch maps: they record no changes (map_'s own
+// set_block records what the replaced blocks change).
+occupancy::OccupancyConfig PoseFollowingMap::scratch_config() const {
+  occupancy::OccupancyConfig config = config_.occupancy;
+  config.track_changes = false;
+  return config;
+}
+
 occupancy::OccupancyMap PoseFollowingMap::rebuild_from_scratch(const KeyframePoses& poses) const {
-  occupancy::OccupancyMap scratch(config_.occupancy);
+  occupancy::OccupancyMap scratch(scratch_config());
   for (const StoredFrame& frame : frames_) {
     const std::optional<Rigid3d> world_from_keyframe = poses(frame.keyframe);
     if (!world_from_keyframe) continue;

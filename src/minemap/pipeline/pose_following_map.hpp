@@ -74,6 +74,9 @@ class PoseFollowingMap {
   RebuildStats finish(const KeyframePoses& poses);
 
   [[nodiscard]] const occupancy::OccupancyMap& map() const { return map_; }
+  // With PoseFollowingConfig::occupancy.track_changes: the voxels whose state changed since
+  // the last call, by integration or by re-placement (OccupancyMap::take_changes).
+  [[nodiscard]] std::vector<occupancy::VoxelKey> take_changes() { return map_.take_changes(); }
   [[nodiscard]] std::size_t frames() const { return frames_.size(); }
   [[nodiscard]] std::size_t frames_integrated() const { return integrated_; }
   [[nodiscard]] std::size_t stored_bytes() const;
@@ -86,6 +89,7 @@ class PoseFollowingMap {
   [[nodiscard]] occupancy::OccupancyMap rebuild_from_scratch(const KeyframePoses& poses) const;
 
  private:
+  [[nodiscard]] occupancy::OccupancyConfig scratch_config() const;
   struct StoredFrame {
     std::vector<unsigned char> depth_lzf;  // subsampled depth, uint16 in kDepthUnitM, LZF
     float max_depth_m = 0.0f;

@@ -59,6 +59,11 @@ class RunSession {
   [[nodiscard]] const slam::SlamSystem& slam() const { return slam_; }
   [[nodiscard]] const DenseMap& dense() const { return dense_; }
   [[nodiscard]] const PoseFollowingMap& occupancy() const { return occupancy_; }
+  // With config.occupancy.occupancy.track_changes: the occupancy map's changed voxels since
+  // the last call (for the live feasible domain).
+  [[nodiscard]] std::vector<occupancy::VoxelKey> take_occupancy_changes() {
+    return occupancy_.take_changes();
+  }
   StageTimer& timer() { return timer_; }
   [[nodiscard]] std::size_t lost() const { return lost_; }
   [[nodiscard]] const std::vector<double>& late_ms() const { return late_ms_; }
