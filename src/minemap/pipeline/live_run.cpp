@@ -169,12 +169,15 @@ void LiveRun::State::publish_maps(bool force) {
     if (callbacks.occupied) callbacks.occupied(occupied_voxels(map));
     if (callbacks.trajectory) callbacks.trajectory(session->trajectory());
   }
-  if (callbacks.floor && config.vehicle &&
+  // With a vehicle the domain is brought up to date every floor period even when no one
+  // takes the floor, so that the map's record of changed voxels stays bounded.
+  if (config.vehicle &&
       (force || now - last_floor >= std::chrono::duration<double>(live.floor_period_s))) {
     last_floor = now;
     if (session->occupancy().frames_integrated() > 0) {
       const auto start = Clock::now();
-      callbacks.floor(feasible_floor(current_domain(), start));
+      const feasible::FeasibleDomain& d = current_domain();
+      if (callbacks.floor) callbacks.floor(feasible_floor(d, start));
     }
   }
 }
