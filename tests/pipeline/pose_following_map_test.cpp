@@ -8,6 +8,7 @@
 #include <random>
 
 #include "minemap/core/error.hpp"
+#include "minemap/feasible/distance_field.hpp"
 #include "minemap/feasible/domain.hpp"
 #include "minemap/io/vehicle_config.hpp"
 #include "minemap/sim/render.hpp"
@@ -138,7 +139,8 @@ std::size_t disagreements(const feasible::FeasibleDomain& updated,
 }
 
 // With change tracking on, the voxels the map reports as changed, by integration and by the
-// re-placement of moved keyframes, keep a feasible domain equal to one built anew.
+// re-placement of moved keyframes, keep a feasible domain and a distance field equal to ones
+// built anew.
 TEST(PoseFollowingMap, ItsChangesKeepAFeasibleDomainUpToDate) {
   const Scene& s = scene();
   std::mt19937 rng(7);
@@ -156,6 +158,7 @@ TEST(PoseFollowingMap, ItsChangesKeepAFeasibleDomainUpToDate) {
   add_frames(map, 0, 8);
   (void)map.update(estimate.poses(), 1000);
   feasible::FeasibleDomain domain(map.map(), robot);
+  feasible::DistanceField field(map.map());
   (void)map.take_changes();
   std::size_t fits = 0, replaced = 0;
   for (std::size_t begin = 8; begin < s.poses.size(); begin += 8) {
@@ -165,9 +168,19 @@ TEST(PoseFollowingMap, ItsChangesKeepAFeasibleDomainUpToDate) {
     const RebuildStats r = map.update(correct ? corrected.poses() : estimate.poses(), 1000);
     replaced += r.blocks_replaced;
     if (correct) estimate = corrected;
-    domain.update(map.map(), map.take_changes());
+    const std::vector<occupancy::VoxelKey> changed = map.take_changes();
+    domain.update(map.map(), changed);
+    field.update(map.map(), changed);
     const feasible::FeasibleDomain fresh(map.map(), robot);
     ASSERT_EQ(disagreements(domain, fresh), 0u) << "after frame " << begin;
+    const feasible::DistanceField rebuilt(map.map());
+    std::size_t differ = 0, free = 0;
+    map.map().for_each_known_voxel([&](const occupancy::VoxelKey& k, float value) {
+      if (map.map().model().classify(value) != occupancy::VoxelState::kFree) return;
+      ++free;
+      differ += field.squared_cells(k) != rebuilt.squared_cells(k);
+    });
+    ASSERT_EQ(differ, 0u) << "distance field after frame " << begin << " (" << free << " free)";
     fits = fresh.headings().cells_with_any_heading();
   }
   EXPECT_GT(replaced, 100u);
