@@ -37,7 +37,7 @@ FeasibleDomain::Update FeasibleDomain::update(const occupancy::OccupancyMap& map
   u.grew = f.grew;
   const FloorGrid& g = *floor_;
   if (f.grew) {
-    checker_->rebuild();
+    checker_->grown(f.shift, old_nx, old_ny);
     std::vector<std::uint32_t> masks(g.cells.size(), 0);
     for (int iy = 0; iy < old_ny; ++iy) {
       for (int ix = 0; ix < old_nx; ++ix) {
@@ -48,9 +48,8 @@ FeasibleDomain::Update FeasibleDomain::update(const occupancy::OccupancyMap& map
       }
     }
     headings_.masks = std::move(masks);
-  } else {
-    checker_->update(f.status_changed);
   }
+  checker_->update(f.status_changed);
   // A pose's fit depends on the statuses of the cells within the footprint's circumradius
   // of its centre: redo the cells that near a changed one, tile by tile.
   const int reach = static_cast<int>(std::ceil(checker_->circumradius() / g.resolution_m)) + 1;

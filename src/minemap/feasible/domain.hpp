@@ -38,7 +38,7 @@ class FeasibleDomain {
     std::size_t tiles_scanned = 0, tiles_classified = 0;  // floor tiles of 8 x 8 cells
     std::size_t status_changes = 0;                       // floor cells whose status changed
     std::size_t masks_recomputed = 0;                     // cells whose headings were redone
-    bool grew = false;  // the grid grew (and the footprint checker was rebuilt)
+    bool grew = false;  // the grid grew (its cells, distances and headings were moved)
   };
   // From the voxels whose state changed (OccupancyMap::take_changes) of the map this domain
   // was built from: the same floor grid and headings as a new build, on a grid that grows

@@ -383,15 +383,13 @@ void FloorBuilder::grow(const Eigen::Vector2i& lo, const Eigen::Vector2i& hi, Fl
   u.shift = {grid.x0 - x0, grid.y0 - y0};
   const float none = std::numeric_limits<float>::infinity();
   std::vector<float> median(bigger.cells.size(), none), rows(median), ground(median);
-  for (int iy = 0; iy < grid.ny; ++iy) {
-    for (int ix = 0; ix < grid.nx; ++ix) {
-      const std::size_t from = cell_index(grid, ix, iy);
-      const std::size_t to = cell_index(bigger, ix + u.shift.x(), iy + u.shift.y());
-      bigger.cells[to] = grid.cells[from];
-      median[to] = median_[from];
-      rows[to] = rows_[from];
-      ground[to] = ground_[from];
-    }
+  for (int iy = 0; iy < grid.ny; ++iy) {  // row by row
+    const auto from = static_cast<std::ptrdiff_t>(cell_index(grid, 0, iy));
+    const auto to = static_cast<std::ptrdiff_t>(cell_index(bigger, u.shift.x(), iy + u.shift.y()));
+    std::copy_n(grid.cells.begin() + from, grid.nx, bigger.cells.begin() + to);
+    std::copy_n(median_.begin() + from, grid.nx, median.begin() + to);
+    std::copy_n(rows_.begin() + from, grid.nx, rows.begin() + to);
+    std::copy_n(ground_.begin() + from, grid.nx, ground.begin() + to);
   }
   grid = std::move(bigger);
   median_ = std::move(median);

@@ -105,14 +105,28 @@ void FootprintChecker::fill_buckets(int bx0, int by0, int bx1, int by1) {
   const int yhi = by1 == buckets_y_ - 1 ? grid_.ny : (by1 + 1) * kBucketEdge - 1;
   const int xlo = bx0 == 0 ? -1 : bx0 * kBucketEdge;
   const int xhi = bx1 == buckets_x_ - 1 ? grid_.nx : (bx1 + 1) * kBucketEdge - 1;
+  // Feasible cells mark their infeasible neighbours (few cells are feasible), then the
+  // marks are read in row order.
+  const int w = xhi - xlo + 1, h = yhi - ylo + 1;
+  std::vector<std::uint8_t> marked(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0);
+  for (int iy = std::max(ylo - 1, 0); iy <= std::min(yhi + 1, grid_.ny - 1); ++iy) {
+    for (int ix = std::max(xlo - 1, 0); ix <= std::min(xhi + 1, grid_.nx - 1); ++ix) {
+      if (grid_.at(ix, iy).status != CellStatus::kFeasible) continue;
+      for (int d = 0; d < 9; ++d) {
+        const int x = ix + d % 3 - 1, y = iy + d / 3 - 1;
+        if (x < xlo || x > xhi || y < ylo || y > yhi) continue;
+        if (grid_.status(x, y) == CellStatus::kFeasible) continue;
+        marked[static_cast<std::size_t>(y - ylo) * static_cast<std::size_t>(w) +
+               static_cast<std::size_t>(x - xlo)] = 1;
+      }
+    }
+  }
   for (int iy = ylo; iy <= yhi; ++iy) {
     for (int ix = xlo; ix <= xhi; ++ix) {
-      if (grid_.status(ix, iy) == CellStatus::kFeasible) continue;
-      bool border = false;
-      for (int d = 0; d < 9 && !border; ++d) {
-        border = grid_.status(ix + d % 3 - 1, iy + d / 3 - 1) == CellStatus::kFeasible;
+      if (marked[static_cast<std::size_t>(iy - ylo) * static_cast<std::size_t>(w) +
+                 static_cast<std::size_t>(ix - xlo)] == 0) {
+        continue;
       }
-      if (!border) continue;
       const int bx = std::clamp(ix, 0, grid_.nx - 1) / kBucketEdge;
       const int by = std::clamp(iy, 0, grid_.ny - 1) / kBucketEdge;
       border_[static_cast<std::size_t>(by) * static_cast<std::size_t>(buckets_x_) +
@@ -120,6 +134,21 @@ void FootprintChecker::fill_buckets(int bx0, int by0, int bx1, int by1) {
           .emplace_back(ix, iy);
     }
   }
+}
+
+void FootprintChecker::grown(const Eigen::Vector2i& shift, int old_nx, int old_ny) {
+  // The old grid's edge counted the cells beyond it as infeasible, as the new (unknown)
+  // cells are: every old cell's distance stands, and the new cells are at 0.
+  std::vector<float> moved(grid_.cells.size(), 0.0f);
+  for (int iy = 0; iy < old_ny; ++iy) {
+    std::copy_n(distance_.begin() + static_cast<std::ptrdiff_t>(iy) * old_nx, old_nx,
+                moved.begin() + static_cast<std::ptrdiff_t>(iy + shift.y()) * grid_.nx + shift.x());
+  }
+  distance_ = std::move(moved);
+  buckets_x_ = (grid_.nx + kBucketEdge - 1) / kBucketEdge;
+  buckets_y_ = (grid_.ny + kBucketEdge - 1) / kBucketEdge;
+  border_.assign(static_cast<std::size_t>(buckets_x_) * static_cast<std::size_t>(buckets_y_), {});
+  fill_buckets(0, 0, buckets_x_ - 1, buckets_y_ - 1);
 }
 
 void FootprintChecker::update(std::span<const Eigen::Vector2i> status_changed) {

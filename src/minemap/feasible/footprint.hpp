@@ -55,8 +55,11 @@ class FootprintChecker {
   [[nodiscard]] double circumradius() const { return circumradius_; }
 
   // After the grid's cells changed status: redoes the distances and border cells around
-  // them. After the grid changed size or origin: rebuild().
+  // them.
   void update(std::span<const Eigen::Vector2i> status_changed);
+  // After the grid grew (FloorBuilder::update: old cell (ix, iy) is now (ix, iy) + shift,
+  // the new cells unknown), before update() with the status changes.
+  void grown(const Eigen::Vector2i& shift, int old_nx, int old_ny);
   void rebuild();
 
  private:
