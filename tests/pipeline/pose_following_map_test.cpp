@@ -79,15 +79,22 @@ void add_frames(PoseFollowingMap& map, std::size_t begin, std::size_t end) {
   }
 }
 
-TEST(PoseFollowingMap, AgreesWithAMapFromScratchAfterKeyframesMove) {
+// The keyframes' true poses, and an estimate of them off by 6 cm and 1.5 degrees each.
+std::pair<Keyframes, Keyframes> true_and_estimated_keyframes(unsigned seed) {
   const Scene& s = scene();
-  std::mt19937 rng(5);
+  std::mt19937 rng(seed);
   Keyframes truth, estimate;
   for (std::size_t i = 0; i < s.poses.size(); i += kFramesPerKeyframe) {
     const auto id = static_cast<std::int64_t>(i / kFramesPerKeyframe);
     truth.world_from_keyframe[id] = s.poses[i].world_from_camera;
     estimate.world_from_keyframe[id] = perturbed(s.poses[i].world_from_camera, rng, 0.06, 1.5);
   }
+  return {truth, estimate};
+}
+
+TEST(PoseFollowingMap, AgreesWithAMapFromScratchAfterKeyframesMove) {
+  const Scene& s = scene();
+  auto [truth, estimate] = true_and_estimated_keyframes(5);
   PoseFollowingConfig config;
   config.settle_keyframes = 0;
   PoseFollowingMap map(sim::oak_rgb_camera(), config);
@@ -143,13 +150,7 @@ std::size_t disagreements(const feasible::FeasibleDomain& updated,
 // built anew.
 TEST(PoseFollowingMap, ItsChangesKeepAFeasibleDomainUpToDate) {
   const Scene& s = scene();
-  std::mt19937 rng(7);
-  Keyframes estimate, corrected;
-  for (std::size_t i = 0; i < s.poses.size(); i += kFramesPerKeyframe) {
-    const auto id = static_cast<std::int64_t>(i / kFramesPerKeyframe);
-    estimate.world_from_keyframe[id] = perturbed(s.poses[i].world_from_camera, rng, 0.06, 1.5);
-    corrected.world_from_keyframe[id] = s.poses[i].world_from_camera;
-  }
+  auto [corrected, estimate] = true_and_estimated_keyframes(7);
   PoseFollowingConfig config;
   config.settle_keyframes = 0;
   config.occupancy.track_changes = true;
