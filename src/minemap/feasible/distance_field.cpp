@@ -45,17 +45,15 @@ void squared_distance_pass(std::vector<std::int32_t>& g, int nx, int ny, int nz,
     });
     return;
   }
+  // Along y: one task per z slice, lines of ny at stride nx; along z: per y row, nz at nx * ny.
   const int outer = axis == 1 ? nz : ny;
+  const std::ptrdiff_t outer_stride = axis == 1 ? sz : sy, stride = axis == 1 ? sy : sz;
+  const auto n = static_cast<std::size_t>(axis == 1 ? ny : nz);
   tbb::parallel_for(tbb::blocked_range<int>(0, outer), [&](const tbb::blocked_range<int>& r) {
     EnvelopeScratch s;
     for (int o = r.begin(); o < r.end(); ++o) {
-      for (int x = 0; x < nx; ++x) {
-        if (axis == 1) {
-          squared_distance_1d(g.data() + o * sz + x, ny, sy, cap, s);
-        } else {
-          squared_distance_1d(g.data() + o * sy + x, nz, sz, cap, s);
-        }
-      }
+      for (int x = 0; x < nx; ++x)
+        squared_distance_1d(g.data() + o * outer_stride + x, n, stride, cap, s);
     }
   });
 }
@@ -185,24 +183,29 @@ void DistanceField::compute(const OccupancyMap& map, const Box& out) {
       }
     }
   });
-  // Pass results go back into the blocks of out, each block row by its own task.
+  // The field's blocks in out, looked up once for the three write-backs.
+  std::vector<std::pair<VoxelKey, std::int32_t>> blocks;
+  for (int by = floor_div(out.lo.y, 8); by <= floor_div(out.hi.y, 8); ++by) {
+    for (int bz = floor_div(out.lo.z, 8); bz <= floor_div(out.hi.z, 8); ++bz) {
+      for (int bx = floor_div(out.lo.x, 8); bx <= floor_div(out.hi.x, 8); ++bx) {
+        const std::int32_t b = find({bx, by, bz});
+        if (b >= 0) blocks.emplace_back(VoxelKey{bx, by, bz}, b);
+      }
+    }
+  }
+  // Pass results go back into the blocks of out, blocks in parallel (each owns its voxels).
   const auto write_back = [&](auto&& target) {
-    tbb::parallel_for(floor_div(out.lo.y, 8), floor_div(out.hi.y, 8) + 1, [&](int by) {
-      for (int bz = floor_div(out.lo.z, 8); bz <= floor_div(out.hi.z, 8); ++bz) {
-        for (int bx = floor_div(out.lo.x, 8); bx <= floor_div(out.hi.x, 8); ++bx) {
-          const std::int32_t b = find({bx, by, bz});
-          if (b < 0) continue;
-          BlockValues& values = target(b);
-          // Rows of 8 along x, clipped to out.
-          const int x0 = std::max(bx * 8, out.lo.x), x1 = std::min(bx * 8 + 7, out.hi.x);
-          for (int z = std::max(bz * 8, out.lo.z); z <= std::min(bz * 8 + 7, out.hi.z); ++z) {
-            for (int y = std::max(by * 8, out.lo.y); y <= std::min(by * 8 + 7, out.hi.y); ++y) {
-              const std::int32_t* row = grid.data() + at(x0, y, z);
-              std::uint16_t* dst = values.data() + ((z & 7) << 6) + ((y & 7) << 3);
-              for (int x = x0; x <= x1; ++x, ++row) {
-                dst[x & 7] = *row >= kFar ? kBeyond : static_cast<std::uint16_t>(*row);
-              }
-            }
+    tbb::parallel_for(std::size_t{0}, blocks.size(), [&](std::size_t i) {
+      const auto& [key, b] = blocks[i];
+      BlockValues& values = target(b);
+      // Rows of 8 along x, clipped to out.
+      const int x0 = std::max(key.x * 8, out.lo.x), x1 = std::min(key.x * 8 + 7, out.hi.x);
+      for (int z = std::max(key.z * 8, out.lo.z); z <= std::min(key.z * 8 + 7, out.hi.z); ++z) {
+        for (int y = std::max(key.y * 8, out.lo.y); y <= std::min(key.y * 8 + 7, out.hi.y); ++y) {
+          const std::int32_t* row = grid.data() + at(x0, y, z);
+          std::uint16_t* dst = values.data() + ((z & 7) << 6) + ((y & 7) << 3);
+          for (int x = x0; x <= x1; ++x, ++row) {
+            dst[x & 7] = *row >= kFar ? kBeyond : static_cast<std::uint16_t>(*row);
           }
         }
       }

@@ -39,14 +39,7 @@ FeasibleDomain::Update FeasibleDomain::update(const occupancy::OccupancyMap& map
   if (f.grew) {
     checker_->grown(f.shift, old_nx, old_ny);
     std::vector<std::uint32_t> masks(g.cells.size(), 0);
-    for (int iy = 0; iy < old_ny; ++iy) {
-      for (int ix = 0; ix < old_nx; ++ix) {
-        masks[static_cast<std::size_t>(iy + f.shift.y()) * static_cast<std::size_t>(g.nx) +
-              static_cast<std::size_t>(ix + f.shift.x())] =
-            headings_.masks[static_cast<std::size_t>(iy) * static_cast<std::size_t>(old_nx) +
-                            static_cast<std::size_t>(ix)];
-      }
-    }
+    copy_shifted(headings_.masks, old_nx, old_ny, masks, g.nx, f.shift);
     headings_.masks = std::move(masks);
   }
   checker_->update(f.status_changed);

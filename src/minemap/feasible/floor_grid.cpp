@@ -383,14 +383,10 @@ void FloorBuilder::grow(const Eigen::Vector2i& lo, const Eigen::Vector2i& hi, Fl
   u.shift = {grid.x0 - x0, grid.y0 - y0};
   const float none = std::numeric_limits<float>::infinity();
   std::vector<float> median(bigger.cells.size(), none), rows(median), ground(median);
-  for (int iy = 0; iy < grid.ny; ++iy) {  // row by row
-    const auto from = static_cast<std::ptrdiff_t>(cell_index(grid, 0, iy));
-    const auto to = static_cast<std::ptrdiff_t>(cell_index(bigger, u.shift.x(), iy + u.shift.y()));
-    std::copy_n(grid.cells.begin() + from, grid.nx, bigger.cells.begin() + to);
-    std::copy_n(median_.begin() + from, grid.nx, median.begin() + to);
-    std::copy_n(rows_.begin() + from, grid.nx, rows.begin() + to);
-    std::copy_n(ground_.begin() + from, grid.nx, ground.begin() + to);
-  }
+  copy_shifted(grid.cells, grid.nx, grid.ny, bigger.cells, bigger.nx, u.shift);
+  copy_shifted(median_, grid.nx, grid.ny, median, bigger.nx, u.shift);
+  copy_shifted(rows_, grid.nx, grid.ny, rows, bigger.nx, u.shift);
+  copy_shifted(ground_, grid.nx, grid.ny, ground, bigger.nx, u.shift);
   grid = std::move(bigger);
   median_ = std::move(median);
   rows_ = std::move(rows);

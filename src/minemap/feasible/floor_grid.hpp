@@ -5,6 +5,7 @@
 // stand on it — or why not.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -81,6 +82,17 @@ struct FloorGrid {
   }
   [[nodiscard]] std::array<std::size_t, kCellStatusCount> counts() const;
 };
+
+// Copies a row-major array of old_nx x old_ny cells into one nx cells wide, old cell (ix, iy)
+// landing on (ix, iy) + shift (a grid that grew; FloorBuilder::Update::shift).
+template <class T>
+void copy_shifted(const std::vector<T>& from, int old_nx, int old_ny, std::vector<T>& to, int nx,
+                  const Eigen::Vector2i& shift) {
+  for (int iy = 0; iy < old_ny; ++iy) {
+    std::copy_n(from.begin() + static_cast<std::ptrdiff_t>(iy) * old_nx, old_nx,
+                to.begin() + static_cast<std::ptrdiff_t>(iy + shift.y()) * nx + shift.x());
+  }
+}
 
 // Throws InputError for a bad config.
 [[nodiscard]] FloorGrid build_floor_grid(const occupancy::OccupancyMap& map,

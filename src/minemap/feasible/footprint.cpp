@@ -140,10 +140,7 @@ void FootprintChecker::grown(const Eigen::Vector2i& shift, int old_nx, int old_n
   // The old grid's edge counted the cells beyond it as infeasible, as the new (unknown)
   // cells are: every old cell's distance stands, and the new cells are at 0.
   std::vector<float> moved(grid_.cells.size(), 0.0f);
-  for (int iy = 0; iy < old_ny; ++iy) {
-    std::copy_n(distance_.begin() + static_cast<std::ptrdiff_t>(iy) * old_nx, old_nx,
-                moved.begin() + static_cast<std::ptrdiff_t>(iy + shift.y()) * grid_.nx + shift.x());
-  }
+  copy_shifted(distance_, old_nx, old_ny, moved, grid_.nx, shift);
   distance_ = std::move(moved);
   buckets_x_ = (grid_.nx + kBucketEdge - 1) / kBucketEdge;
   buckets_y_ = (grid_.ny + kBucketEdge - 1) / kBucketEdge;

@@ -60,7 +60,6 @@ class FootprintChecker {
   // After the grid grew (FloorBuilder::update: old cell (ix, iy) is now (ix, iy) + shift,
   // the new cells unknown), before update() with the status changes.
   void grown(const Eigen::Vector2i& shift, int old_nx, int old_ny);
-  void rebuild();
 
  private:
   [[nodiscard]] std::size_t index(int ix, int iy) const {
@@ -72,6 +71,7 @@ class FootprintChecker {
   [[nodiscard]] double upper_bound(const Eigen::Vector2d& p) const;
   [[nodiscard]] std::optional<Eigen::Vector2i> exact_blocking(const Pose2& pose) const;
 
+  void rebuild();  // the distances and border buckets of the whole grid
   void fill_buckets(int bx0, int by0, int bx1, int by1);
 
   const FloorGrid& grid_;
