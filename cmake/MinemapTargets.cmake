@@ -57,12 +57,15 @@ function(minemap_module name)
   add_library(minemap::${name} ALIAS ${target})
 endfunction()
 
-# minemap_test(<name> SOURCES ... DEPS ... [LABELS ...] [HEAVY <gtest pattern> ...]) adds one
-# GoogleTest executable whose tests are registered one by one with ctest. Tests matching a HEAVY
-# pattern (gtest wildcards, "Suite.*") get the label `heavy` as well: they run in make test but
-# take minutes under AddressSanitizer, so make asan leaves them out.
+# minemap_test(<name> SOURCES ... DEPS ... [LABELS ...] [HEAVY <gtest pattern> ...]
+#              [HEAVY_IN_ONE_PROCESS <ctest name>]) adds one GoogleTest executable whose tests are
+# registered one by one with ctest. Tests matching a HEAVY pattern (gtest wildcards, "Suite.*")
+# get the label `heavy` as well: they run in make test but take minutes under AddressSanitizer,
+# so make asan leaves them out. With HEAVY_IN_ONE_PROCESS the heavy tests run as one ctest test
+# of that name, in one process, so that a scene they share (a function-local static) is made
+# once instead of once per test.
 function(minemap_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS;HEAVY" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT;HEAVY_IN_ONE_PROCESS" "SOURCES;DEPS;LABELS;HEAVY" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} minemap_test_support GTest::gtest_main)
   minemap_target_defaults(${name})
@@ -92,6 +95,14 @@ function(minemap_test name)
     TEST_FILTER "-${heavy_filter}"
     PROPERTIES ${properties}
     DISCOVERY_TIMEOUT 60)
+  if(ARG_HEAVY_IN_ONE_PROCESS)
+    add_test(NAME ${ARG_HEAVY_IN_ONE_PROCESS}
+      COMMAND ${name} --gtest_filter=${heavy_filter}
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(${ARG_HEAVY_IN_ONE_PROCESS} PROPERTIES
+      TIMEOUT ${ARG_TIMEOUT} LABELS "${heavy_labels}")
+    return()
+  endif()
   gtest_discover_tests(${name}
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
     TEST_FILTER "${heavy_filter}"

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -93,9 +94,15 @@ void fill_columns(cv::Mat& depth, int x0, int x1, int max_hole, float step) {
 }
 
 // A buffer of this size and type that no one else holds (a result handed out earlier and still
-// held by the caller is left to the caller).
+// held by the caller is left to the caller). The caller may hold it on another thread (the run's
+// frame loader hands results to the tracking thread) and drop it at any time: OpenCV changes the
+// count with acquire-release read-modify-writes (CV_XADD), so it is read here with an acquire
+// load. Seeing 1 then means the other holder's last use of the pixels happened before ours.
 void own(cv::Mat& buffer, cv::Size size, int type) {
-  if (buffer.u != nullptr && buffer.u->refcount > 1) buffer.release();
+  if (buffer.u != nullptr &&
+      std::atomic_ref<int>(buffer.u->refcount).load(std::memory_order_acquire) > 1) {
+    buffer.release();
+  }
   buffer.create(size, type);
 }
 
