@@ -69,9 +69,13 @@ TEST(FeasibleCourse, NothingTheMapCallsFeasibleHitsTheWorld) {
     std::printf("%s: %zu map-feasible poses, false feasible %zu, recall %.3f of %zu\n",
                 name.c_str(), s.map_feasible, s.false_feasible, s.recall(), s.truth_feasible);
     EXPECT_EQ(s.false_feasible, 0u) << name;
+    for (const FalseFeasiblePose& e : s.false_feasible_examples) {
+      ADD_FAILURE() << name << " fits at (" << e.pose.x << ", " << e.pose.y << ", "
+                    << e.pose.heading_rad * 180 / M_PI << " deg), the world says: " << e.reason;
+    }
     if (name == "inspection-robot") {
       EXPECT_GT(s.map_feasible, 10000u);
-      EXPECT_GT(s.recall(), 0.6);
+      EXPECT_GT(s.recall(), 0.84);  // 0.853 measured (0.820 when both sides of a step were marked)
     }
   }
 }

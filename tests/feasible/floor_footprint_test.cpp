@@ -28,7 +28,37 @@ TEST(FloorGrid, FloorHeightsHeadroomAndReasons) {
   EXPECT_NEAR(cell_at(g, 11.0, 0.0).floor_z, 0.25f, 1e-5);
   EXPECT_EQ(cell_at(g, 11.0, 0.0).status, CellStatus::kFeasible);   // on top of the step
   EXPECT_EQ(cell_at(g, 10.01, 0.0).status, CellStatus::kObstacle);  // its upper edge
-  EXPECT_EQ(cell_at(g, 9.99, 0.0).status, CellStatus::kStep);       // its foot
+  EXPECT_EQ(cell_at(g, 9.99, 0.0).status, CellStatus::kFeasible);   // its foot: below the riser
+  EXPECT_EQ(cell_at(g, 11.0, 0.0).step_m, 0.0f);                    // no lower neighbour
+  EXPECT_NEAR(cell_at(g, 10.01, 0.0).step_m, 0.25f, 1e-5);
+  {
+    // With the clearance to straddle it, the upper edge is a step (the riser is too high
+    // for the wheels) rather than an obstacle, and still the foot is not.
+    io::VehicleConfig high = tall;
+    high.ground_clearance_m = 0.3;
+    const FloorGrid h = build_floor_grid(map, high);
+    EXPECT_EQ(cell_at(h, 10.01, 0.0).status, CellStatus::kStep);
+    EXPECT_EQ(cell_at(h, 9.99, 0.0).status, CellStatus::kFeasible);
+  }
+  {
+    // Only the upper cell is marked, yet no footprint across the riser fits; one that ends
+    // at its foot does.
+    const io::VehicleConfig v = test::small_vehicle();
+    const FloorGrid s = build_floor_grid(map, v);
+    const FootprintChecker checker(s, v);
+    const double half_length = 0.5 * v.length_m + v.margin_m;
+    const double half_width = 0.5 * v.width_m + v.margin_m;
+    EXPECT_TRUE(checker.fits({10.0 - half_length - 0.1, 0.0, 0.0}));
+    for (int k = 0; k < 16; ++k) {
+      const double heading = 2 * M_PI * k / 16;
+      // Half the footprint's extent along x at this heading.
+      const double reach =
+          half_length * std::abs(std::cos(heading)) + half_width * std::abs(std::sin(heading));
+      for (double x = 10.0 - reach + 0.01; x < 10.0 + reach; x += 0.05) {
+        EXPECT_FALSE(checker.fits({x, 0.0, heading})) << x << " " << k;
+      }
+    }
+  }
   EXPECT_NEAR(cell_at(g, 8.5, 0.0).headroom_m, 1.8f, 1e-5);
   EXPECT_EQ(cell_at(g, 8.5, 0.0).status, CellStatus::kHeadroom);  // 1.8 m < 2.0 + 0.1
   EXPECT_EQ(cell_at(g, 5.0, 1.5).status, CellStatus::kRock);

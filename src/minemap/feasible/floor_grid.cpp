@@ -177,7 +177,9 @@ float plane_slope_deg(const FloorGrid& grid, int ix, int iy, int radius, double 
 
 // The local ground level: the lowest (median-filtered) floor within a square of half-size
 // radius cells (two separable running minima). Rails and stones rise above it; a ramp's lower
-// side sets it, which makes the headroom and bump tests conservative on slopes. An isolated
+// side sets it, which makes the bump test conservative on slopes. (Not the headroom test: on a
+// slope the body stands on the cell's own floor, so the headroom counts from the higher of
+// the two.) An isolated
 // low cell (a noisy floor voxel) supports nothing: the median of each cell's 3 x 3 floors is
 // the height a wheel meets. Each value is inf where there is none.
 float median_floor(const FloorGrid& grid, int ix, int iy) {
@@ -212,19 +214,25 @@ float running_min(const FloorGrid& grid, const std::vector<float>& values, int i
 }
 
 // The vehicle's body is a box from ground + ground clearance to ground + height + margin:
-// a cell is feasible when its floor stays below the body (no obstacle), the wheels can
-// climb to every neighbour (no step), the floor is not too steep and the free space
-// above it reaches the top of the box.
+// a cell is feasible when its floor stays below the body (no obstacle), it is not the top of
+// a step its wheels cannot take (no neighbour lower by more than max_step), the floor is not
+// too steep and the free space above the higher of its floor and the ground reaches the top
+// of the box.
+//
+// Only the upper cell of a step is marked: a footprint that spans the step holds both cells,
+// so it holds the upper one and is refused; one that ends at the foot of a wall or a kerb
+// holds only the lower one and is free to. (A cell that holds part of the riser reads the
+// higher floor: its column is occupied up to the top.)
 void classify_cell(const io::VehicleConfig& vehicle, int slope_radius, float ground,
                    FloorGrid& grid, int ix, int iy) {
   constexpr float kTolerance = 1e-3f;  // float heights of whole voxels
   FloorCell& cell = grid.at(ix, iy);
   if (!cell.has_floor()) return;
-  float step = 0.0f;
+  float step = 0.0f;  // the largest drop to an 8-neighbour with a floor
   for (int d = 0; d < 9; ++d) {
     const int nx = ix + d % 3 - 1, ny = iy + d / 3 - 1;
     if (!grid.contains(nx, ny) || !grid.at(nx, ny).has_floor()) continue;
-    step = std::max(step, std::abs(cell.floor_z - grid.at(nx, ny).floor_z));
+    step = std::max(step, cell.floor_z - grid.at(nx, ny).floor_z);
   }
   cell.step_m = step;
   cell.slope_deg = plane_slope_deg(grid, ix, iy, slope_radius, vehicle.max_step_m);
@@ -236,7 +244,7 @@ void classify_cell(const io::VehicleConfig& vehicle, int slope_radius, float gro
     cell.status = CellStatus::kStep;
   } else if (cell.slope_deg > vehicle.max_slope_deg) {
     cell.status = CellStatus::kSlope;
-  } else if (cell.floor_z + cell.headroom_m - ground + kTolerance < top) {
+  } else if (cell.headroom_m - std::max(0.0f, ground - cell.floor_z) + kTolerance < top) {
     cell.status = CellStatus::kHeadroom;
   }
 }
