@@ -28,27 +28,25 @@ TEST(FloorGrid, FloorHeightsHeadroomAndReasons) {
   EXPECT_NEAR(cell_at(g, 11.0, 0.0).floor_z, 0.25f, 1e-5);
   EXPECT_EQ(cell_at(g, 11.0, 0.0).status, CellStatus::kFeasible);   // on top of the step
   EXPECT_EQ(cell_at(g, 10.01, 0.0).status, CellStatus::kObstacle);  // its upper edge
-  EXPECT_EQ(cell_at(g, 9.99, 0.0).status, CellStatus::kFeasible);   // its foot: below the riser
-  EXPECT_EQ(cell_at(g, 11.0, 0.0).step_m, 0.0f);                    // no lower neighbour
-  EXPECT_NEAR(cell_at(g, 10.01, 0.0).step_m, 0.25f, 1e-5);
+  EXPECT_EQ(cell_at(g, 9.99, 0.0).status, CellStatus::kStep);       // its foot
+  EXPECT_NEAR(cell_at(g, 9.99, 0.0).step_m, 0.25f, 1e-5);
   {
     // With the clearance to straddle it, the upper edge is a step (the riser is too high
-    // for the wheels) rather than an obstacle, and still the foot is not.
+    // for the wheels) rather than an obstacle; so is the foot.
     io::VehicleConfig high = tall;
     high.ground_clearance_m = 0.3;
     const FloorGrid h = build_floor_grid(map, high);
     EXPECT_EQ(cell_at(h, 10.01, 0.0).status, CellStatus::kStep);
-    EXPECT_EQ(cell_at(h, 9.99, 0.0).status, CellStatus::kFeasible);
+    EXPECT_EQ(cell_at(h, 9.99, 0.0).status, CellStatus::kStep);
   }
   {
-    // Only the upper cell is marked, yet no footprint across the riser fits; one that ends
-    // at its foot does.
+    // No footprint across the riser fits; one that ends short of its foot does.
     const io::VehicleConfig v = test::small_vehicle();
     const FloorGrid s = build_floor_grid(map, v);
     const FootprintChecker checker(s, v);
     const double half_length = 0.5 * v.length_m + v.margin_m;
     const double half_width = 0.5 * v.width_m + v.margin_m;
-    EXPECT_TRUE(checker.fits({10.0 - half_length - 0.1, 0.0, 0.0}));
+    EXPECT_TRUE(checker.fits({10.0 - half_length - 0.15, 0.0, 0.0}));
     for (int k = 0; k < 16; ++k) {
       const double heading = 2 * M_PI * k / 16;
       // Half the footprint's extent along x at this heading.
@@ -67,6 +65,40 @@ TEST(FloorGrid, FloorHeightsHeadroomAndReasons) {
   // A shorter vehicle passes under the low roof.
   const FloorGrid small = build_floor_grid(map, test::small_vehicle());
   EXPECT_EQ(cell_at(small, 8.5, 0.0).status, CellStatus::kFeasible);
+}
+
+// A 25 % ramp under a roof that follows it, 1.25 m above the floor: the small vehicle's box
+// (1.2 m + 0.1 m margin) stands on the ramp's own floor and does not fit anywhere on it,
+// although the roof lies 1.3 m or more above the local ground (the lowest floor within half
+// the width, up the ramp's lower side) at most cells.
+TEST(FloorGrid, HeadroomOnARampCountsFromTheRampsOwnFloor) {
+  occupancy::OccupancyMap map;
+  const float free = map.model().min, occupied = map.model().max;
+  const auto floor_top = [](int x) { return x / 4; };  // first free voxel: 1 voxel per 4 cells
+  const int gap = test::vox(1.25);
+  for (int x = 0; x < test::vox(6.0); ++x) {
+    for (int y = test::vox(-2.0) - 1; y <= test::vox(2.0); ++y) {
+      const bool wall = y < test::vox(-2.0) || y >= test::vox(2.0);
+      for (int z = -1; z <= floor_top(x) + gap; ++z) {
+        const bool solid = wall || z < floor_top(x) || z == floor_top(x) + gap;
+        map.set_log_odds({x, y, z}, solid ? occupied : free);
+      }
+    }
+  }
+  const io::VehicleConfig v = test::small_vehicle();
+  const FloorGrid g = build_floor_grid(map, v);
+  for (int k = 0; k < 80; ++k) {  // x from 1 to 5 m
+    const double x = 1.0 + 0.05 * k;
+    const FloorCell& c = cell_at(g, x, 0.0);
+    ASSERT_TRUE(c.has_floor()) << x;
+    EXPECT_NEAR(c.headroom_m, 1.25f, 1e-5) << x;
+    EXPECT_EQ(c.status, CellStatus::kHeadroom) << x;
+  }
+  // With 5 cm more roof, it fits.
+  io::VehicleConfig lower = v;
+  lower.height_m -= 0.05;
+  const FloorGrid fits = build_floor_grid(map, lower);
+  EXPECT_EQ(cell_at(fits, 3.0, 0.0).status, CellStatus::kFeasible);
 }
 
 TEST(FloorGrid, UnobservedFloorIsUnknownNeverFeasible) {

@@ -214,25 +214,25 @@ float running_min(const FloorGrid& grid, const std::vector<float>& values, int i
 }
 
 // The vehicle's body is a box from ground + ground clearance to ground + height + margin:
-// a cell is feasible when its floor stays below the body (no obstacle), it is not the top of
-// a step its wheels cannot take (no neighbour lower by more than max_step), the floor is not
-// too steep and the free space above the higher of its floor and the ground reaches the top
-// of the box.
+// a cell is feasible when its floor stays below the body (no obstacle), the wheels can
+// climb to every neighbour (no step), the floor is not too steep and the free space above
+// the higher of its floor and the ground reaches the top of the box.
 //
-// Only the upper cell of a step is marked: a footprint that spans the step holds both cells,
-// so it holds the upper one and is refused; one that ends at the foot of a wall or a kerb
-// holds only the lower one and is free to. (A cell that holds part of the riser reads the
-// higher floor: its column is occupied up to the top.)
+// Both cells of a step are marked. Marking only the upper one would do for an exact map (a
+// footprint across the step holds it): on the feasibility course it raises the robot's recall
+// from 0.816 to 0.853 with no false feasible, but on a map made with SLAM poses, whose walls
+// lie a few decimetres off, it let 108 poses in rock through where both sides gave 44
+// (docs/feasible.md, "A step's lower cell").
 void classify_cell(const io::VehicleConfig& vehicle, int slope_radius, float ground,
                    FloorGrid& grid, int ix, int iy) {
   constexpr float kTolerance = 1e-3f;  // float heights of whole voxels
   FloorCell& cell = grid.at(ix, iy);
   if (!cell.has_floor()) return;
-  float step = 0.0f;  // the largest drop to an 8-neighbour with a floor
+  float step = 0.0f;
   for (int d = 0; d < 9; ++d) {
     const int nx = ix + d % 3 - 1, ny = iy + d / 3 - 1;
     if (!grid.contains(nx, ny) || !grid.at(nx, ny).has_floor()) continue;
-    step = std::max(step, cell.floor_z - grid.at(nx, ny).floor_z);
+    step = std::max(step, std::abs(cell.floor_z - grid.at(nx, ny).floor_z));
   }
   cell.step_m = step;
   cell.slope_deg = plane_slope_deg(grid, ix, iy, slope_radius, vehicle.max_step_m);

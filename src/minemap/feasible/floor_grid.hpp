@@ -23,7 +23,7 @@ enum class CellStatus : std::uint8_t {
   kRock,      // no free space in the column (inside a wall, pillar or rock)
   kUnknown,   // the floor was not observed (or the column not at all)
   kObstacle,  // the floor rises above the local ground into the body (above ground clearance)
-  kStep,      // the top of a step: a neighbour's floor lies lower by more than the vehicle's step
+  kStep,      // the floor differs from a neighbour's by more than the vehicle's step
   kSlope,     // steeper than the vehicle's maximum slope
   kHeadroom,  // less free height than the vehicle's height plus margin
 };
@@ -44,7 +44,7 @@ struct FloorCell {
   float floor_z = std::numeric_limits<float>::quiet_NaN();  // top of the floor voxel
   float headroom_m = 0.0f;                                  // free height above the floor
   float slope_deg = 0.0f;
-  float step_m = 0.0f;  // largest drop to an 8-neighbour with a floor (0 if none is lower)
+  float step_m = 0.0f;  // largest height difference to an 8-neighbour with a floor
   // headroom_m counts from the floor; the feasibility test from the local ground (the
   // lowest floor within half the vehicle's width)
   CellStatus status = CellStatus::kUnknown;
