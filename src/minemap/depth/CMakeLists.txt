@@ -4,6 +4,12 @@ minemap_module(depth
 # The 32-byte vectors of sgm.cpp never cross a call boundary (all inlined into its kernels):
 # the vector-ABI note does not apply.
 set_source_files_properties(sgm.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
+if(MINEMAP_TSAN)
+  # ThreadSanitizer: the matcher's kernels run only inside TBB loop bodies, whose reports the
+  # suppressions drop anyway (libtbb is not instrumented), so instrumenting them checks nothing
+  # and made the depth stream's test take 15 minutes. The stream's own threads stay checked.
+  set_source_files_properties(sgm.cpp PROPERTIES COMPILE_OPTIONS "-Wno-psabi;-fno-sanitize=thread")
+endif()
 # The filters' kernels select with comparisons (z > 0, |a - b| <= step * min): GCC turns such
 # loops into vector code only when it may assume that a float comparison does not trap (Clang's
 # default). No result changes: no operation is reordered or contracted.
