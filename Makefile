@@ -10,18 +10,18 @@ FUZZ_SECONDS ?= 20
 # stay in: make asan ASAN_EXCLUDE='slow|heavy' leaves them out for a quick pass.
 ASAN_EXCLUDE ?= slow
 # make tsan (-O1): the tests that run threads: the threaded SLAM (mapping stage, teardown mid-run),
-# parallel occupancy integration, the depth stream (frames in flight, its error path) and
-# concurrent atomic writers. history_size=7 lets TSan restore the stacks of earlier accesses,
-# which -O1 inlining otherwise loses, so that the suppressions for the uninstrumented TBB and
-# OpenCV match (scripts/tsan-suppressions.txt says why each is safe). make tsan TSAN_ALL=1 adds
-# what takes too long for CI: the run's frame loader and whole runs (pipeline_run_tests, the
-# whole pipeline built under TSan) and a checkpoint taken while mapping runs (past 20 minutes
-# under TSan); docs/hardening.md.
+# parallel occupancy integration, the depth stream's error path and concurrent atomic writers.
+# history_size=7 lets TSan restore the stacks of earlier accesses, which -O1 inlining otherwise
+# loses, so that the suppressions for the uninstrumented TBB and OpenCV match
+# (scripts/tsan-suppressions.txt says why each is safe). make tsan TSAN_ALL=1 adds what takes
+# too long for CI: the depth stream with frames in flight (15 minutes under load), a checkpoint
+# taken while mapping runs (past 20 minutes), the run's frame loader, whole threaded runs and the
+# live run (pipeline_run_tests: the whole pipeline built under TSan); docs/hardening.md.
 TSAN_TARGETS = slam_tests slam_threaded_tests occupancy_tests depth_tests io_tests
-TSAN_TESTS = MappingStage|ThreadedTeardown|DepthStream\.|Integration\.DeterministicWithAnyNumberOfThreads|WritersOnManyThreads
+TSAN_TESTS = MappingStage|ThreadedTeardown|DepthStream\.SourceErrors|Integration\.DeterministicWithAnyNumberOfThreads|WritersOnManyThreads
 ifdef TSAN_ALL
 TSAN_TARGETS += slam_map_file_tests pipeline_run_tests
-TSAN_TESTS := $(TSAN_TESTS)|^SlamMapFileRun\.ThreadedCheckpoint|^FrameSource\.|^Run\.|^LiveRun\.
+TSAN_TESTS := $(TSAN_TESTS)|^DepthStream\.FramesInFlight|^SlamMapFileRun\.ThreadedCheckpoint|^FrameSource\.|^Run\.|^LiveRun\.
 endif
 # make soak: the long simulated roadway through SLAM and the occupancy map (bench/soak_roadway.cpp).
 SOAK_LENGTH_M ?= 2000
