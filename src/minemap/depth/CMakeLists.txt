@@ -7,7 +7,7 @@ set_source_files_properties(sgm.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 if(MINEMAP_TSAN)
   # ThreadSanitizer: the matcher's kernels run only inside TBB loop bodies, whose reports the
   # suppressions drop anyway (libtbb is not instrumented), so instrumenting them checks nothing
-  # and made the depth stream's test take 15 minutes. The stream's own threads stay checked.
+  # and only costs time. The stream's own threads (depth_stream.cpp) stay checked.
   set_source_files_properties(sgm.cpp PROPERTIES COMPILE_OPTIONS "-Wno-psabi;-fno-sanitize=thread")
 endif()
 # The filters' kernels select with comparisons (z > 0, |a - b| <= step * min): GCC turns such

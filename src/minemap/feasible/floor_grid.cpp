@@ -179,9 +179,8 @@ float plane_slope_deg(const FloorGrid& grid, int ix, int iy, int radius, double 
 // radius cells (two separable running minima). Rails and stones rise above it; a ramp's lower
 // side sets it, which makes the bump test conservative on slopes. (Not the headroom test: on a
 // slope the body stands on the cell's own floor, so the headroom counts from the higher of
-// the two.) An isolated
-// low cell (a noisy floor voxel) supports nothing: the median of each cell's 3 x 3 floors is
-// the height a wheel meets. Each value is inf where there is none.
+// the two.) An isolated low cell (a noisy floor voxel) supports nothing: the median of each
+// cell's 3 x 3 floors is the height a wheel meets. Each value is inf where there is none.
 float median_floor(const FloorGrid& grid, int ix, int iy) {
   if (!grid.at(ix, iy).has_floor()) return std::numeric_limits<float>::infinity();
   std::array<float, 9> h{};
