@@ -94,7 +94,7 @@ TEST(FloorGrid, HeadroomOnARampCountsFromTheRampsOwnFloor) {
     EXPECT_NEAR(c.headroom_m, 1.25f, 1e-5) << x;
     EXPECT_EQ(c.status, CellStatus::kHeadroom) << x;
   }
-  // With 5 cm more roof, it fits.
+  // A body 5 cm lower fits.
   io::VehicleConfig lower = v;
   lower.height_m -= 0.05;
   const FloorGrid fits = build_floor_grid(map, lower);
