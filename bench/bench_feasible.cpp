@@ -247,6 +247,7 @@ BENCHMARK(BM_FeasibilityGrid16Headings)
 void BM_FeasibilityGridUpdate(benchmark::State& state) {
   const io::VehicleConfig v = state.range(0) == 0 ? inspection_robot() : shuttle_car();
   double tiles = 0, status = 0, masks = 0, grew = 0;
+  std::vector<double> floor_ms, checker_ms, headings_ms;
   const std::vector<double> ms = time_frame_updates(
       state, [&](const OccupancyMap& map) { return feasible::FeasibleDomain(map, v); },
       [](feasible::FeasibleDomain& domain, const OccupancyMap& map,
@@ -256,7 +257,17 @@ void BM_FeasibilityGridUpdate(benchmark::State& state) {
         status += static_cast<double>(u.status_changes);
         masks += static_cast<double>(u.masks_recomputed);
         grew += u.grew ? 1.0 : 0.0;
+        floor_ms.push_back(1e3 * u.floor_s);
+        checker_ms.push_back(1e3 * u.checker_s);
+        headings_ms.push_back(1e3 * u.headings_s);
       });
+  const auto median = [](std::vector<double> x) {
+    std::sort(x.begin(), x.end());
+    return x[x.size() / 2];
+  };
+  state.counters["floor_median_ms"] = median(floor_ms);
+  state.counters["checker_median_ms"] = median(checker_ms);
+  state.counters["headings_median_ms"] = median(headings_ms);
   report_frame_times(state, ms);
   const auto frames = static_cast<double>(ms.size());
   state.counters["tiles_classified_per_frame"] = tiles / frames;

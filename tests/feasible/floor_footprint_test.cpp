@@ -151,6 +151,56 @@ TEST(Footprint, EqualsBruteForceOnRandomPoses) {
   }
 }
 
+// The heading grid settles most cells from the centre's distance alone (none fits when an
+// infeasible cell lies within the half width, all when none lies within the circumradius):
+// every cell's mask equals the brute-force fit at each heading.
+TEST(Footprint, HeadingMasksEqualBruteForceAtEveryCellAndHeading) {
+  const occupancy::OccupancyMap map = corridor({.unobserved_floor_patch = true});
+  for (const io::VehicleConfig& v : {test::small_vehicle(), test::wide_vehicle()}) {
+    const FloorGrid g = build_floor_grid(map, v);
+    const FootprintChecker checker(g, v);
+    const HeadingGrid hg = compute_heading_grid(checker, 16);
+    const double grow = g.resolution_m * (std::sqrt(0.5) + 0.5);
+    const double hl = 0.5 * v.length_m + v.margin_m + grow;
+    const double hw = 0.5 * v.width_m + v.margin_m + grow;
+    const int reach = static_cast<int>(std::ceil(std::hypot(hl, hw) / g.resolution_m)) + 1;
+    int cells_fitting = 0, cells_some = 0;
+    for (int iy = 0; iy < g.ny; ++iy) {
+      for (int ix = 0; ix < g.nx; ++ix) {
+        // The infeasible cells near the centre (beyond the grid: unknown), then each heading.
+        std::vector<Eigen::Vector2d> blocked;
+        for (int y = iy - reach; y <= iy + reach; ++y) {
+          for (int x = ix - reach; x <= ix + reach; ++x) {
+            if (g.status(x, y) != CellStatus::kFeasible) blocked.push_back(g.center(x, y));
+          }
+        }
+        const Eigen::Vector2d c = g.center(ix, iy);
+        std::uint32_t expected = 0;
+        for (int k = 0; k < 16; ++k) {
+          const Eigen::Vector2d axis(std::cos(hg.heading(k)), std::sin(hg.heading(k)));
+          const bool hit = std::any_of(blocked.begin(), blocked.end(), [&](const auto& b) {
+            const Eigen::Vector2d d = b - c;
+            return std::abs(d.dot(axis)) <= hl &&
+                   std::abs(axis.x() * d.y() - axis.y() * d.x()) <= hw;
+          });
+          if (!hit) expected |= 1u << k;
+        }
+        ASSERT_EQ(hg.masks[static_cast<std::size_t>(iy) * static_cast<std::size_t>(g.nx) +
+                           static_cast<std::size_t>(ix)],
+                  expected)
+            << v.name << " at cell " << ix << "," << iy;
+        cells_fitting += expected == 0xffffu;
+        cells_some += expected != 0 && expected != 0xffffu;
+      }
+    }
+    // Both shortcuts and the per-heading tests are exercised.
+    EXPECT_GT(cells_some, 0) << v.name;
+    if (v.name == test::small_vehicle().name) {
+      EXPECT_GT(cells_fitting, 0);
+    }
+  }
+}
+
 TEST(Footprint, TheNarrowSectionPassesTheSmallVehicleAndStopsTheWideOne) {
   const occupancy::OccupancyMap map = corridor();
   const FeasibleDomain small(map, test::small_vehicle());

@@ -29,8 +29,11 @@ FeasibleDomain::FeasibleDomain(const occupancy::OccupancyMap& map, const io::Veh
 FeasibleDomain::Update FeasibleDomain::update(const occupancy::OccupancyMap& map,
                                               std::span<const occupancy::VoxelKey> changed) {
   const int old_nx = floor_->nx, old_ny = floor_->ny;
+  const auto t0 = std::chrono::steady_clock::now();
   const FloorBuilder::Update f = builder_.update(map, changed, *floor_);
   Update u;
+  u.floor_s = seconds_since(t0);
+  const auto t1 = std::chrono::steady_clock::now();
   u.tiles_scanned = f.tiles_scanned;
   u.tiles_classified = f.tiles_classified;
   u.status_changes = f.status_changed.size();
@@ -43,6 +46,8 @@ FeasibleDomain::Update FeasibleDomain::update(const occupancy::OccupancyMap& map
     headings_.masks = std::move(masks);
   }
   checker_->update(f.status_changed);
+  u.checker_s = seconds_since(t1);
+  const auto t2 = std::chrono::steady_clock::now();
   // A pose's fit depends on the statuses of the cells within the footprint's circumradius
   // of its centre: redo the cells that near a changed one, tile by tile.
   const int reach = static_cast<int>(std::ceil(checker_->circumradius() / g.resolution_m)) + 1;
@@ -71,6 +76,7 @@ FeasibleDomain::Update FeasibleDomain::update(const occupancy::OccupancyMap& map
           heading_mask(*checker_, headings_.bins, ix, iy);
     }
   });
+  u.headings_s = seconds_since(t2);
   return u;
 }
 

@@ -39,6 +39,8 @@ class FeasibleDomain {
     std::size_t status_changes = 0;                       // floor cells whose status changed
     std::size_t masks_recomputed = 0;                     // cells whose headings were redone
     bool grew = false;  // the grid grew (its cells, distances and headings were moved)
+    // Wall time of the floor grid's update, the footprint checker's and the headings'.
+    double floor_s = 0.0, checker_s = 0.0, headings_s = 0.0;
   };
   // From the voxels whose state changed (OccupancyMap::take_changes) of the map this domain
   // was built from: the same floor grid and headings as a new build, on a grid that grows

@@ -75,7 +75,9 @@ FootprintChecker::FootprintChecker(const FloorGrid& grid, const io::VehicleConfi
       std::sqrt(std::pow(half_width_ + slack, 2) - half_width_ * half_width_);
   discs_ = std::max(1, static_cast<int>(std::ceil(half_length_ / half_spacing)));
   disc_radius_ = std::hypot(half_width_, half_length_ / discs_);
-  cap_cells_ = static_cast<std::int32_t>(std::ceil((circumradius_ + 1.0) / grid.resolution_m));
+  // Exact up to the circumradius and two cells beyond: check() and heading_mask() read no
+  // distance beyond it (a capped one only makes the accept test fall through to the exact one).
+  cap_cells_ = static_cast<std::int32_t>(std::ceil(circumradius_ / grid.resolution_m)) + 2;
   rebuild();
 }
 
@@ -281,6 +283,13 @@ std::size_t HeadingGrid::cells_with_any_heading() const {
 std::uint32_t heading_mask(const FootprintChecker& checker, int bins, int ix, int iy) {
   const FloorGrid& grid = checker.grid();
   if (grid.at(ix, iy).status != CellStatus::kFeasible) return 0;
+  // Every heading at once: an infeasible cell centre within the half width of the centre is
+  // inside the footprint at any heading (as exact_blocking counts it; the margin keeps float
+  // rounding of the distance on the safe side); none within the circumradius, at none.
+  const double d = checker.cell_distance(ix, iy);
+  if (d <= checker.half_width() - 1e-4) return 0;
+  const std::uint32_t all = bins == 32 ? ~0u : (1u << bins) - 1u;
+  if (d > checker.circumradius() + 1e-4) return all;
   const Eigen::Vector2d c = grid.center(ix, iy);
   // The footprint is symmetric: heading k and k + bins / 2 cover the same cells.
   const int distinct = bins % 2 == 0 ? bins / 2 : bins;

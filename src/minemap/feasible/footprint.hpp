@@ -53,6 +53,9 @@ class FootprintChecker {
   [[nodiscard]] const io::VehicleConfig& vehicle() const { return vehicle_; }
   // The radius around a pose's centre within which cells decide whether it fits.
   [[nodiscard]] double circumradius() const { return circumradius_; }
+  // Half the footprint's width (grown): an infeasible cell centre this near a pose's centre
+  // lies inside the footprint at every heading.
+  [[nodiscard]] double half_width() const { return half_width_; }
 
   // After the grid's cells changed status: redoes the distances and border cells around
   // them.
