@@ -10,19 +10,23 @@ FUZZ_SECONDS ?= 20
 # stay in: make asan ASAN_EXCLUDE='slow|heavy' leaves them out for a quick pass.
 ASAN_EXCLUDE ?= slow
 # make tsan (-O1): the tests that run threads: the threaded SLAM (mapping stage, teardown mid-run),
-# parallel occupancy integration, the depth stream's error path and concurrent atomic writers.
-# history_size=7 lets TSan restore the stacks of earlier accesses, which -O1 inlining otherwise
-# loses, so that the suppressions for the uninstrumented TBB and OpenCV match
-# (scripts/tsan-suppressions.txt says why each is safe). make tsan TSAN_ALL=1 adds what takes
-# too long for CI: the depth stream with frames in flight (15 minutes under load), a checkpoint
-# taken while mapping runs (past 20 minutes), the run's frame loader, whole threaded runs and the
-# live run (pipeline_run_tests: the whole pipeline built under TSan); docs/hardening.md.
+# parallel occupancy integration, the depth stream (its error path and frames in flight) and
+# concurrent atomic writers. history_size=7 lets TSan restore the stacks of earlier accesses, which
+# -O1 inlining otherwise loses, so that the suppressions for the uninstrumented TBB and OpenCV match
+# (scripts/tsan-suppressions.txt says why each is safe). The tests run one at a time on one CPU
+# (TSAN_CPU, the first this process may use): TBB then starts no worker threads, so the reports
+# inside TBB, which the suppressions drop anyway at a high cost, do not arise, while our own
+# threads still interleave and are checked (a whole threaded run took 220 s so, against more than
+# 50 minutes on two CPUs). make tsan TSAN_ALL=1 adds the builds and tests too long for CI: a
+# checkpoint taken while mapping runs, the run's frame loader, whole threaded runs and the live
+# run (pipeline_run_tests: the whole pipeline built under TSan); docs/hardening.md.
 TSAN_TARGETS = slam_tests slam_threaded_tests occupancy_tests depth_tests io_tests
-TSAN_TESTS = MappingStage|ThreadedTeardown|DepthStream\.SourceErrors|Integration\.DeterministicWithAnyNumberOfThreads|WritersOnManyThreads
+TSAN_TESTS = MappingStage|ThreadedTeardown|^DepthStream\.|Integration\.DeterministicWithAnyNumberOfThreads|WritersOnManyThreads
 ifdef TSAN_ALL
 TSAN_TARGETS += slam_map_file_tests pipeline_run_tests
-TSAN_TESTS := $(TSAN_TESTS)|^DepthStream\.FramesInFlight|^SlamMapFileRun\.ThreadedCheckpoint|^FrameSource\.|^Run\.|^LiveRun\.
+TSAN_TESTS := $(TSAN_TESTS)|^SlamMapFileRun\.ThreadedCheckpoint|^FrameSource\.|^Run\.|^LiveRun\.
 endif
+TSAN_CPU ?= $(shell grep -m1 Cpus_allowed_list /proc/self/status | sed 's/.*:[[:space:]]*//; s/[-,].*//')
 # make soak: the long simulated roadway through SLAM and the occupancy map (bench/soak_roadway.cpp).
 SOAK_LENGTH_M ?= 2000
 
@@ -75,7 +79,7 @@ tsan: deps
 	@cmake --build build-tsan -j $(JOBS) --target $(TSAN_TARGETS)
 	@cd build-tsan && \
 		TSAN_OPTIONS="halt_on_error=1 history_size=7 suppressions=$(CURDIR)/scripts/tsan-suppressions.txt" \
-		ctest --output-on-failure -j $(JOBS) -R '$(TSAN_TESTS)'
+		taskset -c $(TSAN_CPU) ctest --output-on-failure -j 1 -R '$(TSAN_TESTS)'
 
 fuzz: deps
 	@CC=clang-14 CXX=clang++-14 cmake --preset fuzz >/dev/null
