@@ -156,22 +156,36 @@ std::array<FloorCell, 64> scan_block_column(const OccupancyMap& map, int bx, int
 float plane_slope_deg(const FloorGrid& grid, int ix, int iy, int radius, double max_step) {
   const float z0 = grid.at(ix, iy).floor_z;
   const int stride = std::max(1, radius / 6);
-  Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d atb = Eigen::Vector3d::Zero();
+  const double res = grid.resolution_m;
+  // The normal equations' sums for z - z0 = p0 x + p1 y + p2 (x, y in metres from the cell),
+  // in the order Eigen's a a^T would add them (the same bits).
+  double sxx = 0.0, sxy = 0.0, sx = 0.0, syy = 0.0, sy = 0.0, sxz = 0.0, syz = 0.0, sz = 0.0;
   int n = 0;
   for (int dy = -radius; dy <= radius; dy += stride) {
+    const int y = iy + dy;
+    if (y < 0 || y >= grid.ny) continue;
+    const int room = radius * radius - dy * dy;
     for (int dx = -radius; dx <= radius; dx += stride) {
-      if (dx * dx + dy * dy > radius * radius || !grid.contains(ix + dx, iy + dy)) continue;
-      const FloorCell& c = grid.at(ix + dx, iy + dy);
-      if (!c.has_floor() || std::abs(c.floor_z - z0) > max_step) continue;
-      const Eigen::Vector3d a(dx * grid.resolution_m, dy * grid.resolution_m, 1.0);
-      ata += a * a.transpose();
-      atb += a * static_cast<double>(c.floor_z - z0);
+      const int x = ix + dx;
+      if (dx * dx > room || x < 0 || x >= grid.nx) continue;
+      const float dz = grid.at(x, y).floor_z - z0;
+      if (!(std::abs(dz) <= max_step)) continue;  // also no floor (NaN)
+      const double ax = dx * res, ay = dy * res, z = static_cast<double>(dz);
+      sxx += ax * ax;
+      sxy += ax * ay;
+      sx += ax;
+      syy += ay * ay;
+      sy += ay;
+      sxz += ax * z;
+      syz += ay * z;
+      sz += z;
       ++n;
     }
   }
   if (n < 6) return 0.0f;
-  const Eigen::Vector3d p = ata.ldlt().solve(atb);
+  Eigen::Matrix3d ata;
+  ata << sxx, sxy, sx, sxy, syy, sy, sx, sy, static_cast<double>(n);
+  const Eigen::Vector3d p = ata.ldlt().solve(Eigen::Vector3d(sxz, syz, sz));
   return static_cast<float>(std::atan(std::hypot(p.x(), p.y())) * 180.0 / M_PI);
 }
 
@@ -222,19 +236,25 @@ float running_min(const FloorGrid& grid, const std::vector<float>& values, int i
 // from 0.816 to 0.853 with no false feasible, but on a map made with SLAM poses, whose walls
 // lie a few decimetres off, it let 108 poses in rock through where both sides gave 44
 // (docs/feasible.md, "A step's lower cell").
+//
+// `shape`: step and slope are derived again (a floor within the slope radius moved); without
+// it only the status is, from the cell's step and slope as they are.
 void classify_cell(const io::VehicleConfig& vehicle, int slope_radius, float ground,
-                   FloorGrid& grid, int ix, int iy) {
+                   FloorGrid& grid, int ix, int iy, bool shape = true) {
   constexpr float kTolerance = 1e-3f;  // float heights of whole voxels
   FloorCell& cell = grid.at(ix, iy);
   if (!cell.has_floor()) return;
-  float step = 0.0f;
-  for (int d = 0; d < 9; ++d) {
-    const int nx = ix + d % 3 - 1, ny = iy + d / 3 - 1;
-    if (!grid.contains(nx, ny) || !grid.at(nx, ny).has_floor()) continue;
-    step = std::max(step, std::abs(cell.floor_z - grid.at(nx, ny).floor_z));
+  if (shape) {
+    float step = 0.0f;
+    for (int d = 0; d < 9; ++d) {
+      const int nx = ix + d % 3 - 1, ny = iy + d / 3 - 1;
+      if (!grid.contains(nx, ny) || !grid.at(nx, ny).has_floor()) continue;
+      step = std::max(step, std::abs(cell.floor_z - grid.at(nx, ny).floor_z));
+    }
+    cell.step_m = step;
+    cell.slope_deg = plane_slope_deg(grid, ix, iy, slope_radius, vehicle.max_step_m);
   }
-  cell.step_m = step;
-  cell.slope_deg = plane_slope_deg(grid, ix, iy, slope_radius, vehicle.max_step_m);
+  const float step = cell.step_m;
   const double top = vehicle.height_m + vehicle.margin_m;
   cell.status = CellStatus::kFeasible;
   if (cell.floor_z - ground > vehicle.ground_clearance_m + kTolerance) {
@@ -446,11 +466,14 @@ FloorBuilder::Update FloorBuilder::update(const OccupancyMap& map,
   // square of the radius around the medians, which the row tiles (dilated in both axes) cover.
   const Tiles medians = floors.dilated(1);
   const Tiles rows = medians.dilated(ground_radius_);
+  // Step and slope move only within the slope radius (at least a cell) of a moved floor; the
+  // status also where the ground or the headroom moved.
+  const Tiles slopes = floors.dilated(std::max(1, slope_radius_));
   classify.merge(rows);
-  classify.merge(floors.dilated(std::max(1, slope_radius_)));
+  classify.merge(slopes);
   remember(classify);
   u.tiles_classified = classify.list.size();
-  rederive(medians, rows, classify, grid);
+  rederive(medians, rows, slopes, classify, grid);
   for (const auto& [t, statuses] : before) {
     for (int j = 0; j < 64; ++j) {
       const int ix = (t % scanned.ntx) * 8 + (j & 7), iy = (t / scanned.ntx) * 8 + (j >> 3);
@@ -501,8 +524,8 @@ void FloorBuilder::rescan(const OccupancyMap& map, const Tiles& scanned, Tiles& 
 
 // The medians, then the row minima and the ground (both over the row tiles), then step, slope
 // and status.
-void FloorBuilder::rederive(const Tiles& medians, const Tiles& rows, const Tiles& classify,
-                            FloorGrid& grid) {
+void FloorBuilder::rederive(const Tiles& medians, const Tiles& rows, const Tiles& slopes,
+                            const Tiles& classify, FloorGrid& grid) {
   medians.for_each_cell(
       [&](int ix, int iy) { median_[cell_index(grid, ix, iy)] = median_floor(grid, ix, iy); });
   rows.for_each_cell([&](int ix, int iy) {
@@ -518,7 +541,8 @@ void FloorBuilder::rederive(const Tiles& medians, const Tiles& rows, const Tiles
       cell.slope_deg = 0.0f;
       return;
     }
-    classify_cell(vehicle_, slope_radius_, ground_[cell_index(grid, ix, iy)], grid, ix, iy);
+    const bool shape = slopes.in[static_cast<std::size_t>((iy / 8) * slopes.ntx + ix / 8)] != 0;
+    classify_cell(vehicle_, slope_radius_, ground_[cell_index(grid, ix, iy)], grid, ix, iy, shape);
   });
 }
 

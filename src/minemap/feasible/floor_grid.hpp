@@ -125,7 +125,8 @@ class FloorBuilder {
   void grow(const Eigen::Vector2i& lo, const Eigen::Vector2i& hi, FloorGrid& grid, Update& u);
   void rescan(const occupancy::OccupancyMap& map, const Tiles& scanned, Tiles& floors,
               Tiles& headroom, FloorGrid& grid) const;
-  void rederive(const Tiles& medians, const Tiles& rows, const Tiles& classify, FloorGrid& grid);
+  void rederive(const Tiles& medians, const Tiles& rows, const Tiles& slopes, const Tiles& classify,
+                FloorGrid& grid);
 
   io::VehicleConfig vehicle_;
   FloorConfig config_;
