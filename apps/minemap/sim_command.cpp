@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,7 @@ struct SimOptions {
   bool force = false;
   double length_m = 100.0;
   std::uint64_t seed = 7;
+  std::optional<std::uint64_t> motion_seed;
   double dust = 0.0;
   std::string light = "lit";
   double texture_contrast = 1.0;
@@ -89,6 +91,7 @@ sim::RecordingConfig recording_config(const SimOptions& o, const CLI::App& cmd) 
   c.motion.shake = o.shake;
   c.motion.out_and_back = o.out_and_back;
   c.motion.max_frames = o.frames;
+  c.motion_seed = o.motion_seed;
   c.render.seed = o.seed;
   c.render.dust_density = o.dust;
   c.render.lighting = o.light == "uneven" ? sim::Lighting::kUneven
@@ -239,6 +242,9 @@ void add_sim_command(CLI::App& root, Action& action) {
   cmd->add_option("--length", o->length_m, "Main roadway length, m (loop: each leg)")
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of the world, motion and noise")->capture_default_str();
+  cmd->add_option("--motion-seed", o->motion_seed,
+                  "Seed of the rig's sway, bounce and wobble only (default: --seed): the same "
+                  "world driven again on another path, e.g. for a localization-only pass");
   cmd->add_option("--dust", o->dust, "Dust density 0..1")->capture_default_str();
   cmd->add_option("--light", o->light, "Lighting")
       ->check(CLI::IsMember({"lit", "uneven", "dark"}))

@@ -77,6 +77,36 @@ TEST(SimRecording, SameSeedGivesByteIdenticalFiles) {
   EXPECT_NE(contents(a / "rgb" / "000004.png"), contents(c / "rgb" / "000004.png"));
 }
 
+// A second pass through the same world: --motion-seed changes the rig's sway, bounce and
+// wobble, not the world; the world's seed is the default.
+TEST(SimRecording, MotionSeedMovesThePathNotTheWorld) {
+  const fs::path a = test::scratch_dir() / "a", b = test::scratch_dir() / "b",
+                 c = test::scratch_dir() / "c";
+  RecordingConfig config = short_recording(25);
+  config.motion.max_frames = 3;
+  (void)write_recording(a, config);
+  config.motion_seed = 25;  // the default, given
+  (void)write_recording(b, config);
+  config.motion_seed = 26;
+  (void)write_recording(c, config);
+  EXPECT_EQ(contents(a / "groundtruth.txt"), contents(b / "groundtruth.txt"));
+  EXPECT_NE(contents(a / "groundtruth.txt"), contents(c / "groundtruth.txt"));
+  const auto meta = [](const fs::path& dir) {
+    return nlohmann::json::parse(contents(dir / "metadata.json"));
+  };
+  EXPECT_EQ(meta(a)["roadway_config"], meta(c)["roadway_config"]);
+  EXPECT_EQ(meta(a)["world"], meta(c)["world"]);
+  EXPECT_EQ(meta(a)["rig"]["motion_seed"], 25);
+  EXPECT_EQ(meta(c)["rig"]["motion_seed"], 26);
+  // The paths differ by the wobble only: centimetres, not another route.
+  const auto first = [](const fs::path& dir) {
+    return io::TumDataset::open(dir).groundtruth()->front().world_from_camera.translation();
+  };
+  const double apart = (first(a) - first(c)).norm();
+  EXPECT_GT(apart, 1e-4);
+  EXPECT_LT(apart, 0.5);
+}
+
 TEST(SimRecording, OccupancyMatchesTheWorldAndRoundTrips) {
   RoadwayConfig config;
   config.length_m = 15.0;

@@ -158,6 +158,7 @@ nlohmann::json metadata(const RecordingConfig& c, const Roadway& roadway,
         {"speed_mps", c.motion.speed_mps},
         {"rate_hz", c.motion.rate_hz},
         {"out_and_back", c.motion.out_and_back},
+        {"motion_seed", c.motion_seed.value_or(c.roadway.seed)},
         {"closed_loop", roadway.closed_route}}},
       {"depth_sensor",
        {{"baseline_m", c.render.depth.baseline_m},
@@ -301,7 +302,7 @@ RecordingSummary write_recording(const fs::path& out, const RecordingConfig& con
   config.motion.validate();
   const Roadway roadway = generate_roadway(config.roadway);
   RigMotionConfig motion = config.motion;
-  motion.seed = config.roadway.seed;
+  motion.seed = config.motion_seed.value_or(config.roadway.seed);
   const Trajectory trajectory = rig_trajectory(roadway.route_xy, roadway.closed_route, motion);
   const RigMotion pose_at = rig_motion(roadway.route_xy, roadway.closed_route, motion);
   spdlog::info("sim: {} roadway, {:.0f} m of network, {} cells, {} obstacles; {} frames",

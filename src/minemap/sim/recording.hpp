@@ -18,7 +18,10 @@ namespace minemap::sim {
 struct RecordingConfig {
   std::string preset = "custom";  // recorded in the metadata
   RoadwayConfig roadway;
+  // motion.seed is replaced by motion_seed, or by the world's seed without it: the same world
+  // driven again with another sway, bounce and wobble (a second pass for localization).
   RigMotionConfig motion;
+  std::optional<std::uint64_t> motion_seed;
   RenderConfig render;
   bool stereo = false;                  // left/ and right/ mono images
   bool ir_pattern = false;              // the IR dot projector on the stereo images
