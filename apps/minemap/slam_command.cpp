@@ -173,14 +173,28 @@ nlohmann::json camera_json(const std::string& source, const io::RigConfig& rig,
           {"readout_s", config.rolling_shutter_readout_s}};
 }
 
+// The frames of this run a report covers: all of them, or (a localization-only pass, a product
+// of its own whose recording may repeat the loaded run's time stamps) those after the loaded
+// run's.
+struct RunFrames {
+  std::size_t reports_before = 0, poses_before = 0;
+};
+
 void write_outputs(const fs::path& out, const slam::SlamSystem& system, const Pacing& pacing,
-                   const nlohmann::json& camera) {
+                   const nlohmann::json& camera, RunFrames run) {
   io::ensure_directory(out);
-  io::write_tum_trajectory(out / "trajectory.txt", system.trajectory());
+  const Trajectory trajectory = system.trajectory();
+  io::write_tum_trajectory(
+      out / "trajectory.txt",
+      Trajectory(trajectory.begin() + static_cast<std::ptrdiff_t>(run.poses_before),
+                 trajectory.end()));
   io::write_tum_trajectory(out / "keyframes.txt", system.keyframe_trajectory());
+  const std::vector<slam::FrameReport> reports(
+      system.reports().begin() + static_cast<std::ptrdiff_t>(run.reports_before),
+      system.reports().end());
   nlohmann::json frames = nlohmann::json::array();
-  for (const slam::FrameReport& r : system.reports()) frames.push_back(report_json(r));
-  nlohmann::json document = {{"summary", summary_json(system.reports(), system, pacing)},
+  for (const slam::FrameReport& r : reports) frames.push_back(report_json(r));
+  nlohmann::json document = {{"summary", summary_json(reports, system, pacing)},
                              {"frames", frames}};
   document["summary"]["camera"] = camera;
   io::write_text_atomically(out / "tracking.json", document.dump(1) + "\n");
@@ -242,6 +256,9 @@ void run_slam(const SlamOptions& o) {
                  milliseconds_since(load_start), system.map().keyframes().size(),
                  system.map().points().size(), system.reports().size());
   }
+  const RunFrames run = o.localize_only
+                            ? RunFrames{system.reports().size(), system.trajectory().size()}
+                            : RunFrames{};
   const std::size_t frames =
       o.max_frames > 0 ? std::min(o.max_frames, dataset.size()) : dataset.size();
   const auto start = std::chrono::steady_clock::now();
@@ -276,14 +293,17 @@ void run_slam(const SlamOptions& o) {
     }
   }
   system.finish();
-  write_outputs(o.out, system, pacing, camera_json(opened.camera_source, rig, config));
+  write_outputs(o.out, system, pacing, camera_json(opened.camera_source, rig, config), run);
   if (!o.save.empty()) {
     const auto save_start = std::chrono::steady_clock::now();
     system.save(o.save);
     spdlog::info("slam: map saved to {} in {:.1f} ms ({} bytes)", o.save,
                  milliseconds_since(save_start), fs::file_size(o.save));
   }
-  const nlohmann::json summary = summary_json(system.reports(), system, pacing);
+  const nlohmann::json summary =
+      summary_json({system.reports().begin() + static_cast<std::ptrdiff_t>(run.reports_before),
+                    system.reports().end()},
+                   system, pacing);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   spdlog::info("slam: {} frames in {:.1f} s, states {}, {} keyframes, {} points -> {}", frames,
@@ -361,13 +381,14 @@ void add_slam_command(CLI::App& root, Action& action) {
   CLI::Option* load =
       sub->add_option("--load", options->load,
                       "Go on from a SLAM map file saved by --save (same camera; the trajectory "
-                      "and reports continue its frames)")
+                      "and reports continue its frames, except with --localize-only)")
           ->excludes("--threaded");
   sub->add_option("--save", options->save,
                   "Write the SLAM state (map, index, tracking) to this file at the end");
   sub->add_flag("--localize-only", options->localize_only,
                 "Track against the loaded map without changing it: no keyframes, no local "
-                "mapping (needs --load)")
+                "mapping (needs --load); trajectory.txt and tracking.json hold this pass's "
+                "frames only")
       ->needs(load);
   sub->callback([options, &action]() {
     require_recording(options->dataset, options->bag.bag, bags_supported());

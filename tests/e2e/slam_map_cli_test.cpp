@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "minemap/io/trajectory_io.hpp"
 #include "support/cli.hpp"
 #include "support/test_data.hpp"
 
@@ -57,7 +58,14 @@ TEST(SlamMapCli, SaveLoadAndLocalizeOnly) {
   // one: it starts from relocalization (SlamConfig::resume_max_gap_s), and nothing is lost.
   EXPECT_EQ(states.value("lost", 0), 0) << states.dump();
   EXPECT_EQ(states.value("relocalized", 0), 1) << states.dump();
-  EXPECT_EQ(tracking(dir / "localize")["summary"]["frames"].get<int>(), 12 + 20);
+  // The pass's outputs hold its own frames, not the loaded run's whose time stamps this
+  // recording repeats: its trajectory evaluates against the recording's ground truth.
+  EXPECT_EQ(tracking(dir / "localize")["summary"]["frames"].get<int>(), 20);
+  EXPECT_EQ(tracking(dir / "localize")["frames"].size(), 20u);
+  EXPECT_EQ(io::read_tum_trajectory(dir / "localize" / "trajectory.txt").size(), 20u);
+  const CliResult ape = run_cli("-q eval ape " + rec + "/groundtruth.txt " +
+                                (dir / "localize" / "trajectory.txt").string() + " --align se3");
+  EXPECT_EQ(ape.exit_code, 0) << ape.output;
   EXPECT_EQ(read_text(map), saved);  // no --save: the file is untouched
 
   // Bad files: exit 1, one line naming the file; flags that cannot go together: exit 2.
