@@ -198,7 +198,7 @@ TEST(SimRig, OutAndBackReturnsFacingTheOtherWay) {
   motion.out_and_back = true;
   motion.mount = RigMount::kHandheld;
   const Trajectory gt = rig_trajectory(roadway.route_xy, false, motion);
-  const double drive_s = (30.0 - 3.0) / motion.speed_mps;
+  const double drive_s = (30.0 - 1.5 - 6.0) / motion.speed_mps;  // it turns 6 m before the end
   EXPECT_NEAR(gt.back().timestamp_s, 2.0 * drive_s + std::numbers::pi / 0.6, 0.05);
   const Rigid3d& first = gt.front().world_from_camera;
   const Rigid3d& last = gt.back().world_from_camera;

@@ -16,6 +16,10 @@ namespace {
 constexpr double kSampleStep_m = 0.05;
 constexpr double kSmoothing_m = 1.5;  // half window of the centre-line smoothing
 constexpr double kTurnRate_radps = 0.6;
+// --out-and-back turns this far before the roadway's end: nearer, its blank end wall fills the
+// view and leaves no feature (a 295 m out-and-back was lost 1.5 m from it and never
+// relocalized; the loop layout's legs go on past its corners for the same reason).
+constexpr double kOutAndBackTurnBeforeEnd_m = 6.0;
 
 // The centre line resampled every kSampleStep_m and smoothed, so corners become curves.
 class SmoothPath {
@@ -175,7 +179,14 @@ class Motion {
     }
     s_begin_ = closed ? 0.0 : 1.5;
     closed_ = closed;
-    s_end_ = closed ? config.laps * path_.length() : path_.length() - 1.5;
+    s_end_ = closed                ? config.laps * path_.length()
+             : config.out_and_back ? path_.length() - kOutAndBackTurnBeforeEnd_m
+                                   : path_.length() - 1.5;
+    if (s_end_ < s_begin_ + 1.0) {
+      throw InputError("sim: route of " + num(path_.length()) +
+                       " m is too short for an out-and-back (it turns " +
+                       num(kOutAndBackTurnBeforeEnd_m) + " m before the end)");
+    }
     drive_s_ = (s_end_ - s_begin_) / config.speed_mps;
     turn_s_ = config.out_and_back ? std::numbers::pi / kTurnRate_radps : 0.0;
     total_s_ = config.out_and_back ? 2.0 * drive_s_ + turn_s_ : drive_s_;
