@@ -113,18 +113,29 @@ TEST(FloorGrid, UnobservedFloorIsUnknownNeverFeasible) {
   EXPECT_EQ(cell_at(relaxed, 2.5, 0.0).status, CellStatus::kUnknown);
 }
 
+// The footprint grown as the checker grows it (half a cell's diagonal and half a cell), as
+// half length and half width.
+Eigen::Vector2d grown_half_extents(const FloorGrid& g, const io::VehicleConfig& v) {
+  const double grow = g.resolution_m * (std::sqrt(0.5) + 0.5);
+  return {0.5 * v.length_m + v.margin_m + grow, 0.5 * v.width_m + v.margin_m + grow};
+}
+
+// Whether offset d from a pose's centre lies in the footprint along heading axis `axis`.
+bool in_footprint(const Eigen::Vector2d& d, const Eigen::Vector2d& axis,
+                  const Eigen::Vector2d& half) {
+  return std::abs(d.dot(axis)) <= half.x() &&
+         std::abs(axis.x() * d.y() - axis.y() * d.x()) <= half.y();
+}
+
 // Every cell whose centre lies in the grown footprint, by enumeration.
 bool brute_force_fits(const FloorGrid& g, const io::VehicleConfig& v, const Pose2& p) {
-  const double grow = g.resolution_m * (std::sqrt(0.5) + 0.5);
-  const double hl = 0.5 * v.length_m + v.margin_m + grow, hw = 0.5 * v.width_m + v.margin_m + grow;
+  const Eigen::Vector2d half = grown_half_extents(g, v);
   const Eigen::Vector2d axis(std::cos(p.heading_rad), std::sin(p.heading_rad));
   const Eigen::Vector2i lo = g.cell_of({p.x - 6, p.y - 6}), hi = g.cell_of({p.x + 6, p.y + 6});
   for (int iy = lo.y(); iy <= hi.y(); ++iy) {
     for (int ix = lo.x(); ix <= hi.x(); ++ix) {
-      const Eigen::Vector2d d = g.center(ix, iy) - Eigen::Vector2d(p.x, p.y);
-      const double along = d.dot(axis), across = axis.x() * d.y() - axis.y() * d.x();
-      if (std::abs(along) <= hl && std::abs(across) <= hw &&
-          g.status(ix, iy) != CellStatus::kFeasible) {
+      if (g.status(ix, iy) != CellStatus::kFeasible &&
+          in_footprint(g.center(ix, iy) - Eigen::Vector2d(p.x, p.y), axis, half)) {
         return false;
       }
     }
@@ -160,10 +171,8 @@ TEST(Footprint, HeadingMasksEqualBruteForceAtEveryCellAndHeading) {
     const FloorGrid g = build_floor_grid(map, v);
     const FootprintChecker checker(g, v);
     const HeadingGrid hg = compute_heading_grid(checker, 16);
-    const double grow = g.resolution_m * (std::sqrt(0.5) + 0.5);
-    const double hl = 0.5 * v.length_m + v.margin_m + grow;
-    const double hw = 0.5 * v.width_m + v.margin_m + grow;
-    const int reach = static_cast<int>(std::ceil(std::hypot(hl, hw) / g.resolution_m)) + 1;
+    const Eigen::Vector2d half = grown_half_extents(g, v);
+    const int reach = static_cast<int>(std::ceil(half.norm() / g.resolution_m)) + 1;
     int cells_fitting = 0, cells_some = 0;
     for (int iy = 0; iy < g.ny; ++iy) {
       for (int ix = 0; ix < g.nx; ++ix) {
@@ -179,9 +188,7 @@ TEST(Footprint, HeadingMasksEqualBruteForceAtEveryCellAndHeading) {
         for (int k = 0; k < 16; ++k) {
           const Eigen::Vector2d axis(std::cos(hg.heading(k)), std::sin(hg.heading(k)));
           const bool hit = std::any_of(blocked.begin(), blocked.end(), [&](const auto& b) {
-            const Eigen::Vector2d d = b - c;
-            return std::abs(d.dot(axis)) <= hl &&
-                   std::abs(axis.x() * d.y() - axis.y() * d.x()) <= hw;
+            return in_footprint(b - c, axis, half);
           });
           if (!hit) expected |= 1u << k;
         }
