@@ -8,6 +8,7 @@
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <span>
 #include <thread>
 
 #include "bag_support.hpp"
@@ -136,7 +137,7 @@ nlohmann::json loops_json(const slam::SlamSystem& system) {
   return loops;
 }
 
-nlohmann::json summary_json(const std::vector<slam::FrameReport>& reports,
+nlohmann::json summary_json(std::span<const slam::FrameReport> reports,
                             const slam::SlamSystem& system, const Pacing& pacing) {
   std::map<std::string, int> states;
   std::vector<double> tracking_ms, total_ms;
@@ -178,23 +179,22 @@ nlohmann::json camera_json(const std::string& source, const io::RigConfig& rig,
 // run's.
 struct RunFrames {
   std::size_t reports_before = 0, poses_before = 0;
+  [[nodiscard]] std::span<const slam::FrameReport> reports(const slam::SlamSystem& system) const {
+    return std::span<const slam::FrameReport>(system.reports()).subspan(reports_before);
+  }
 };
 
 void write_outputs(const fs::path& out, const slam::SlamSystem& system, const Pacing& pacing,
                    const nlohmann::json& camera, RunFrames run) {
   io::ensure_directory(out);
-  const Trajectory trajectory = system.trajectory();
-  io::write_tum_trajectory(
-      out / "trajectory.txt",
-      Trajectory(trajectory.begin() + static_cast<std::ptrdiff_t>(run.poses_before),
-                 trajectory.end()));
+  Trajectory trajectory = system.trajectory();
+  trajectory.erase(trajectory.begin(),
+                   trajectory.begin() + static_cast<std::ptrdiff_t>(run.poses_before));
+  io::write_tum_trajectory(out / "trajectory.txt", trajectory);
   io::write_tum_trajectory(out / "keyframes.txt", system.keyframe_trajectory());
-  const std::vector<slam::FrameReport> reports(
-      system.reports().begin() + static_cast<std::ptrdiff_t>(run.reports_before),
-      system.reports().end());
   nlohmann::json frames = nlohmann::json::array();
-  for (const slam::FrameReport& r : reports) frames.push_back(report_json(r));
-  nlohmann::json document = {{"summary", summary_json(reports, system, pacing)},
+  for (const slam::FrameReport& r : run.reports(system)) frames.push_back(report_json(r));
+  nlohmann::json document = {{"summary", summary_json(run.reports(system), system, pacing)},
                              {"frames", frames}};
   document["summary"]["camera"] = camera;
   io::write_text_atomically(out / "tracking.json", document.dump(1) + "\n");
@@ -300,10 +300,7 @@ void run_slam(const SlamOptions& o) {
     spdlog::info("slam: map saved to {} in {:.1f} ms ({} bytes)", o.save,
                  milliseconds_since(save_start), fs::file_size(o.save));
   }
-  const nlohmann::json summary =
-      summary_json({system.reports().begin() + static_cast<std::ptrdiff_t>(run.reports_before),
-                    system.reports().end()},
-                   system, pacing);
+  const nlohmann::json summary = summary_json(run.reports(system), system, pacing);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   spdlog::info("slam: {} frames in {:.1f} s, states {}, {} keyframes, {} points -> {}", frames,
