@@ -122,10 +122,14 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-void report_frame_times(benchmark::State& state, std::vector<double> ms) {
-  std::sort(ms.begin(), ms.end());
-  state.counters["median_ms_per_frame"] = ms[ms.size() / 2];
-  state.counters["max_ms_per_frame"] = ms.back();
+double median_of(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+void report_frame_times(benchmark::State& state, const std::vector<double>& ms) {
+  state.counters["median_ms_per_frame"] = median_of(ms);
+  state.counters["max_ms_per_frame"] = *std::max_element(ms.begin(), ms.end());
 }
 
 // Times update(target, map, changes) once for each of the scene's last frames, the frame
@@ -261,13 +265,9 @@ void BM_FeasibilityGridUpdate(benchmark::State& state) {
         checker_ms.push_back(1e3 * u.checker_s);
         headings_ms.push_back(1e3 * u.headings_s);
       });
-  const auto median = [](std::vector<double> x) {
-    std::sort(x.begin(), x.end());
-    return x[x.size() / 2];
-  };
-  state.counters["floor_median_ms"] = median(floor_ms);
-  state.counters["checker_median_ms"] = median(checker_ms);
-  state.counters["headings_median_ms"] = median(headings_ms);
+  state.counters["floor_median_ms"] = median_of(floor_ms);
+  state.counters["checker_median_ms"] = median_of(checker_ms);
+  state.counters["headings_median_ms"] = median_of(headings_ms);
   report_frame_times(state, ms);
   const auto frames = static_cast<double>(ms.size());
   state.counters["tiles_classified_per_frame"] = tiles / frames;
