@@ -40,6 +40,8 @@ find_package(CLI11 REQUIRED)
 find_package(Ceres 2.1 REQUIRED)
 find_package(octomap REQUIRED)
 find_package(nanoflann REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)  # io/: the PNG decoder's inflate
 # Optional: ROS 1 (rosbags, the live node); everything else builds and tests without it. Off by
 # default in sanitizer builds: ROS's own libraries are not instrumented, and the node's test
 # paces frames in real time (-DMINEMAP_ROS=ON builds them there too).

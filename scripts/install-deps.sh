@@ -30,6 +30,7 @@ packages=(
   libnanoflann-dev
   libdynamicedt3d-dev
   libpng-dev zlib1g-dev
+  libdeflate-dev                # io/: the fast PNG decoder's inflate
   chromium libjs-three          # report.html: its browser test and the bundled three.js
   clang-14 libclang-rt-14-dev  # make fuzz: clang++-14 and the libFuzzer runtime
 )

@@ -3,13 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <iterator>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
 #include "minemap/core/error.hpp"
 #include "minemap/io/atomic_file.hpp"
+#include "minemap/io/png_decode.hpp"
 
 namespace minemap::io {
 
@@ -26,18 +26,30 @@ bool is_truncated_png(const std::vector<unsigned char>& bytes) {
   return bytes.size() < 8 + 12 || !std::equal(kEnd, kEnd + 8, bytes.end() - 12);
 }
 
+// The whole file in one read (a stream iterator reads it a byte at a time).
+std::vector<unsigned char> read_bytes(const fs::path& file) {
+  std::ifstream stream(file, std::ios::binary | std::ios::ate);
+  if (!stream) throw InputError(at_file(file, "cannot open image"));
+  const std::streamsize size = stream.tellg();
+  std::vector<unsigned char> bytes(static_cast<std::size_t>(std::max<std::streamsize>(size, 0)));
+  stream.seekg(0);
+  if (!stream.read(reinterpret_cast<char*>(bytes.data()), size)) {
+    throw InputError(at_file(file, "cannot read image"));
+  }
+  return bytes;
+}
+
 // cv::imread cannot tell "missing" from "corrupt", and prints to stderr; decode
 // from memory instead so each case gets its own message.
 cv::Mat decode(const fs::path& file, int flags) {
   if (!fs::exists(file)) throw InputError(at_file(file, "image not found"));
-  std::ifstream stream(file, std::ios::binary);
-  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(stream)),
-                                         std::istreambuf_iterator<char>());
+  const std::vector<unsigned char> bytes = read_bytes(file);
   if (bytes.empty()) throw InputError(at_file(file, "image file is empty"));
   if (is_truncated_png(bytes)) {
     throw InputError(
         at_file(file, "cannot decode image (truncated PNG: no IEND chunk at its end)"));
   }
+  if (std::optional<cv::Mat> fast = decode_png_fast(bytes, flags)) return std::move(*fast);
   cv::Mat image;
   try {
     image = cv::imdecode(bytes, flags);
