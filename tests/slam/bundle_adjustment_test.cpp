@@ -10,7 +10,7 @@
 namespace minemap::slam {
 namespace {
 
-TEST(ObservationCost, AutomaticJacobianMatchesNumericalDerivative) {
+TEST(ObservationCost, ClosedFormJacobianMatchesNumericalDerivative) {
   const RgbdCamera camera = test::test_camera();
   Feature feature;
   feature.pixel = {310.0, 240.0};
@@ -19,7 +19,9 @@ TEST(ObservationCost, AutomaticJacobianMatchesNumericalDerivative) {
     feature.depth_m = with_depth ? 2.0 : -1.0;
     feature.u_right = with_depth ? 290.0 : -1.0;
     const auto cost = make_observation_cost(feature, 0.7, camera);
-    const int residuals = with_depth ? 3 : 2;
+    // Three residuals with or without depth (one row block size for Ceres' Schur kernels).
+    const int residuals = 3;
+    ASSERT_EQ(cost->num_residuals(), residuals);
     std::array<double, 4> q{pose.rotation().x(), pose.rotation().y(), pose.rotation().z(),
                             pose.rotation().w()};
     std::array<double, 3> t{pose.translation().x(), pose.translation().y(), pose.translation().z()};
@@ -34,6 +36,12 @@ TEST(ObservationCost, AutomaticJacobianMatchesNumericalDerivative) {
     }
     std::array<double, 3> r{};
     ASSERT_TRUE(cost->Evaluate(blocks.data(), r.data(), jacobian_ptrs.data()));
+    if (!with_depth) {
+      EXPECT_EQ(r[2], 0.0);
+      for (std::size_t b = 0; b < 3; ++b) {
+        for (int k = 0; k < sizes[b]; ++k) EXPECT_EQ(jacobians[b][2 * sizes[b] + k], 0.0);
+      }
+    }
     const double h = 1e-6;
     for (std::size_t b = 0; b < 3; ++b) {
       for (int k = 0; k < sizes[b]; ++k) {

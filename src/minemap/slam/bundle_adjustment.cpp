@@ -1,9 +1,9 @@
 #include "minemap/slam/bundle_adjustment.hpp"
 
-#include <ceres/autodiff_cost_function.h>
 #include <ceres/loss_function.h>
 #include <ceres/manifold.h>
 #include <ceres/problem.h>
+#include <ceres/sized_cost_function.h>
 #include <ceres/solver.h>
 
 #include <Eigen/Geometry>
@@ -31,29 +31,78 @@ class StopCallback : public ceres::IterationCallback {
   bool stopped_ = false;
 };
 
-template <int kResiduals>
-struct ObservationCost {
-  Eigen::Vector3d observed;  // u, v, u_right
-  double sqrt_information;
-  double fx, fy, cx, cy, bf;
-  double sqrt_stereo_weight;
+// The whitened error of one observation, (u, v, u_right) observed minus projected, with its
+// Jacobians in closed form: parameters are the quaternion (x y z w) of camera_from_world, its
+// translation and the point in world. Always three residuals, so that every row block of the
+// problem has one size and Ceres takes its fixed-size Schur kernels (3, 3, 3); without depth
+// the third is 0 with a zero Jacobian row, which changes neither cost nor step.
+class ObservationCost final : public ceres::SizedCostFunction<3, 4, 3, 3> {
+ public:
+  ObservationCost(const Eigen::Vector3d& observed, double sqrt_information,
+                  double sqrt_stereo_weight, bool with_depth, const RgbdCamera& camera)
+      : observed_(observed),
+        weight_(sqrt_information, sqrt_information,
+                with_depth ? sqrt_information * sqrt_stereo_weight : 0.0),
+        fx_(camera.fx),
+        fy_(camera.fy),
+        cx_(camera.cx),
+        cy_(camera.cy),
+        bf_(camera.bf) {}
 
-  template <typename T>
-  bool operator()(const T* rotation, const T* translation, const T* point, T* residual) const {
-    const Eigen::Map<const Eigen::Quaternion<T>> q(rotation);
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t(translation);
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> x(point);
-    const Eigen::Matrix<T, 3, 1> p = q * x + t;
-    const T inv_z = T(1.0) / p.z();
-    const T u = T(fx) * p.x() * inv_z + T(cx);
-    residual[0] = T(sqrt_information) * (T(observed.x()) - u);
-    residual[1] = T(sqrt_information) * (T(observed.y()) - (T(fy) * p.y() * inv_z + T(cy)));
-    if constexpr (kResiduals == 3) {
-      residual[2] =
-          T(sqrt_information * sqrt_stereo_weight) * (T(observed.z()) - (u - T(bf) * inv_z));
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const Eigen::Map<const Eigen::Vector3d> v(parameters[0]);  // the quaternion's vector part
+    const double w = parameters[0][3];
+    const Eigen::Map<const Eigen::Vector3d> t(parameters[1]);
+    const Eigen::Map<const Eigen::Vector3d> x(parameters[2]);
+    // Eigen's q * x for a unit quaternion: x + w uv + v x uv, uv = 2 v x x.
+    const Eigen::Vector3d uv = 2.0 * v.cross(x);
+    const Eigen::Vector3d p = x + w * uv + v.cross(uv) + t;
+    const double inv_z = 1.0 / p.z();
+    const double u = fx_ * p.x() * inv_z + cx_;
+    const Eigen::Vector3d projected(u, fy_ * p.y() * inv_z + cy_, u - bf_ * inv_z);
+    Eigen::Map<Eigen::Vector3d> r(residuals);
+    r = weight_.cwiseProduct(observed_ - projected);
+    if (jacobians == nullptr) return true;
+    // d residual / d p: minus the weighted Jacobian of the projection.
+    Eigen::Matrix3d d_p;
+    const double inv_z2 = inv_z * inv_z;
+    d_p << fx_ * inv_z, 0.0, -fx_ * p.x() * inv_z2,  //
+        0.0, fy_ * inv_z, -fy_ * p.y() * inv_z2,     //
+        fx_ * inv_z, 0.0, (bf_ - fx_ * p.x()) * inv_z2;
+    d_p = -(weight_.asDiagonal() * d_p);
+    if (jacobians[0] != nullptr) {
+      // d (R(q) x) / d v and / d w, differentiating the formula above.
+      Eigen::Matrix<double, 3, 4> d_q;
+      d_q.leftCols<3>() =
+          -2.0 * w * skew(x) + 2.0 * (v * x.transpose() + v.dot(x) * Eigen::Matrix3d::Identity() -
+                                      2.0 * x * v.transpose());
+      d_q.col(3) = uv;
+      Eigen::Map<Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> j(jacobians[0]);
+      j = d_p * d_q;
+    }
+    if (jacobians[1] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> j(jacobians[1]);
+      j = d_p;
+    }
+    if (jacobians[2] != nullptr) {
+      const Eigen::Quaterniond q(w, v.x(), v.y(), v.z());
+      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> j(jacobians[2]);
+      j = d_p * q.toRotationMatrix();
     }
     return true;
   }
+
+ private:
+  static Eigen::Matrix3d skew(const Eigen::Vector3d& a) {
+    Eigen::Matrix3d m;
+    m << 0.0, -a.z(), a.y(), a.z(), 0.0, -a.x(), -a.y(), a.x(), 0.0;
+    return m;
+  }
+
+  Eigen::Vector3d observed_;  // u, v, u_right
+  Eigen::Vector3d weight_;    // whitening of each residual; 0 for u_right without depth
+  double fx_, fy_, cx_, cy_, bf_;
 };
 
 struct PoseBlock {
@@ -138,16 +187,11 @@ int erase_outliers(MapStore& map, const ceres::Problem& problem, const std::vect
 std::unique_ptr<ceres::CostFunction> make_observation_cost(const Feature& feature,
                                                            double information,
                                                            const RgbdCamera& camera) {
-  const Eigen::Vector3d observed(feature.pixel.x(), feature.pixel.y(), feature.u_right);
-  const double s = std::sqrt(information);
-  if (feature.has_depth()) {
-    return std::make_unique<ceres::AutoDiffCostFunction<ObservationCost<3>, 3, 4, 3, 3>>(
-        new ObservationCost<3>{observed, s, camera.fx, camera.fy, camera.cx, camera.cy, camera.bf,
-                               std::sqrt(feature.stereo_weight)});
-  }
-  return std::make_unique<ceres::AutoDiffCostFunction<ObservationCost<2>, 2, 4, 3, 3>>(
-      new ObservationCost<2>{observed, s, camera.fx, camera.fy, camera.cx, camera.cy, camera.bf,
-                             1.0});
+  const Eigen::Vector3d observed(feature.pixel.x(), feature.pixel.y(),
+                                 feature.has_depth() ? feature.u_right : 0.0);
+  return std::make_unique<ObservationCost>(
+      observed, std::sqrt(information),
+      std::sqrt(feature.has_depth() ? feature.stereo_weight : 1.0), feature.has_depth(), camera);
 }
 
 LocalBundleAdjustmentResult local_bundle_adjustment(MapStore& map, KeyFrameId newest,
