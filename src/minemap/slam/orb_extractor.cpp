@@ -3,7 +3,9 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -19,6 +21,7 @@ constexpr int kPatchRadius = 15;    // orientation patch (ORB's 31x31 patch)
 constexpr int kPatternRadius = 13;  // BRIEF test points lie inside this disc
 constexpr int kBorder = 16;         // keypoints keep this far from a level's edge
 constexpr int kFastMargin = 3;      // FAST's own ring radius
+constexpr std::size_t kDescriptorBits = 256;
 
 // BRIEF's sampling (Calonder et al., G II): pairs from an isotropic Gaussian of
 // sigma = patch size / 5, kept inside the disc so any rotation stays in the patch.
@@ -38,7 +41,7 @@ std::vector<std::array<int, 4>> make_pattern() {
     }
   };
   std::vector<std::array<int, 4>> pattern;
-  while (pattern.size() < 256) {
+  while (pattern.size() < kDescriptorBits) {
     const auto a = sample(), b = sample();
     if (a == b) continue;
     pattern.push_back({a[0], a[1], b[0], b[1]});
@@ -47,32 +50,52 @@ std::vector<std::array<int, 4>> make_pattern() {
 }
 
 // Orientation by the intensity centroid of the disc around the keypoint (Rosin).
-float intensity_centroid_angle(const cv::Mat& image, int x, int y) {
-  double m01 = 0.0, m10 = 0.0;
-  for (int v = -kPatchRadius; v <= kPatchRadius; ++v) {
-    const std::uint8_t* row = image.ptr<std::uint8_t>(y + v);
-    for (int u = -kPatchRadius; u <= kPatchRadius; ++u) {
-      if (u * u + v * v > kPatchRadius * kPatchRadius) continue;
-      const double intensity = row[x + u];
-      m10 += u * intensity;
-      m01 += v * intensity;
-    }
+// Half-width of the orientation patch's row v: the largest |u| with u^2 + v^2 <= radius^2.
+constexpr std::array<int, kPatchRadius + 1> kPatchHalfWidth = [] {
+  std::array<int, kPatchRadius + 1> half{};
+  for (int v = 0; v <= kPatchRadius; ++v) {
+    while ((half[v] + 1) * (half[v] + 1) + v * v <= kPatchRadius * kPatchRadius) ++half[v];
   }
-  return static_cast<float>(std::atan2(m01, m10));
+  return half;
+}();
+
+// The patch's moments in integers (exact: at most 31 x 15 x 255 per row), row by row over the
+// disc's span, so that the inner loop is a plain vectorizable sum.
+float intensity_centroid_angle(const cv::Mat& image, int x, int y) {
+  std::int64_t m01 = 0, m10 = 0;
+  for (int v = -kPatchRadius; v <= kPatchRadius; ++v) {
+    const std::uint8_t* row = image.ptr<std::uint8_t>(y + v) + x;
+    const int half = kPatchHalfWidth[static_cast<std::size_t>(std::abs(v))];
+    int sum = 0, weighted = 0;
+    for (int u = -half; u <= half; ++u) {
+      sum += row[u];
+      weighted += u * row[u];
+    }
+    m10 += weighted;
+    m01 += static_cast<std::int64_t>(v) * sum;
+  }
+  return static_cast<float>(std::atan2(static_cast<double>(m01), static_cast<double>(m10)));
 }
 
+// The rotated pattern's pixels first, as offsets from the keypoint (a loop the compiler
+// vectorizes), then the 256 comparisons.
 Descriptor steered_brief(const cv::Mat& blurred, int x, int y, float angle,
-                         const std::vector<std::array<int, 4>>& pattern) {
+                         const std::vector<double>& pattern_x,
+                         const std::vector<double>& pattern_y) {
   const double c = std::cos(angle), s = std::sin(angle);
-  auto at = [&](int px, int py) {
-    const int u = round_to_int(px * c - py * s);
-    const int v = round_to_int(px * s + py * c);
-    return blurred.at<std::uint8_t>(y + v, x + u);
-  };
+  const auto step = static_cast<int>(blurred.step1());
+  std::array<int, 2 * kDescriptorBits> offset;
+  for (std::size_t i = 0; i < offset.size(); ++i) {
+    const int u = round_to_int(pattern_x[i] * c - pattern_y[i] * s);
+    const int v = round_to_int(pattern_x[i] * s + pattern_y[i] * c);
+    offset[i] = v * step + u;
+  }
+  const std::uint8_t* centre = blurred.ptr<std::uint8_t>(y) + x;
   Descriptor d{0, 0, 0, 0};
-  for (std::size_t bit = 0; bit < pattern.size(); ++bit) {
-    const auto& p = pattern[bit];
-    if (at(p[0], p[1]) < at(p[2], p[3])) d[bit / 64] |= std::uint64_t{1} << (bit % 64);
+  for (std::size_t bit = 0; bit < kDescriptorBits; ++bit) {
+    if (centre[offset[2 * bit]] < centre[offset[2 * bit + 1]]) {
+      d[bit / 64] |= std::uint64_t{1} << (bit % 64);
+    }
   }
   return d;
 }
@@ -106,7 +129,13 @@ struct OrbExtractor::LevelFeatures {
   std::vector<Descriptor> descriptors;
 };
 
-OrbExtractor::OrbExtractor(OrbConfig config) : config_(config), pattern_(make_pattern()) {
+OrbExtractor::OrbExtractor(OrbConfig config) : config_(config) {
+  for (const std::array<int, 4>& pair : make_pattern()) {
+    pattern_x_.insert(pattern_x_.end(),
+                      {static_cast<double>(pair[0]), static_cast<double>(pair[2])});
+    pattern_y_.insert(pattern_y_.end(),
+                      {static_cast<double>(pair[1]), static_cast<double>(pair[3])});
+  }
   if (config_.features <= 0 || config_.levels <= 0 || config_.scale_factor < 1.0 ||
       config_.cell_size_px < 8) {
     throw InputError("ORB config: features, levels, scale factor >= 1 and cell size >= 8 needed");
@@ -167,7 +196,7 @@ OrbExtractor::LevelFeatures OrbExtractor::extract_level(const cv::Mat& image, in
     const Eigen::Vector2f pixel((static_cast<float>(x) + 0.5f) * scale - 0.5f,
                                 (static_cast<float>(y) + 0.5f) * scale - 0.5f);
     out.keypoints.push_back({pixel, level, angle, k.response});
-    out.descriptors.push_back(steered_brief(blurred, x, y, angle, pattern_));
+    out.descriptors.push_back(steered_brief(blurred, x, y, angle, pattern_x_, pattern_y_));
   }
   return out;
 }

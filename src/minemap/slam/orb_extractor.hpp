@@ -60,8 +60,9 @@ class OrbExtractor {
   OrbConfig config_;
   std::vector<double> scales_;
   std::vector<int> features_per_level_;
-  // 256 point pairs (x1, y1, x2, y2) inside a disc of radius 13, drawn once.
-  std::vector<std::array<int, 4>> pattern_;
+  // 256 point pairs inside a disc of radius 13, drawn once: points 2b and 2b + 1 (x and y
+  // apart) make bit b.
+  std::vector<double> pattern_x_, pattern_y_;
 };
 
 }  // namespace minemap::slam
