@@ -86,6 +86,72 @@ TEST(DepthFilters, RangeAndSpeckle) {
   EXPECT_THROW((void)range_filter(depth, {5.0f, 1.0f}), InputError);
 }
 
+// The definition: a flood fill over 4-neighbours whose depths differ by at most the relative
+// step; regions under the size limit are cleared (a NaN reading is a region of its own).
+cv::Mat speckles_by_flood_fill(const cv::Mat& depth, const SpeckleConfig& config) {
+  cv::Mat out = depth.clone();
+  cv::Mat seen(depth.size(), CV_8UC1, cv::Scalar(0));
+  const auto close = [&](float a, float b) {
+    return std::abs(a - b) <= config.max_relative_step * std::min(a, b);
+  };
+  for (int y0 = 0; y0 < depth.rows; ++y0) {
+    for (int x0 = 0; x0 < depth.cols; ++x0) {
+      if (depth.at<float>(y0, x0) <= 0.0f || seen.at<uchar>(y0, x0)) continue;
+      std::vector<cv::Point> region, stack{{x0, y0}};
+      seen.at<uchar>(y0, x0) = 1;
+      while (!stack.empty()) {
+        const cv::Point p = stack.back();
+        stack.pop_back();
+        region.push_back(p);
+        for (const cv::Point d :
+             {cv::Point(1, 0), cv::Point(-1, 0), cv::Point(0, 1), cv::Point(0, -1)}) {
+          const cv::Point q = p + d;
+          if (q.x < 0 || q.y < 0 || q.x >= depth.cols || q.y >= depth.rows || seen.at<uchar>(q))
+            continue;
+          if (depth.at<float>(q) <= 0.0f || !close(depth.at<float>(p), depth.at<float>(q)))
+            continue;
+          seen.at<uchar>(q) = 1;
+          stack.push_back(q);
+        }
+      }
+      if (static_cast<int>(region.size()) < config.max_size_px) {
+        for (const cv::Point& p : region) out.at<float>(p) = 0.0f;
+      }
+    }
+  }
+  return out;
+}
+
+TEST(DepthFilters, SpeckleRemovalEqualsAFloodFillOnNoisyMaps) {
+  std::mt19937 random(5);
+  for (int trial = 0; trial < 12; ++trial) {
+    cv::Mat depth(61 + trial, 83 - trial, CV_32FC1);
+    std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
+    for (int y = 0; y < depth.rows; ++y) {
+      for (int x = 0; x < depth.cols; ++x) {
+        float z = 1.0f + 0.02f * static_cast<float>(x) + (x / 9 + y / 7) % 3 * 0.4f;  // patches
+        if (uniform(random) < 0.15f) z *= 1.0f + uniform(random);                     // outliers
+        if (uniform(random) < 0.1f) z = 0.0f;                                         // holes
+        if (uniform(random) < 0.005f) z = std::numeric_limits<float>::quiet_NaN();
+        depth.at<float>(y, x) = z;
+      }
+    }
+    const SpeckleConfig config{5 + 10 * (trial % 4), 0.02f + 0.01f * static_cast<float>(trial % 3)};
+    const cv::Mat expected = speckles_by_flood_fill(depth, config);
+    const cv::Mat got = remove_speckles(depth, config);
+    int differing = 0, cleared = 0;
+    for (int y = 0; y < depth.rows; ++y) {
+      for (int x = 0; x < depth.cols; ++x) {
+        const float a = expected.at<float>(y, x), b = got.at<float>(y, x);
+        differing += !(a == b || (std::isnan(a) && std::isnan(b)));
+        cleared += depth.at<float>(y, x) > 0.0f && a == 0.0f;
+      }
+    }
+    EXPECT_EQ(differing, 0) << "trial " << trial;
+    EXPECT_GT(cleared, 0) << "trial " << trial;  // the maps have speckles to remove
+  }
+}
+
 TEST(DepthFilters, SpatialFillsHolesButNotAcrossEdges) {
   cv::Mat depth(30, 60, CV_32FC1, cv::Scalar(2.0f));
   depth(cv::Rect(30, 0, 30, 30)).setTo(3.0f);  // a depth step at x = 30

@@ -294,43 +294,61 @@ void range_in_place(cv::Mat& depth, const RangeConfig& config) {
   });
 }
 
-// Flood fill on a copy with a one-pixel invalid border, so that no neighbour needs a bounds
-// check; small regions are zeroed there and the interior copied back.
+// The root of pixel i's region, halving the path on the way (labels point to lower indices).
+int region_root(std::vector<int>& label, int i) {
+  while (label[static_cast<std::size_t>(i)] != i) {
+    const int up = label[static_cast<std::size_t>(label[static_cast<std::size_t>(i)])];
+    label[static_cast<std::size_t>(i)] = up;
+    i = up;
+  }
+  return i;
+}
+
+// The regions of smoothly connected depths (4-neighbours within the relative step) as
+// union-find labels in one raster pass, their sizes in a second, and the small ones cleared
+// in a third: the same regions a flood fill finds, read in memory order.
 void speckles_in_place(cv::Mat& depth, FilterWorkspace& ws, const SpeckleConfig& config) {
-  const int cols = depth.cols + 2;
-  cv::copyMakeBorder(depth, ws.padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
-  float* z = ws.padded.ptr<float>(0);
-  const int size = static_cast<int>(ws.padded.total());
-  ws.seen.assign(static_cast<std::size_t>(size), 0);
-  std::vector<int>& stack = ws.stack;
-  std::vector<int>& region = ws.region;
+  const int rows = depth.rows, cols = depth.cols;
+  std::vector<int>& label = ws.region_label;  // -1: no reading
+  std::vector<int>& size = ws.region_size;    // per root
+  label.assign(static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols), -1);
   const float step = config.max_relative_step;
-  const auto visit = [&](float from, int to) {
-    if (ws.seen[static_cast<std::size_t>(to)] || z[to] <= 0.0f || !close(from, z[to], step)) return;
-    ws.seen[static_cast<std::size_t>(to)] = 1;
-    stack.push_back(to);
-  };
-  for (int start = cols; start < size - cols; ++start) {
-    if (z[start] <= 0.0f || ws.seen[static_cast<std::size_t>(start)]) continue;
-    // Flood fill one region of smoothly connected depths.
-    region.clear();
-    stack.assign(1, start);
-    ws.seen[static_cast<std::size_t>(start)] = 1;
-    while (!stack.empty()) {
-      const int i = stack.back();
-      stack.pop_back();
-      region.push_back(i);
-      const float here = z[i];
-      visit(here, i - 1);
-      visit(here, i + 1);
-      visit(here, i - cols);
-      visit(here, i + cols);
-    }
-    if (static_cast<int>(region.size()) < config.max_size_px) {
-      for (const int i : region) z[i] = 0.0f;
+  for (int y = 0; y < rows; ++y) {
+    const float* z = depth.ptr<float>(y);
+    const float* above = y > 0 ? depth.ptr<float>(y - 1) : nullptr;
+    int root = -1;  // of the pixel to the left, after its joins; -1: not joined to it
+    for (int x = 0; x < cols; ++x) {
+      if (z[x] <= 0.0f) {  // a NaN gets a region of its own, as +-inf do
+        root = -1;
+        continue;
+      }
+      const int i = y * cols + x;
+      if (!(root >= 0 && z[x - 1] > 0.0f && close(z[x], z[x - 1], step))) root = i;
+      label[static_cast<std::size_t>(i)] = root;
+      if (above != nullptr && above[x] > 0.0f && close(z[x], above[x], step)) {
+        const int up = region_root(label, i - cols);
+        if (up != root) {  // the lower root stays
+          label[static_cast<std::size_t>(std::max(up, root))] = std::min(up, root);
+          root = std::min(up, root);
+        }
+      }
     }
   }
-  ws.padded(cv::Rect(1, 1, depth.cols, depth.rows)).copyTo(depth);
+  // Every label points to a lower (or its own) index, so in index order a label's own label
+  // is already its root: one step makes each label the root.
+  size.assign(label.size(), 0);
+  for (int& l : label) {
+    if (l < 0) continue;
+    l = label[static_cast<std::size_t>(l)];
+    ++size[static_cast<std::size_t>(l)];
+  }
+  for (int y = 0; y < rows; ++y) {
+    float* z = depth.ptr<float>(y);
+    const int* l = &label[static_cast<std::size_t>(y) * static_cast<std::size_t>(cols)];
+    for (int x = 0; x < cols; ++x) {
+      if (l[x] >= 0 && size[static_cast<std::size_t>(l[x])] < config.max_size_px) z[x] = 0.0f;
+    }
+  }
 }
 
 }  // namespace

@@ -77,8 +77,7 @@ using FilterStage =
 struct FilterWorkspace {
   cv::Mat work, scratch;  // CV_32FC1: the map being filtered, the median's output
   cv::Mat mask, near_hole, padded, padded_depth, transposed;
-  std::vector<std::uint8_t> seen;
-  std::vector<int> stack, region;
+  std::vector<int> region_label, region_size;  // speckle removal's union-find
 };
 
 // The stages in order; temporal stages keep their history between apply() calls. apply()
