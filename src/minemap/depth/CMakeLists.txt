@@ -13,4 +13,5 @@ endif()
 # The filters' kernels select with comparisons (z > 0, |a - b| <= step * min): GCC turns such
 # loops into vector code only when it may assume that a float comparison does not trap (Clang's
 # default). No result changes: no operation is reordered or contracted.
-set_source_files_properties(filters.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+# Its median kernel's 32-byte vectors never cross a call (as sgm.cpp's).
+set_source_files_properties(filters.cpp PROPERTIES COMPILE_OPTIONS "-fno-trapping-math;-Wno-psabi")

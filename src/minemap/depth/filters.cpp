@@ -11,11 +11,9 @@
 #include <cstring>
 #include <limits>
 #include <opencv2/imgproc.hpp>
-#if defined(__SSE__)
-#include <xmmintrin.h>
-#endif
 
 #include "minemap/core/error.hpp"
+#include "minemap/core/simd_clones.hpp"
 
 namespace minemap::depth {
 
@@ -160,22 +158,18 @@ constexpr SortNetwork make_network(int wires, int needed) {
 constexpr SortNetwork kMedian3 = make_network(9, 9 / 2 + 1);
 constexpr SortNetwork kMedian5 = make_network(25, 25 / 2 + 1);
 
-// Four floats in one vector register (SSE on x86-64; GCC's and Clang's generic vectors
-// elsewhere).
-using Lane = float __attribute__((vector_size(16)));
-constexpr int kLaneWidth = 4, kLanes = 4;  // 16 neighbouring pixels at a time
+// Eight floats in one vector register in the AVX2 copy of median_row, two SSE registers in the
+// default one (GCC's and Clang's generic vectors).
+using Lane = float __attribute__((vector_size(32)));
+constexpr int kLaneWidth = 8, kLanes = 2;  // 16 neighbouring pixels at a time
 using Wire = std::array<Lane, kLanes>;
 
-void compare_exchange(Wire& a, Wire& b) {
+// No value is NaN (no reading is +infinity), so the selects are min and max.
+MINEMAP_INLINE void compare_exchange(Wire& a, Wire& b) {
   for (int l = 0; l < kLanes; ++l) {
     const Lane x = a[static_cast<std::size_t>(l)], y = b[static_cast<std::size_t>(l)];
-#if defined(__SSE__)
-    a[static_cast<std::size_t>(l)] = _mm_min_ps(x, y);
-    b[static_cast<std::size_t>(l)] = _mm_max_ps(x, y);
-#else
     a[static_cast<std::size_t>(l)] = x < y ? x : y;
     b[static_cast<std::size_t>(l)] = x < y ? y : x;
-#endif
   }
 }
 
@@ -184,12 +178,12 @@ void compare_exchange(Wire& a, Wire& b) {
 // Each window's values go through the network with the invalid ones as +infinity (sorted after
 // the valid ones), so that the median is the middle one of the valid values, whatever their
 // count.
-void median_row(const cv::Mat& padded, int y, int kernel, const SortNetwork& network,
-                const uchar* slow, const float* centre, float* out, int cols) {
+MINEMAP_CLONES void median_row(const cv::Mat& padded, int y, int kernel, const SortNetwork& network,
+                               const uchar* slow, const float* centre, float* out, int cols) {
   constexpr int kPixels = kLaneWidth * kLanes;
   constexpr float kNone = std::numeric_limits<float>::infinity();
   std::array<Wire, 25> v;
-  alignas(16) std::array<float, kPixels> values;
+  alignas(32) std::array<float, kPixels> values;
   std::array<int, kPixels> count;
   for (int x0 = 0; x0 < cols; x0 += kPixels) {
     const int pixels = std::min(kPixels, cols - x0);

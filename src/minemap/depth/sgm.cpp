@@ -7,6 +7,7 @@
 #include <string>
 
 #include "minemap/core/error.hpp"
+#include "minemap/core/simd_clones.hpp"
 
 namespace minemap::depth {
 
@@ -17,15 +18,6 @@ using V16 = short __attribute__((vector_size(32)));
 constexpr int kLanes = 16;
 constexpr int kPad = 16;  // path buffers: kPad sentinel lanes before and after each pixel's run
 constexpr short kSentinel = 0x7000;
-
-#define MINEMAP_INLINE [[gnu::always_inline]] inline
-// An AVX2 and a default clone, picked at load time by an ifunc resolver. ThreadSanitizer's
-// runtime is not up yet when resolvers run (its build crashed at start): it gets the default.
-#if defined(__SANITIZE_THREAD__)
-#define MINEMAP_CLONES
-#else
-#define MINEMAP_CLONES __attribute__((target_clones("avx2", "default")))
-#endif
 
 MINEMAP_INLINE V16 load(const short* p) {
   V16 v;
