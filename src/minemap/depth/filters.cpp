@@ -30,8 +30,9 @@ bool close(float a, float b, float max_relative_step) {
 
 // One causal plus one anti-causal recursive pass down every column of x0..x1, a row at a
 // time: each column is a serial recursion, the columns side by side are vector lanes. The row
-// passes run on the transposed map.
-void smooth_columns(cv::Mat& depth, int x0, int x1, float alpha, float step) {
+// passes run on the transposed map. Built for AVX2 and the baseline (no FMA either way, so
+// the same sums).
+MINEMAP_CLONES void smooth_columns(cv::Mat& depth, int x0, int x1, float alpha, float step) {
   for (int pass = 0; pass < 2; ++pass) {
     const int begin = pass == 0 ? 1 : depth.rows - 2, end = pass == 0 ? depth.rows : -1;
     const int dir = pass == 0 ? 1 : -1;
