@@ -9,33 +9,41 @@
 #include <cstdint>
 #include <limits>
 
+#include "minemap/core/simd_clones.hpp"
+
 namespace minemap::slam {
 
 namespace {
 
 // A positive, finite depth (NaN fails both comparisons), without branches.
-bool valid_depth(float d) { return (d > 0.0f) & (d <= std::numeric_limits<float>::max()); }
+MINEMAP_INLINE bool valid_depth(float d) {
+  return (d > 0.0f) & (d <= std::numeric_limits<float>::max());
+}
+
+// One 8-neighbour n of depth d: counted when valid, and as not far when d is not well in
+// front of it.
+MINEMAP_INLINE void count_neighbour(float d, float n, float near_ratio, int& valid, int& not_far) {
+  const bool ok = valid_depth(n);
+  valid += ok ? 1 : 0;
+  not_far += (ok & (d >= near_ratio * n)) ? 1 : 0;
+}
 
 // Row v's specks: a valid depth with at least 5 valid 8-neighbours, at most one of which it is
-// not well in front of (d >= near_ratio * neighbour). Branch-free, so that it vectorises.
-void find_specks_in_row(const float* up, const float* row, const float* down, int cols,
-                        float near_ratio, std::uint8_t* out) {
+// not well in front of (d >= near_ratio * neighbour). Branch-free, so that it vectorises; built
+// for AVX2 and the baseline.
+MINEMAP_CLONES void find_specks_in_row(const float* up, const float* row, const float* down,
+                                       int cols, float near_ratio, std::uint8_t* out) {
   for (int u = 1; u + 1 < cols; ++u) {
     const float d = row[u];
     int valid = 0, not_far = 0;
-    const auto neighbour = [&](float n) {
-      const bool ok = valid_depth(n);
-      valid += ok ? 1 : 0;
-      not_far += (ok & (d >= near_ratio * n)) ? 1 : 0;
-    };
-    neighbour(up[u - 1]);
-    neighbour(up[u]);
-    neighbour(up[u + 1]);
-    neighbour(row[u - 1]);
-    neighbour(row[u + 1]);
-    neighbour(down[u - 1]);
-    neighbour(down[u]);
-    neighbour(down[u + 1]);
+    count_neighbour(d, up[u - 1], near_ratio, valid, not_far);
+    count_neighbour(d, up[u], near_ratio, valid, not_far);
+    count_neighbour(d, up[u + 1], near_ratio, valid, not_far);
+    count_neighbour(d, row[u - 1], near_ratio, valid, not_far);
+    count_neighbour(d, row[u + 1], near_ratio, valid, not_far);
+    count_neighbour(d, down[u - 1], near_ratio, valid, not_far);
+    count_neighbour(d, down[u], near_ratio, valid, not_far);
+    count_neighbour(d, down[u + 1], near_ratio, valid, not_far);
     out[u] = (valid_depth(d) & (valid >= 5) & (not_far <= 1)) ? 255 : 0;
   }
 }
