@@ -5,6 +5,7 @@
 #include <fstream>
 #include <iostream>
 #include <iterator>
+#include <opencv2/imgcodecs.hpp>
 #include <string>
 #include <vector>
 
@@ -173,6 +174,29 @@ void slam_maps(const fs::path& out) {
   slam::write_slam_file(out / "slam_map/trained.slam", state);
 }
 
+// Small PNGs of each kind the fast decoder takes (and one it leaves to OpenCV), behind the
+// harness's flag byte (0 colour, 1 grey, 2 unchanged).
+void images(const fs::path& out) {
+  const auto write = [&](const std::string& name, char flag, const cv::Mat& image) {
+    std::vector<unsigned char> bytes;
+    cv::imencode(".png", image, bytes);
+    std::ofstream file(out / "png" / name, std::ios::binary);
+    file << flag;
+    file.write(reinterpret_cast<const char*>(bytes.data()),
+               static_cast<std::streamsize>(bytes.size()));
+  };
+  cv::Mat rgb(5, 7, CV_8UC3), grey(4, 3, CV_8UC1), deep(6, 5, CV_16UC1), rgba(3, 3, CV_8UC4);
+  cv::randu(rgb, 0, 255);
+  cv::randu(grey, 0, 255);
+  cv::randu(deep, 0, 65535);
+  cv::randu(rgba, 0, 255);
+  write("rgb", 0, rgb);
+  write("grey", 1, grey);
+  write("deep", 2, deep);
+  write("rgb_unchanged", 2, rgb);
+  write("rgba", 2, rgba);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -183,7 +207,7 @@ int main(int argc, char** argv) {
   const fs::path out = argv[1];
   for (const char* harness :
        {"ply", "pcd", "rig_config", "vehicle_config", "map_file", "octomap", "esdf_file",
-        "occupancy_grid", "tum_trajectory", "tum_list", "slam_map"}) {
+        "occupancy_grid", "tum_trajectory", "tum_list", "slam_map", "png"}) {
     fs::create_directories(out / harness);
   }
   try {
@@ -192,6 +216,7 @@ int main(int argc, char** argv) {
     maps(out);
     trajectories(out);
     slam_maps(out);
+    images(out);
   } catch (const std::exception& e) {
     std::cerr << "make_seeds: " << e.what() << "\n";
     return 1;

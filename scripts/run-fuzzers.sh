@@ -14,7 +14,7 @@ shared=../shared/data
 harnesses=("$@")
 if [ ${#harnesses[@]} -eq 0 ]; then
   harnesses=(ply pcd tum_list tum_trajectory rig_config vehicle_config map_file octomap
-             occupancy_grid esdf_file slam_map)
+             occupancy_grid esdf_file slam_map png)
 fi
 
 # Inputs larger than these bytes are not tried (-max_len): a few hundred points, voxels or

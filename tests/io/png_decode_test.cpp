@@ -67,12 +67,14 @@ std::uint8_t paeth_predictor(int a, int b, int c) {
 }
 
 struct HandMade {
-  int filter_of_row_offset = 0;  // row y uses filter (y + offset) % 5
-  std::size_t idat_split = 0;    // IDAT chunks of this many bytes; 0: one chunk
-  int interlace = 0;             // written in the header only
-  bool transparency = false;     // a tRNS chunk
-  bool palette = false;          // a (suggested) PLTE chunk
-  int filter_override = -1;      // a filter byte for every row (an invalid one, say)
+  int filter_of_row_offset = 0;        // row y uses filter (y + offset) % 5
+  std::size_t idat_split = 0;          // IDAT chunks of this many bytes; 0: one chunk
+  int interlace = 0;                   // written in the header only
+  bool transparency = false;           // a tRNS chunk
+  bool palette = false;                // a (suggested) PLTE chunk
+  int filter_override = -1;            // a filter byte for every row (an invalid one, say)
+  const char* between_idat = nullptr;  // a chunk of this type between the first two IDATs
+  bool trailing_data = false;          // bytes after the zlib stream, in the last IDAT
 };
 
 // A PNG written here from the format's definition, with a chosen filter per row, so that all
@@ -131,8 +133,10 @@ Bytes hand_made_png(const cv::Mat& image, const HandMade& options) {
   if (options.palette) put_chunk(png, "PLTE", {0, 0, 0, 255, 255, 255});
   if (options.transparency)
     put_chunk(png, "tRNS", channels == 3 ? Bytes{0, 1, 0, 2, 0, 3} : Bytes{0, 7});
+  if (options.trailing_data) stream.insert(stream.end(), {1, 2, 3});
   const std::size_t split = options.idat_split > 0 ? options.idat_split : stream.size();
   for (std::size_t at = 0; at < stream.size(); at += split) {
+    if (at == split && options.between_idat != nullptr) put_chunk(png, options.between_idat, {7});
     put_chunk(
         png, "IDAT",
         Bytes(stream.begin() + static_cast<std::ptrdiff_t>(at),
@@ -238,6 +242,15 @@ TEST(PngDecode, FindsNothingInADamagedFile) {
   }
   // Valid chunks, but an unknown row filter, or a zlib stream for another height.
   EXPECT_FALSE(decode_png_fast(hand_made_png(rgb, {.filter_override = 5}), cv::IMREAD_COLOR));
+  // What libpng refuses (the differential fuzz harness, fuzz/png_fuzzer.cpp, found the first):
+  // another chunk between the image data chunks, data after the zlib stream, a chunk type
+  // that is not four letters.
+  EXPECT_TRUE(decode_png_fast(hand_made_png(rgb, {.idat_split = 500}), cv::IMREAD_COLOR));
+  EXPECT_FALSE(decode_png_fast(hand_made_png(rgb, {.idat_split = 500, .between_idat = "tEXt"}),
+                               cv::IMREAD_COLOR));
+  EXPECT_FALSE(decode_png_fast(hand_made_png(rgb, {.trailing_data = true}), cv::IMREAD_COLOR));
+  EXPECT_FALSE(decode_png_fast(hand_made_png(rgb, {.idat_split = 500, .between_idat = "t3Xt"}),
+                               cv::IMREAD_COLOR));
   Bytes taller = hand_made_png(rgb.rowRange(0, 39), {});
   taller[23] = 40;  // IHDR's height, 39 -> 40, and the chunk's CRC made good again
   const std::uint32_t crc = libdeflate_crc32(0, &taller[12], 17);

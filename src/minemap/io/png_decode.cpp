@@ -73,7 +73,7 @@ std::optional<Parsed> parse_chunks(std::span<const unsigned char> bytes) {
     return std::nullopt;
   }
   Parsed parsed;
-  bool have_header = false, ended = false;
+  bool have_header = false, ended = false, idat_ended = false;
   std::vector<std::span<const unsigned char>> idat;
   std::size_t at = 8;
   while (!ended) {
@@ -86,14 +86,24 @@ std::optional<Parsed> parse_chunks(std::span<const unsigned char> bytes) {
       return std::nullopt;
     }
     at += std::size_t{length} + 12;
+    // Chunk types are four ASCII letters (libpng refuses others).
+    if (!std::all_of(type, type + 4, [](unsigned char c) {
+          return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z');
+        })) {
+      return std::nullopt;
+    }
     const bool critical = (type[0] & 0x20) == 0;
+    const bool is_idat = std::memcmp(type, "IDAT", 4) == 0;
+    // The image data chunks follow one another (libpng refuses a chunk between them).
+    if (!idat.empty() && !is_idat && !idat_ended) idat_ended = true;
+    if (is_idat && idat_ended) return std::nullopt;
     if (!have_header) {
       if (std::memcmp(type, "IHDR", 4) != 0) return std::nullopt;
       const std::optional<Header> header = parse_header(data);
       if (!header) return std::nullopt;
       parsed.header = *header;
       have_header = true;
-    } else if (std::memcmp(type, "IDAT", 4) == 0) {
+    } else if (is_idat) {
       idat.push_back(data);
     } else if (std::memcmp(type, "IEND", 4) == 0) {
       ended = true;
@@ -192,10 +202,11 @@ std::optional<cv::Mat> inflate_and_unfilter(const Parsed& parsed) {
   const std::unique_ptr<libdeflate_decompressor, DecompressorDeleter> inflater(
       libdeflate_alloc_decompressor());
   if (!inflater) return std::nullopt;
-  std::size_t out_size = 0;
-  if (libdeflate_zlib_decompress(inflater.get(), parsed.stream.data(), parsed.stream.size(), data,
-                                 inflated, &out_size) != LIBDEFLATE_SUCCESS ||
-      out_size != inflated) {
+  // The stream must fill the image exactly and end with the data (libpng refuses the rest).
+  std::size_t in_size = 0, out_size = 0;
+  if (libdeflate_zlib_decompress_ex(inflater.get(), parsed.stream.data(), parsed.stream.size(),
+                                    data, inflated, &in_size, &out_size) != LIBDEFLATE_SUCCESS ||
+      out_size != inflated || in_size != parsed.stream.size()) {
     return std::nullopt;
   }
   const std::vector<unsigned char> zeros(row_bytes, 0);
