@@ -164,6 +164,7 @@ constexpr SortNetwork kMedian5 = make_network(25, 25 / 2 + 1);
 using Lane = float __attribute__((vector_size(32)));
 constexpr int kLaneWidth = 8, kLanes = 2;  // 16 neighbouring pixels at a time
 using Wire = std::array<Lane, kLanes>;
+using Counts = int __attribute__((vector_size(32)));  // a comparison's lanes: -1 true, 0 false
 
 // No value is NaN (no reading is +infinity), so the selects are min and max.
 MINEMAP_INLINE void compare_exchange(Wire& a, Wire& b) {
@@ -179,30 +180,59 @@ MINEMAP_INLINE void compare_exchange(Wire& a, Wire& b) {
 // Each window's values go through the network with the invalid ones as +infinity (sorted after
 // the valid ones), so that the median is the middle one of the valid values, whatever their
 // count.
+// A group's window values, invalid ones as +infinity, and the count of valid ones per pixel:
+// a full group of 16 as whole vectors, a shorter one at the row's end pixel by pixel.
+MINEMAP_INLINE void load_window(const cv::Mat& padded, int y, int x0, int pixels, int kernel,
+                                std::array<Wire, 25>& v, std::array<int, 16>& count) {
+  constexpr float kNone = std::numeric_limits<float>::infinity();
+  constexpr int kPixels = kLaneWidth * kLanes;
+  if (pixels == kPixels) {
+    std::array<Counts, kLanes> counts{};
+    for (int dy = 0; dy < kernel; ++dy) {
+      const float* row = padded.ptr<float>(y + dy) + x0;
+      for (int dx = 0; dx < kernel; ++dx) {
+        Wire& w = v[static_cast<std::size_t>(dy * kernel + dx)];
+        for (int l = 0; l < kLanes; ++l) {
+          Lane z;
+          std::memcpy(&z, row + dx + l * kLaneWidth, sizeof z);
+          const Counts valid = z > 0.0f;  // -1 where valid
+          w[static_cast<std::size_t>(l)] = valid ? z : kNone - Lane{};
+          counts[static_cast<std::size_t>(l)] -= valid;
+        }
+      }
+    }
+    for (int p = 0; p < kPixels; ++p) {
+      count[static_cast<std::size_t>(p)] =
+          counts[static_cast<std::size_t>(p / kLaneWidth)][p % kLaneWidth];
+    }
+    return;
+  }
+  alignas(32) std::array<float, kPixels> values;
+  count.fill(0);
+  for (int dy = 0; dy < kernel; ++dy) {
+    const float* row = padded.ptr<float>(y + dy) + x0;
+    for (int dx = 0; dx < kernel; ++dx) {
+      values.fill(kNone);
+      for (int p = 0; p < pixels; ++p) {
+        const float z = row[p + dx];
+        values[static_cast<std::size_t>(p)] = z > 0.0f ? z : kNone;
+        count[static_cast<std::size_t>(p)] += z > 0.0f ? 1 : 0;
+      }
+      std::memcpy(v[static_cast<std::size_t>(dy * kernel + dx)].data(), values.data(),
+                  sizeof(values));
+    }
+  }
+}
+
 MINEMAP_CLONES void median_row(const cv::Mat& padded, int y, int kernel, const SortNetwork& network,
                                const uchar* slow, const float* centre, float* out, int cols) {
   constexpr int kPixels = kLaneWidth * kLanes;
-  constexpr float kNone = std::numeric_limits<float>::infinity();
   std::array<Wire, 25> v;
-  alignas(32) std::array<float, kPixels> values;
   std::array<int, kPixels> count;
   for (int x0 = 0; x0 < cols; x0 += kPixels) {
     const int pixels = std::min(kPixels, cols - x0);
     if (std::none_of(slow + x0, slow + x0 + pixels, [](uchar s) { return s != 0; })) continue;
-    count.fill(0);
-    for (int dy = 0; dy < kernel; ++dy) {
-      const float* row = padded.ptr<float>(y + dy) + x0;
-      for (int dx = 0; dx < kernel; ++dx) {
-        values.fill(kNone);
-        for (int p = 0; p < pixels; ++p) {
-          const float z = row[p + dx];
-          values[static_cast<std::size_t>(p)] = z > 0.0f ? z : kNone;
-          count[static_cast<std::size_t>(p)] += z > 0.0f ? 1 : 0;
-        }
-        std::memcpy(v[static_cast<std::size_t>(dy * kernel + dx)].data(), values.data(),
-                    sizeof(values));
-      }
-    }
+    load_window(padded, y, x0, pixels, kernel, v, count);
     for (int c = 0; c < network.size; ++c) {
       const Comparator cmp = network.comparators[static_cast<std::size_t>(c)];
       compare_exchange(v[cmp.lo], v[cmp.hi]);
