@@ -223,6 +223,17 @@ LocalBundleAdjustmentResult local_bundle_adjustment(MapStore& map, KeyFrameId ne
     }
   }
   std::vector<Residual> residuals;
+  // One Huber loss per threshold, shared by the residuals (the problem counts its users and
+  // deletes it with the last), made on first use so that none is left unowned.
+  ceres::LossFunction* mono_loss = nullptr;
+  ceres::LossFunction* stereo_loss = nullptr;
+  const auto loss_for = [&](bool with_depth) {
+    ceres::LossFunction*& loss = with_depth ? stereo_loss : mono_loss;
+    if (loss == nullptr) {
+      loss = new ceres::HuberLoss(std::sqrt(with_depth ? config.chi2_stereo : config.chi2_mono));
+    }
+    return loss;
+  };
   for (MapPointId p : window.points) {
     const MapPoint& point = map.point(p);
     Eigen::Vector3d& position = points[p] = point.position_world;
@@ -232,10 +243,10 @@ LocalBundleAdjustmentResult local_bundle_adjustment(MapStore& map, KeyFrameId ne
       const double information = camera.level_information[static_cast<std::size_t>(feature.octave)];
       const double threshold = feature.has_depth() ? config.chi2_stereo : config.chi2_mono;
       PoseBlock& block = poses.at(k);
-      const ceres::ResidualBlockId id = problem.AddResidualBlock(
-          make_observation_cost(feature, information, camera).release(),
-          new ceres::HuberLoss(std::sqrt(threshold)), block.rotation.data(),
-          block.translation.data(), position.data());
+      const ceres::ResidualBlockId id =
+          problem.AddResidualBlock(make_observation_cost(feature, information, camera).release(),
+                                   loss_for(feature.has_depth()), block.rotation.data(),
+                                   block.translation.data(), position.data());
       residuals.push_back({id, p, k, threshold});
     }
   }
