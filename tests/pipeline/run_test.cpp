@@ -18,6 +18,7 @@
 #include "minemap/core/error.hpp"
 #include "minemap/io/trajectory_io.hpp"
 #include "minemap/pipeline/frame_source.hpp"
+#include "minemap/pipeline/run_session.hpp"
 #include "minemap/sim/recording.hpp"
 #include "minemap/slam/system.hpp"
 #include "report/headless_chromium.hpp"
@@ -128,6 +129,19 @@ TEST(FrameSource, LiveDropsWhatASlowRunCannotTakeAndCountsIt) {
   }
   EXPECT_LT(delivered, 20u);
   EXPECT_EQ(delivered + source.dropped(), 30u);
+}
+
+// A live camera does not wait: with --realtime, tracking hands a keyframe to local mapping
+// without waiting for it to go idle (half the frames dropped, measured in docs/run.md);
+// offline it waits, so that mapping stays at most one keyframe behind.
+TEST(RunSlamConfig, OnlyRealtimeRunsHandKeyframesToABusyMapping) {
+  RunConfig config;
+  EXPECT_TRUE(config.slam.threaded);
+  EXPECT_TRUE(RunSession::slam_config(config).mapping_stage.wait_for_idle);
+  EXPECT_TRUE(RunSession::slam_config(config).mapping_stage.wait_for_insertion);
+  config.realtime = true;
+  EXPECT_FALSE(RunSession::slam_config(config).mapping_stage.wait_for_idle);
+  EXPECT_TRUE(RunSession::slam_config(config).mapping_stage.wait_for_insertion);
 }
 
 TEST(Run, SimulatedRoadwayEndToEnd) {

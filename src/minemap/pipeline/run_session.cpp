@@ -112,6 +112,11 @@ slam::SlamConfig RunSession::slam_config(const RunConfig& config) {
   slam::SlamConfig c = config.slam;
   c.rgbd.stereo_weight = slam::stereo_weight_for(config.rig.depth_synchronized);
   c.rolling_shutter_readout_s = config.rig.color_readout_s;
+  // A live camera does not wait: with --realtime, a keyframe queues behind the one being mapped
+  // (ORB-SLAM's policy) instead of tracking waiting for mapping to go idle, which overflowed the
+  // camera queue (docs/run.md, Real time). Offline runs keep waiting, so that mapping is never
+  // more than one keyframe behind.
+  if (config.realtime) c.mapping_stage.wait_for_idle = false;
   return c;
 }
 

@@ -65,6 +65,9 @@ class RunSession {
     return occupancy_.take_changes();
   }
   StageTimer& timer() { return timer_; }
+  // The SLAM configuration a run uses: config.slam with the rig's stereo weight and rolling
+  // shutter, and with --realtime no waiting for local mapping to go idle.
+  static slam::SlamConfig slam_config(const RunConfig& config);
   [[nodiscard]] std::size_t lost() const { return lost_; }
   [[nodiscard]] const std::vector<double>& late_ms() const { return late_ms_; }
 
@@ -78,7 +81,6 @@ class RunSession {
     cv::Mat rgb;
   };
 
-  static slam::SlamConfig slam_config(const RunConfig& config);
   [[nodiscard]] Rigid3d start_pose(double timestamp_s) const;
   [[nodiscard]] Trajectory in_world(Trajectory t) const;
   // Hands the tracked frames whose keyframe is known to the dense and occupancy stages, in
