@@ -43,7 +43,8 @@ struct LocalBundleAdjustmentResult {
     const LocalBundleAdjustmentConfig& config = {});
 
 // The residual block of one observation: parameters (quaternion x y z w of
-// camera_from_world, its translation, the point in world), 2 residuals without depth, 3 with.
+// camera_from_world, its translation, the point in world), three residuals (the
+// third, u_right, is 0 with a zero Jacobian row without depth).
 [[nodiscard]] std::unique_ptr<ceres::CostFunction> make_observation_cost(const Feature& feature,
                                                                          double information,
                                                                          const RgbdCamera& camera);
