@@ -45,6 +45,13 @@ class Rigid3d {
 // Angle of the rotation part in radians, in [0, pi].
 [[nodiscard]] double rotation_angle_rad(const Rigid3d& transform);
 
+// The cross-product matrix: skew(a) * b == a.cross(b).
+[[nodiscard]] inline Eigen::Matrix3d skew(const Eigen::Vector3d& a) {
+  Eigen::Matrix3d m;
+  m << 0.0, -a.z(), a.y(), a.z(), 0.0, -a.x(), -a.y(), a.x(), 0.0;
+  return m;
+}
+
 // A pose with its time stamp, as in TUM trajectory files.
 struct StampedPose {
   double timestamp_s = 0.0;

@@ -94,12 +94,6 @@ class ObservationCost final : public ceres::SizedCostFunction<3, 4, 3, 3> {
   }
 
  private:
-  static Eigen::Matrix3d skew(const Eigen::Vector3d& a) {
-    Eigen::Matrix3d m;
-    m << 0.0, -a.z(), a.y(), a.z(), 0.0, -a.x(), -a.y(), a.x(), 0.0;
-    return m;
-  }
-
   Eigen::Vector3d observed_;  // u, v, u_right
   Eigen::Vector3d weight_;    // whitening of each residual; 0 for u_right without depth
   double fx_, fy_, cx_, cy_, bf_;

@@ -7,12 +7,6 @@ namespace minemap::slam {
 
 namespace {
 
-Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-  return m;
-}
-
 double chi2_of(const PoseResidual& r, const PoseObservation& o) {
   const double e2 = o.has_depth ? r.residual.squaredNorm() : r.residual.head<2>().squaredNorm();
   return e2 * o.information;

@@ -13,12 +13,6 @@ Eigen::Vector3d normalized_ray(const RgbdCamera& camera, const Eigen::Vector2d& 
   return {(pixel.x() - camera.cx) / camera.fx, (pixel.y() - camera.cy) / camera.fy, 1.0};
 }
 
-Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-  return m;
-}
-
 // Fundamental matrix with x_b^T F x_a = 0 for pixels of a and b.
 Eigen::Matrix3d fundamental(const KeyFrame& a, const KeyFrame& b, const RgbdCamera& camera) {
   const Rigid3d b_from_a = b.camera_from_world * a.camera_from_world.inverse();
