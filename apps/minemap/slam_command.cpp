@@ -141,8 +141,10 @@ nlohmann::json summary_json(std::span<const slam::FrameReport> reports,
                             const slam::SlamSystem& system, const Pacing& pacing) {
   std::map<std::string, int> states;
   std::vector<double> tracking_ms, total_ms;
+  int refused = 0;
   for (const slam::FrameReport& r : reports) {
     ++states[slam::to_string(r.state)];
+    refused += r.relocalizations_refused;
     tracking_ms.push_back(r.times.extraction_ms + r.times.frame_to_frame_ms +
                           r.times.relocalization_ms + r.times.local_map_ms);
     total_ms.push_back(r.total_ms);
@@ -152,6 +154,7 @@ nlohmann::json summary_json(std::span<const slam::FrameReport> reports,
           {"keyframes", system.map().keyframes().size()},
           {"map_points", system.map().points().size()},
           {"loop_closures", loops_json(system)},
+          {"relocalizations_refused", refused},
           {"median_tracking_ms", median(tracking_ms)},
           {"median_total_ms", median(total_ms)},
           {"threaded", system.threaded()},

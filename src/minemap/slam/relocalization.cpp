@@ -143,18 +143,38 @@ std::optional<PoseEstimate> relocalize(const Frame& frame, const MapStore& map,
                                        const RgbdCamera& camera, const RelocalizationConfig& config,
                                        const PoseOptimizerConfig& pose_config,
                                        const KeyframeIndex* index) {
-  if (frame.size() == 0 || map.keyframes().empty()) return std::nullopt;
+  return relocalize_within(frame, map, camera, config, pose_config, index, std::nullopt).estimate;
+}
+
+bool PoseBound::contains(const Rigid3d& other) const {
+  const Eigen::Vector3d centre = camera_from_world.inverse().translation();
+  const Eigen::Vector3d other_centre = other.inverse().translation();
+  const double angle_deg = rotation_angle_rad(other * camera_from_world.inverse()) * 180.0 / M_PI;
+  return (other_centre - centre).norm() <= max_distance_m && angle_deg <= max_angle_deg;
+}
+
+Relocalization relocalize_within(const Frame& frame, const MapStore& map, const RgbdCamera& camera,
+                                 const RelocalizationConfig& config,
+                                 const PoseOptimizerConfig& pose_config, const KeyframeIndex* index,
+                                 const std::optional<PoseBound>& bound) {
+  Relocalization result;
+  if (frame.size() == 0 || map.keyframes().empty()) return result;
   std::vector<RelocalizationCandidate> candidates =
       relocalization_candidates(frame, map, index, config);
   for (std::size_t rank = 0; rank < candidates.size() && rank < config.max_candidates; ++rank) {
     RelocalizationCandidate& c = candidates[rank];
     if (c.count < config.min_candidate_matches) break;
-    if (auto estimate = try_candidate(frame, map, c.keyframe, std::move(c.matches), camera, config,
-                                      pose_config)) {
-      return estimate;
+    std::optional<PoseEstimate> estimate =
+        try_candidate(frame, map, c.keyframe, std::move(c.matches), camera, config, pose_config);
+    if (!estimate) continue;
+    if (bound && !bound->contains(estimate->camera_from_world)) {
+      if (result.refused++ == 0) result.first_refused = std::move(estimate);
+      continue;
     }
+    result.estimate = std::move(estimate);
+    return result;
   }
-  return std::nullopt;
+  return result;
 }
 
 }  // namespace minemap::slam

@@ -62,6 +62,33 @@ struct RelocalizationCandidate {
                                                      const PoseOptimizerConfig& pose_config,
                                                      const KeyframeIndex* index = nullptr);
 
+// Where the camera can be: within max_distance_m and max_angle_deg of camera_from_world (the
+// last tracked pose, widened by how far the camera can have moved since; Tracker).
+struct PoseBound {
+  Rigid3d camera_from_world;
+  double max_distance_m = 0.0;
+  double max_angle_deg = 0.0;
+  // Distance between the two camera centres and angle between the two orientations.
+  [[nodiscard]] bool contains(const Rigid3d& camera_from_world) const;
+};
+
+struct Relocalization {
+  std::optional<PoseEstimate> estimate;
+  // Verified poses outside the bound, refused: in a roadway with a steel set every metre a
+  // view N metres on can match as well as the true one (docs/slam.md, "Relocalization").
+  int refused = 0;
+  std::optional<PoseEstimate> first_refused;  // for the log
+};
+
+// relocalize, trying the next candidate when a verified pose lies outside `bound` (none:
+// every pose is accepted).
+[[nodiscard]] Relocalization relocalize_within(const Frame& frame, const MapStore& map,
+                                               const RgbdCamera& camera,
+                                               const RelocalizationConfig& config,
+                                               const PoseOptimizerConfig& pose_config,
+                                               const KeyframeIndex* index,
+                                               const std::optional<PoseBound>& bound);
+
 // Observations for the pose optimizer from matched map points.
 [[nodiscard]] std::vector<PoseObservation> observations_of(const Frame& frame,
                                                            const std::vector<MapPointId>& matches,

@@ -1,5 +1,7 @@
 #include "minemap/slam/system.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -178,6 +180,14 @@ FrameReport SlamSystem::process(const io::RgbdFrame& input) {
 bool SlamSystem::report_tracking(const TrackingResult& tracked, FrameReport& report) {
   report.state = tracked.state;
   report.inliers = tracked.inliers;
+  report.relocalizations_refused = tracked.relocalizations_refused;
+  report.refused_distance_m = tracked.refused_distance_m;
+  if (tracked.relocalizations_refused > 0) {
+    spdlog::warn(
+        "slam: frame {} ({:.3f} s): relocalization refused, {:.1f} m from the last tracked pose "
+        "(farther than the camera can have moved)",
+        report.index, report.timestamp_s, tracked.refused_distance_m);
+  }
   report.times.frame_to_frame_ms = tracked.times.frame_to_frame_ms;
   report.times.relocalization_ms = tracked.times.relocalization_ms;
   report.times.local_map_ms = tracked.times.local_map_ms;

@@ -75,6 +75,8 @@ struct FrameReport {
   int rejected_on_dust = 0;  // keypoints left out next to a remaining speck
   bool contrast_normalized = false;
   int inliers = 0;
+  int relocalizations_refused = 0;  // verified, but beyond the motion bound (TrackingConfig)
+  double refused_distance_m = 0.0;  // the first of them: from the last tracked pose
   KeyFrameId new_keyframe = kNoId;  // made from this frame (threaded: once it is mapped)
   bool loop_closed = false;         // a loop closure was corrected on this frame's keyframe
   bool keyframe_declined = false;   // threaded: wanted, but local mapping was busy

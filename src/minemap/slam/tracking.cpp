@@ -50,7 +50,15 @@ TrackingResult Tracker::track(const Frame& frame, MapStore& map, const KeyframeI
   bool relocalized = false;
   if (!estimate) {
     start = Clock::now();
-    estimate = relocalize(frame, map, camera_, config_.relocalization, config_.pose, index);
+    Relocalization found = relocalize_within(frame, map, camera_, config_.relocalization,
+                                             config_.pose, index, relocalization_bound(frame));
+    estimate = std::move(found.estimate);
+    result.relocalizations_refused = found.refused;
+    if (found.first_refused && last_seen_) {
+      result.refused_distance_m = (found.first_refused->camera_from_world.inverse().translation() -
+                                   last_seen_->camera_from_world.inverse().translation())
+                                      .norm();
+    }
     relocalized = estimate.has_value();
     if (relocalized) last_relocalization_frame_ = frame.index;
     result.times.relocalization_ms = ms_since(start);
@@ -85,7 +93,16 @@ TrackingResult Tracker::track(const Frame& frame, MapStore& map, const KeyframeI
   result.needs_keyframe = needs_keyframe(used, map, result);
   if (last_) velocity_ = estimate->camera_from_world * last_->camera_from_world.inverse();
   last_ = LastFrame{used, estimate->camera_from_world, estimate->matches};
+  last_seen_ = LastSeen{estimate->camera_from_world, frame.timestamp_s};
   return result;
+}
+
+std::optional<PoseBound> Tracker::relocalization_bound(const Frame& frame) const {
+  if (!last_seen_ || !(config_.max_speed_mps > 0.0)) return std::nullopt;
+  const double lost_s = std::max(0.0, frame.timestamp_s - last_seen_->timestamp_s);
+  return PoseBound{last_seen_->camera_from_world,
+                   config_.relocalization_slack_m + config_.max_speed_mps * lost_s,
+                   config_.relocalization_slack_deg + config_.max_turn_rate_deg_s * lost_s};
 }
 
 std::optional<std::pair<Frame, PoseEstimate>> Tracker::rebuild_for_measured_turn(
@@ -118,6 +135,9 @@ Tracker::State Tracker::state() const {
 }
 
 void Tracker::restore(State state) {
+  last_seen_.reset();
+  if (state.last)
+    last_seen_ = LastSeen{state.last->camera_from_world, state.last->frame.timestamp_s};
   last_ = std::move(state.last);
   velocity_ = state.velocity;
   reference_keyframe_ = state.reference_keyframe;

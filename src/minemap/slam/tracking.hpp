@@ -49,6 +49,17 @@ struct TrackingConfig {
   // Rolling shutter: when the turn tracking measured differs from the motion model's by more
   // than this, the frame is rebuilt for the measured turn and its pose optimized again.
   double rebuild_turn_difference_deg = 0.1;
+  // Relocalization may not put the camera farther from its last tracked pose than it can
+  // have gone since: max_speed_mps x the time lost + relocalization_slack_m, and likewise
+  // max_turn_rate_deg_s and relocalization_slack_deg for its orientation. A roadway's steel sets
+  // every metre let a view some metres on match as well as the true one: one such
+  // relocalization, 24 m back after 2.4 s lost, bent a whole run (docs/slam.md,
+  // "Relocalization"). A mining vehicle moves at most 6 m/s (LHDs about 20 km/h); a frame after
+  // loading a map has no last pose and no bound. 0 for the speed: no bound.
+  double max_speed_mps = 6.0;
+  double relocalization_slack_m = 1.0;
+  double max_turn_rate_deg_s = 180.0;
+  double relocalization_slack_deg = 30.0;
   double reference_ratio = 0.75;
   int close_tracked_below = 100;
   int close_untracked_above = 70;
@@ -78,6 +89,9 @@ struct TrackingResult {
   int inliers = 0;
   KeyFrameId reference_keyframe = kNoId;
   bool needs_keyframe = false;
+  // Verified relocalizations refused because they lay beyond TrackingConfig's bound.
+  int relocalizations_refused = 0;
+  double refused_distance_m = 0.0;  // of the first refused, from the last tracked pose
   StageTimes times;
 };
 
@@ -105,6 +119,9 @@ class Tracker {
   // becomes camera_from_world x world_before_from_world_after.
   void move_last_frame(const Rigid3d& world_before_from_world_after) {
     if (last_) last_->camera_from_world = last_->camera_from_world * world_before_from_world_after;
+    if (last_seen_) {
+      last_seen_->camera_from_world = last_seen_->camera_from_world * world_before_from_world_after;
+    }
   }
 
   // What tracking carries from one frame to the next, for saving and restoring it
@@ -145,10 +162,19 @@ class Tracker {
       const MapStore& map, const std::vector<MapPointId>& matches) const;
   [[nodiscard]] bool needs_keyframe(const Frame& frame, const MapStore& map,
                                     const TrackingResult& result) const;
+  // Where a relocalization of `frame` may put the camera (TrackingConfig::max_speed_mps).
+  [[nodiscard]] std::optional<PoseBound> relocalization_bound(const Frame& frame) const;
+
+  // The last tracked pose, kept while lost (last_ is not): the relocalization bound's centre.
+  struct LastSeen {
+    Rigid3d camera_from_world;
+    double timestamp_s = 0.0;
+  };
 
   TrackingConfig config_;
   RgbdCamera camera_;
   std::optional<LastFrame> last_;
+  std::optional<LastSeen> last_seen_;
   std::optional<Rigid3d> velocity_;  // current_from_last
   KeyFrameId reference_keyframe_ = kNoId;
   std::size_t last_keyframe_frame_ = 0;
