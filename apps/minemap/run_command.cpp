@@ -23,6 +23,7 @@ struct RunOptions {
   int occupancy_min_inliers = pipeline::RunConfig{}.occupancy_min_inliers;
   double resolution_m = 0.05;
   double edge_depth_jump = slam::RgbdCameraConfig{}.edge_depth_jump;
+  double defer_occupancy_ms = pipeline::RunConfig{}.realtime_defer_late_ms;
   std::string filters = "default";
   BagOptions bag;  // --bag instead of --dataset
 };
@@ -41,6 +42,7 @@ void run(const RunOptions& o) {
   config.out = o.out;
   config.force = o.force;
   config.realtime = o.realtime;
+  config.realtime_defer_late_ms = o.defer_occupancy_ms;
   config.max_frames = o.max_frames;
   config.resume = o.resume;
   config.checkpoint_every_keyframes = o.checkpoint_every;
@@ -114,6 +116,12 @@ void add_run_command(CLI::App& root, Action& action) {
   s->add_option("--filters", o->filters, "Depth filters: default (seed 3.2) | none")
       ->capture_default_str()
       ->check(CLI::IsMember({"default", "none"}));
+  s->add_option("--defer-occupancy-after", o->defer_occupancy_ms,
+                "With --realtime: a frame taken later than this [ms] leaves the occupancy "
+                "update to a later frame (at most 15 in a row), so that tracking catches up "
+                "instead of dropping frames (0: never)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   s->add_flag("--no-loop-closing", o->no_loop_closing,
               "No loop detection or correction in SLAM (it is on by default)");
   s->add_option("--edge-depth-jump", o->edge_depth_jump,

@@ -225,6 +225,34 @@ TEST(Run, WeaklyTrackedFramesStayOutOfTheOccupancyMap) {
   EXPECT_EQ(integrated(100000), 0u);
 }
 
+// In real time a frame taken late leaves the occupancy update to a later one (at most
+// realtime_max_deferred in a row), and nothing is lost: the same frames are integrated and the
+// final map equals one built from scratch, as without the lateness.
+TEST(RunSession, LateFramesDeferTheOccupancyUpdateWithoutLosingFrames) {
+  const io::TumDataset dataset = io::TumDataset::open(recording());
+  const auto session_with = [&](bool late) {
+    RunConfig config = run_config(test::scratch_dir() / "unused");
+    config.slam.threaded = false;
+    config.realtime_max_deferred = 15;
+    const RunTruth truth;
+    RunSession session(config, truth, StageTimer{});
+    FrameSource source(dataset, {false, 3, 60}, config.filters);
+    while (std::optional<SourcedFrame> f = source.next()) {
+      if (late && f->index >= 20 && f->index < 45) f->late_ms = 100.0;  // 25 late frames
+      (void)session.process(std::move(*f));
+    }
+    session.finish();
+    EXPECT_EQ(session.occupancy_deferred(), late ? 24u : 0u) << "15 in a row, one update, 9";
+    const occupancy::OccupancyMap scratch =
+        session.occupancy().rebuild_from_scratch(session.poses());
+    EXPECT_GE(map_agreement(session.occupancy().map(), scratch), 0.999) << late;
+    return session.occupancy().frames_integrated();
+  };
+  const std::size_t on_time = session_with(false);
+  EXPECT_GT(on_time, 20u);
+  EXPECT_EQ(session_with(true), on_time);
+}
+
 // In real time the recording's span counts the frames the run was too late for as well: the
 // real-time factor is that span over the wall time, not the processed frames' span.
 TEST(Run, RealTimeFactorSpansTheFramesDroppedToo) {

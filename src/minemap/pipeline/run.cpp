@@ -159,11 +159,12 @@ RunResult run_frames(const RunConfig& config, const io::RgbdRecording& recording
   run.finish();
   RunInputs inputs{config, truth, recording, run.frames_done(), source.dropped(), elapsed_s()};
   inputs.resumes = run.resumes();
-  RunResult result = write_run_outputs(
-      inputs,
-      RunProducts{run.slam(), run.dense(), run.occupancy(), run.trajectory(),
-                  run.keyframe_trajectory(), run.poses(), run.lost(), run.late_ms()},
-      run.timer());
+  RunResult result =
+      write_run_outputs(inputs,
+                        RunProducts{run.slam(), run.dense(), run.occupancy(), run.trajectory(),
+                                    run.keyframe_trajectory(), run.poses(), run.lost(),
+                                    run.late_ms(), run.occupancy_deferred()},
+                        run.timer());
   // Every output is complete: the checkpoint is no longer needed.
   std::error_code ignored;
   fs::remove_all(checkpoint_folder(config.out), ignored);

@@ -48,6 +48,13 @@ struct RunConfig {
   // free space into the rock it sees: such frames add to the dense cloud but not to the map.
   int occupancy_every = 3;
   int occupancy_min_inliers = 100;
+  // Realtime: a frame taken more than realtime_defer_late_ms after it was due leaves the
+  // occupancy update (integration and re-placement) to a later frame, at most
+  // realtime_max_deferred frames in a row, so that tracking catches up with the camera
+  // instead of dropping its frames. Nothing is lost: the frames stay queued in order.
+  // 0: never deferred.
+  double realtime_defer_late_ms = 33.0;
+  int realtime_max_deferred = 15;
   PoseFollowingConfig occupancy;
   DenseMapConfig dense;
   std::optional<io::VehicleConfig> vehicle;  // the feasible stage runs with one

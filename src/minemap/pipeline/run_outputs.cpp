@@ -63,16 +63,18 @@ double recording_duration(const io::RgbdRecording& dataset, std::size_t frames) 
 }
 
 json slam_json(const RunInputs& in, const RunProducts& p) {
-  std::size_t tracked = 0, relocalized = 0;
+  std::size_t tracked = 0, relocalized = 0, refused = 0;
   for (const slam::FrameReport& r : p.slam.reports()) {
     tracked += r.state == slam::TrackingState::kTracked;
     relocalized += r.state == slam::TrackingState::kRelocalized;
+    refused += static_cast<std::size_t>(r.relocalizations_refused);
   }
   const slam::MappingStageSummary m = slam::summarize_mapping_stage(p.slam);
   return {{"frames", in.frames},
           {"frames_with_pose", p.trajectory.size()},
           {"tracked", tracked},
           {"relocalized", relocalized},
+          {"relocalizations_refused", refused},
           {"lost", p.lost},
           {"dropped_realtime", in.dropped},
           {"keyframes", p.slam.map().keyframes().size()},
@@ -135,6 +137,7 @@ RunResult write_run_outputs(const RunInputs& in, const RunProducts& p, StageTime
                   {"real_time_factor", in.wall_s > 0 ? duration / in.wall_s : 0.0},
                   {"slam", slam_json(in, p)},
                   {"map", map_json(map, p.occupancy, dense, bt_s)},
+                  {"occupancy_updates_deferred", p.occupancy_deferred},
                   {"stages_run", {"depth filters", "slam", "dense clouds", "occupancy"}},
                   {"stages_skipped", json::array()}};
   if (in.config.check_map) {

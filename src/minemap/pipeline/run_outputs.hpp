@@ -33,6 +33,7 @@ struct RunProducts {
   KeyframePoses poses;
   std::size_t lost = 0;
   std::vector<double> late_ms;
+  std::size_t occupancy_deferred = 0;  // realtime (RunSession::occupancy_deferred)
 };
 
 // What report.html shows, gathered from the run (run_report_data.cpp).

@@ -79,7 +79,14 @@ slam::FrameReport RunSession::process(SourcedFrame sourced) {
   }
   if (sourced.late_ms > 0.0) late_ms_.push_back(sourced.late_ms);
   place_pending(timer_);
-  update_occupancy(timer_);
+  if (config_.realtime_defer_late_ms > 0.0 && sourced.late_ms > config_.realtime_defer_late_ms &&
+      deferred_in_row_ < config_.realtime_max_deferred) {
+    ++deferred_in_row_;
+    ++occupancy_deferred_;
+  } else {
+    deferred_in_row_ = 0;
+    update_occupancy(timer_);
+  }
   return report;
 }
 

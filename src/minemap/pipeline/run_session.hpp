@@ -70,6 +70,8 @@ class RunSession {
   static slam::SlamConfig slam_config(const RunConfig& config);
   [[nodiscard]] std::size_t lost() const { return lost_; }
   [[nodiscard]] const std::vector<double>& late_ms() const { return late_ms_; }
+  // Realtime: frames whose occupancy update was left to a later frame (RunConfig).
+  [[nodiscard]] std::size_t occupancy_deferred() const { return occupancy_deferred_; }
 
  private:
   // A tracked frame whose keyframe is not known yet (threaded mapping) or not handled yet.
@@ -100,6 +102,8 @@ class RunSession {
   int frames_since_occupancy_ = 0;
   std::size_t lost_ = 0;
   std::vector<double> late_ms_;
+  std::size_t occupancy_deferred_ = 0;
+  int deferred_in_row_ = 0;
   std::size_t frames_done_ = 0;
   std::int64_t last_checkpoint_keyframe_ = -1;
   // --resume
