@@ -123,6 +123,69 @@ TEST(PoseFollowingMap, AgreesWithAMapFromScratchAfterKeyframesMove) {
   EXPECT_LT(agreement(stale, scratch), 0.99);
 }
 
+// With a budget per update (a realtime run's), a re-placement goes on over several calls while
+// placing waits, and the map ends voxel for voxel as the one updated all at once.
+TEST(PoseFollowingMap, ABudgetPerUpdateSpreadsTheWorkAndEndsWithTheSameMap) {
+  const Scene& s = scene();
+  auto [truth, estimate] = true_and_estimated_keyframes(5);
+  Keyframes corrected = estimate;
+  for (auto& [id, pose] : corrected.world_from_keyframe) {
+    if (static_cast<std::size_t>(id) * kFramesPerKeyframe < s.poses.size() / 2) {
+      pose = truth.world_from_keyframe[id];
+    }
+  }
+  const auto run = [&](std::size_t budget, std::size_t* calls_to_rebuild) {
+    PoseFollowingConfig config;
+    config.settle_keyframes = 0;
+    config.max_frames_per_update = budget;
+    auto map = std::make_unique<PoseFollowingMap>(sim::oak_rgb_camera(), config);
+    add_frames(*map, 0, s.poses.size() / 2);
+    std::size_t calls = 0;
+    while (map->frames_integrated() < s.poses.size() / 2 && calls < 1000) {
+      (void)map->update(estimate.poses(), 1000);
+      ++calls;
+    }
+    EXPECT_EQ(map->frames_integrated(), s.poses.size() / 2);
+    if (budget > 0) {
+      EXPECT_EQ(calls, (s.poses.size() / 2 + budget - 1) / budget);
+    }
+    add_frames(*map, s.poses.size() / 2, s.poses.size());
+    // The first update after the correction starts the re-placement; until it is swapped in,
+    // no new frame is placed.
+    *calls_to_rebuild = 0;
+    RebuildStats rebuilt;
+    do {
+      const std::size_t before = map->frames_integrated();
+      rebuilt = map->update(corrected.poses(), 1000);
+      ++*calls_to_rebuild;
+      if (rebuilt.keyframes_moved == 0) {
+        EXPECT_EQ(map->frames_integrated(), before);
+      }
+    } while (rebuilt.keyframes_moved == 0 && *calls_to_rebuild < 1000);
+    EXPECT_GT(rebuilt.frames_reintegrated, 0u);
+    if (budget > 0) {
+      EXPECT_EQ(*calls_to_rebuild, (rebuilt.frames_reintegrated + budget - 1) / budget);
+    }
+    (void)map->finish(corrected.poses());
+    EXPECT_EQ(map->frames_integrated(), s.poses.size());
+    return map;
+  };
+  std::size_t at_once = 0, spread = 0;
+  const auto whole = run(0, &at_once);
+  const auto sliced = run(2, &spread);
+  EXPECT_EQ(at_once, 1u);
+  EXPECT_GT(spread, 2u);
+  std::size_t voxels = 0, differ = 0;
+  whole->map().for_each_known_voxel([&](const occupancy::VoxelKey& k, float value) {
+    ++voxels;
+    differ += sliced->map().log_odds(k) != value;
+  });
+  EXPECT_GT(voxels, 10000u);
+  EXPECT_EQ(differ, 0u) << "of " << voxels;
+  EXPECT_EQ(whole->map().stats().free_voxels, sliced->map().stats().free_voxels);
+  EXPECT_EQ(whole->map().stats().occupied_voxels, sliced->map().stats().occupied_voxels);
+}
+
 // Cells where the two domains disagree (status or headings), compared over the fresh build's
 // grid by world position; the updated grid's cells beyond it must be unknown and fit nothing.
 std::size_t disagreements(const feasible::FeasibleDomain& updated,

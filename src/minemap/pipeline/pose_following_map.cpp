@@ -168,9 +168,11 @@ std::size_t PoseFollowingMap::stored_bytes() const {
 }
 
 void PoseFollowingMap::place_settled(const KeyframePoses& poses,
-                                     std::optional<std::int64_t> newest_keyframe) {
+                                     std::optional<std::int64_t> newest_keyframe,
+                                     std::size_t budget) {
   const auto start = Clock::now();
-  while (integrated_ < frames_.size()) {
+  for (std::size_t placed_now = 0; integrated_ < frames_.size(); ++placed_now) {
+    if (budget > 0 && placed_now == budget) break;
     StoredFrame& frame = frames_[integrated_];
     if (newest_keyframe &&
         frame.keyframe + static_cast<std::int64_t>(config_.settle_keyframes) > *newest_keyframe) {
@@ -194,10 +196,10 @@ void PoseFollowingMap::place_settled(const KeyframePoses& poses,
   integration_seconds_ += seconds_since(start);
 }
 
-RebuildStats PoseFollowingMap::replace_moved(const KeyframePoses& poses, double max_m,
-                                             double max_deg) {
+std::optional<PoseFollowingMap::Rebuild> PoseFollowingMap::start_rebuild(const KeyframePoses& poses,
+                                                                         double max_m,
+                                                                         double max_deg) {
   const auto start = Clock::now();
-  RebuildStats stats;
   std::set<std::int64_t> moved_keyframes;
   for (auto& [id, placed] : placed_keyframes_) {
     const std::optional<Rigid3d> now = poses(id);
@@ -206,34 +208,50 @@ RebuildStats PoseFollowingMap::replace_moved(const KeyframePoses& poses, double 
       placed = *now;
     }
   }
-  if (moved_keyframes.empty()) return stats;
-  stats.keyframes_moved = moved_keyframes.size();
-
+  if (moved_keyframes.empty()) return std::nullopt;
+  Rebuild rebuild{{}, {}, 0, occupancy::OccupancyMap(scratch_config()), {}};
+  rebuild.stats.keyframes_moved = moved_keyframes.size();
   // The region to rebuild: the reach of every moved frame, before and after.
-  std::vector<Eigen::AlignedBox3d> region;
   for (std::size_t i = 0; i < integrated_; ++i) {
     StoredFrame& frame = frames_[i];
     if (!moved_keyframes.contains(frame.keyframe)) continue;
-    region.push_back(reach(frame, *frame.placed_world_from_camera));
+    rebuild.region.push_back(reach(frame, *frame.placed_world_from_camera));
     frame.placed_world_from_camera =
         placed_keyframes_.at(frame.keyframe) * frame.keyframe_from_camera;
-    region.push_back(reach(frame, *frame.placed_world_from_camera));
+    rebuild.region.push_back(reach(frame, *frame.placed_world_from_camera));
   }
-  // Every placed frame that reaches the region, integrated again in order.
-  occupancy::OccupancyMap scratch(scratch_config());
+  // Every placed frame that reaches the region, to be integrated again in order.
   for (std::size_t i = 0; i < integrated_; ++i) {
-    const StoredFrame& frame = frames_[i];
-    const Eigen::AlignedBox3d box = reach(frame, *frame.placed_world_from_camera);
-    const bool touches =
-        std::any_of(region.begin(), region.end(), [&](const auto& r) { return r.intersects(box); });
-    if (!touches) continue;
-    integrate(scratch, frame, *frame.placed_world_from_camera);
-    ++stats.frames_reintegrated;
+    const Eigen::AlignedBox3d box = reach(frames_[i], *frames_[i].placed_world_from_camera);
+    if (std::any_of(rebuild.region.begin(), rebuild.region.end(),
+                    [&](const auto& r) { return r.intersects(box); })) {
+      rebuild.frames.push_back(i);
+    }
   }
+  rebuild.stats.seconds = seconds_since(start);
+  return rebuild;
+}
+
+bool PoseFollowingMap::advance(Rebuild& rebuild, std::size_t budget) const {
+  const auto start = Clock::now();
+  const std::size_t end =
+      budget == 0 ? rebuild.frames.size() : std::min(rebuild.frames.size(), rebuild.done + budget);
+  for (; rebuild.done < end; ++rebuild.done) {
+    const StoredFrame& frame = frames_[rebuild.frames[rebuild.done]];
+    integrate(rebuild.scratch, frame, *frame.placed_world_from_camera);
+    ++rebuild.stats.frames_reintegrated;
+  }
+  rebuild.stats.seconds += seconds_since(start);
+  return rebuild.done == rebuild.frames.size();
+}
+
+RebuildStats PoseFollowingMap::complete(Rebuild rebuild) {
+  const auto start = Clock::now();
+  RebuildStats& stats = rebuild.stats;
   // The region's blocks take the scratch map's values (or become unknown).
   std::set<std::tuple<int, int, int>> blocks;
   const double block_m = config_.occupancy.resolution_m * occupancy::kBlockEdge;
-  for (const Eigen::AlignedBox3d& r : region) {
+  for (const Eigen::AlignedBox3d& r : rebuild.region) {
     const Eigen::Vector3i lo = (r.min() / block_m).array().floor().cast<int>();
     const Eigen::Vector3i hi = (r.max() / block_m).array().floor().cast<int>();
     for (int z = lo.z(); z <= hi.z(); ++z) {
@@ -246,7 +264,7 @@ RebuildStats PoseFollowingMap::replace_moved(const KeyframePoses& poses, double 
   unknown.uniform.fill(occupancy::kUnknownLogOdds);
   for (const auto& [x, y, z] : blocks) {
     const occupancy::VoxelKey key{x, y, z};
-    if (const auto data = scratch.find_block_data(key)) {
+    if (const auto data = rebuild.scratch.find_block_data(key)) {
       map_.set_block(*data);
       ++stats.blocks_replaced;
     } else if (map_.find_block_data(key)) {
@@ -255,7 +273,7 @@ RebuildStats PoseFollowingMap::replace_moved(const KeyframePoses& poses, double 
       ++stats.blocks_replaced;
     }
   }
-  stats.seconds = seconds_since(start);
+  stats.seconds += seconds_since(start);
   total_.keyframes_moved += stats.keyframes_moved;
   total_.frames_reintegrated += stats.frames_reintegrated;
   total_.blocks_replaced += stats.blocks_replaced;
@@ -263,14 +281,35 @@ RebuildStats PoseFollowingMap::replace_moved(const KeyframePoses& poses, double 
   return stats;
 }
 
+RebuildStats PoseFollowingMap::replace_moved(const KeyframePoses& poses, double max_m,
+                                             double max_deg) {
+  std::optional<Rebuild> rebuild = start_rebuild(poses, max_m, max_deg);
+  if (!rebuild) return {};
+  advance(*rebuild, 0);
+  return complete(std::move(*rebuild));
+}
+
 RebuildStats PoseFollowingMap::update(const KeyframePoses& poses, std::int64_t newest_keyframe) {
-  RebuildStats stats = replace_moved(poses, config_.move_threshold_m, config_.move_threshold_deg);
-  place_settled(poses, newest_keyframe);
+  const std::size_t budget = config_.max_frames_per_update;
+  if (!rebuild_)
+    rebuild_ = start_rebuild(poses, config_.move_threshold_m, config_.move_threshold_deg);
+  RebuildStats stats;
+  if (rebuild_) {
+    if (!advance(*rebuild_, budget)) return stats;  // placing waits for the swap
+    stats = complete(std::move(*rebuild_));
+    rebuild_.reset();
+  }
+  place_settled(poses, newest_keyframe, budget);
   return stats;
 }
 
 RebuildStats PoseFollowingMap::finish(const KeyframePoses& poses) {
-  place_settled(poses, std::nullopt);
+  if (rebuild_) {
+    advance(*rebuild_, 0);
+    (void)complete(std::move(*rebuild_));
+    rebuild_.reset();
+  }
+  place_settled(poses, std::nullopt, 0);
   RebuildStats stats =
       replace_moved(poses, config_.finish_threshold_m, config_.finish_threshold_deg);
   return stats;

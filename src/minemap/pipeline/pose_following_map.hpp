@@ -45,6 +45,13 @@ struct PoseFollowingConfig {
   // every keyframe that moved at all (0.1 mm, 0.001 degrees: numerical noise).
   double finish_threshold_m = 1e-4;
   double finish_threshold_deg = 1e-3;
+  // Work per update() call (0: all of it at once): at most this many stored frames placed in
+  // the map, and at most this many integrated again into a rebuild's scratch map, the rebuild
+  // going on over the next calls while placing waits for its blocks to be swapped in. The
+  // result is the same map as all at once, only later. Realtime runs bound it, so that no
+  // single frame's update stalls tracking: a re-placement early in the 100 m roadway integrates
+  // 40-70 frames again (1-2 s at once).
+  std::size_t max_frames_per_update = 0;
 };
 
 struct RebuildStats {
@@ -102,8 +109,26 @@ class PoseFollowingMap {
                                           const Rigid3d& world_from_camera) const;
   void integrate(occupancy::OccupancyMap& into, const StoredFrame& frame,
                  const Rigid3d& world_from_camera) const;
+  // A re-placement in progress: the frames that reach the moved keyframes' region,
+  // integrated again into scratch in order; its blocks replace the map's when all are done.
+  struct Rebuild {
+    std::vector<Eigen::AlignedBox3d> region;
+    std::vector<std::size_t> frames;  // into frames_
+    std::size_t done = 0;
+    occupancy::OccupancyMap scratch;
+    RebuildStats stats;
+  };
+  // The keyframes that moved beyond the thresholds, placed anew; nullopt when none moved.
+  [[nodiscard]] std::optional<Rebuild> start_rebuild(const KeyframePoses& poses, double max_m,
+                                                     double max_deg);
+  // Integrates up to `budget` more of its frames (0: all); true when none is left.
+  bool advance(Rebuild& rebuild, std::size_t budget) const;
+  // Swaps the rebuilt region's blocks in.
+  RebuildStats complete(Rebuild rebuild);
+  // A whole re-placement at once (finish()).
   RebuildStats replace_moved(const KeyframePoses& poses, double max_m, double max_deg);
-  void place_settled(const KeyframePoses& poses, std::optional<std::int64_t> newest_keyframe);
+  void place_settled(const KeyframePoses& poses, std::optional<std::int64_t> newest_keyframe,
+                     std::size_t budget);
 
   PinholeCamera camera_;  // subsampled
   cloud::RayGrid rays_;
@@ -112,6 +137,7 @@ class PoseFollowingMap {
   std::vector<StoredFrame> frames_;
   std::size_t integrated_ = 0;                        // frames_[0, integrated_) are placed
   std::map<std::int64_t, Rigid3d> placed_keyframes_;  // world_from_keyframe when placed
+  std::optional<Rebuild> rebuild_;                    // in progress (max_frames_per_update)
   RebuildStats total_;
   double integration_seconds_ = 0.0;
 };

@@ -12,7 +12,7 @@ RunSession::RunSession(const RunConfig& config, const RunTruth& truth, StageTime
       timer_(std::move(timer)),
       slam_(config.rig.color_camera(), slam_config(config)),
       dense_(config.rig.depth_camera, config.dense),
-      occupancy_(config.rig.depth_camera, config.occupancy) {}
+      occupancy_(config.rig.depth_camera, occupancy_config(config)) {}
 
 RunSession::RunSession(const RunConfig& config, const RunTruth& truth, LoadedCheckpoint checkpoint)
     : config_(config),
@@ -20,7 +20,7 @@ RunSession::RunSession(const RunConfig& config, const RunTruth& truth, LoadedChe
       timer_(StageTimer::from_json(checkpoint.run.timer)),
       slam_(config.rig.color_camera(), slam_config(config), std::move(checkpoint.slam)),
       dense_(config.rig.depth_camera, config.dense),
-      occupancy_(config.rig.depth_camera, config.occupancy),
+      occupancy_(config.rig.depth_camera, occupancy_config(config)),
       world_from_slam_(checkpoint.run.world_from_slam),
       replay_until_(checkpoint.run.frames_done),
       resumes_(checkpoint.run.resumes + 1),
@@ -124,6 +124,14 @@ slam::SlamConfig RunSession::slam_config(const RunConfig& config) {
   // camera queue (docs/run.md, Real time). Offline runs keep waiting, so that mapping is never
   // more than one keyframe behind.
   if (config.realtime) c.mapping_stage.wait_for_idle = false;
+  return c;
+}
+
+PoseFollowingConfig RunSession::occupancy_config(const RunConfig& config) {
+  PoseFollowingConfig c = config.occupancy;
+  // A live camera does not wait for a re-placement of 40-70 frames (1-2 s at once): it is
+  // spread over the next frames, as is the placing of frames that settle together.
+  if (config.realtime) c.max_frames_per_update = kRealtimeFramesPerUpdate;
   return c;
 }
 

@@ -68,6 +68,10 @@ class RunSession {
   // The SLAM configuration a run uses: config.slam with the rig's stereo weight and rolling
   // shutter, and with --realtime no waiting for local mapping to go idle.
   static slam::SlamConfig slam_config(const RunConfig& config);
+  // The occupancy map's configuration: config.occupancy, and with --realtime at most
+  // kRealtimeFramesPerUpdate frames of work per frame (PoseFollowingConfig).
+  static PoseFollowingConfig occupancy_config(const RunConfig& config);
+  static constexpr std::size_t kRealtimeFramesPerUpdate = 4;
   [[nodiscard]] std::size_t lost() const { return lost_; }
   [[nodiscard]] const std::vector<double>& late_ms() const { return late_ms_; }
   // Realtime: frames whose occupancy update was left to a later frame (RunConfig).
