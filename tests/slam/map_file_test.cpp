@@ -434,6 +434,7 @@ TEST(SlamMapFileRun, ThreadedCheckpointLetsTheRunAndAResumedSystemGoOn) {
               0.05)
         << i;
   }
+  fs::remove_all(recording.dir);  // 63 MB a run, left in /tmp until now
 }
 
 TEST(SlamMapFileRun, LocalizeOnlyFollowsAnotherPathThroughTheMappedWorld) {
