@@ -118,8 +118,10 @@ void add_run_command(CLI::App& root, Action& action) {
       ->check(CLI::IsMember({"default", "none"}));
   s->add_option("--defer-occupancy-after", o->defer_occupancy_ms,
                 "With --realtime: a frame taken later than this [ms] leaves the occupancy "
-                "update to a later frame (at most 15 in a row), so that tracking catches up "
-                "instead of dropping frames (0: never)")
+                "update to a later frame (at most " +
+                    std::to_string(pipeline::RunConfig{}.realtime_max_deferred) +
+                    " in a row), so that tracking catches up instead of dropping frames (0: "
+                    "never)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   s->add_flag("--no-loop-closing", o->no_loop_closing,

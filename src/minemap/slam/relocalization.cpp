@@ -146,11 +146,13 @@ std::optional<PoseEstimate> relocalize(const Frame& frame, const MapStore& map,
   return relocalize_within(frame, map, camera, config, pose_config, index, std::nullopt).estimate;
 }
 
+double PoseBound::distance_m(const Rigid3d& other) const {
+  return (other.inverse().translation() - camera_from_world.inverse().translation()).norm();
+}
+
 bool PoseBound::contains(const Rigid3d& other) const {
-  const Eigen::Vector3d centre = camera_from_world.inverse().translation();
-  const Eigen::Vector3d other_centre = other.inverse().translation();
   const double angle_deg = rotation_angle_rad(other * camera_from_world.inverse()) * 180.0 / M_PI;
-  return (other_centre - centre).norm() <= max_distance_m && angle_deg <= max_angle_deg;
+  return distance_m(other) <= max_distance_m && angle_deg <= max_angle_deg;
 }
 
 Relocalization relocalize_within(const Frame& frame, const MapStore& map, const RgbdCamera& camera,

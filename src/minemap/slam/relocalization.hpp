@@ -68,7 +68,9 @@ struct PoseBound {
   Rigid3d camera_from_world;
   double max_distance_m = 0.0;
   double max_angle_deg = 0.0;
-  // Distance between the two camera centres and angle between the two orientations.
+  // Distance between the two camera centres.
+  [[nodiscard]] double distance_m(const Rigid3d& camera_from_world) const;
+  // That distance and the angle between the two orientations within the bound.
   [[nodiscard]] bool contains(const Rigid3d& camera_from_world) const;
 };
 

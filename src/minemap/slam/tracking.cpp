@@ -50,14 +50,13 @@ TrackingResult Tracker::track(const Frame& frame, MapStore& map, const KeyframeI
   bool relocalized = false;
   if (!estimate) {
     start = Clock::now();
-    Relocalization found = relocalize_within(frame, map, camera_, config_.relocalization,
-                                             config_.pose, index, relocalization_bound(frame));
+    const std::optional<PoseBound> bound = relocalization_bound(frame);
+    Relocalization found =
+        relocalize_within(frame, map, camera_, config_.relocalization, config_.pose, index, bound);
     estimate = std::move(found.estimate);
     result.relocalizations_refused = found.refused;
-    if (found.first_refused && last_seen_) {
-      result.refused_distance_m = (found.first_refused->camera_from_world.inverse().translation() -
-                                   last_seen_->camera_from_world.inverse().translation())
-                                      .norm();
+    if (found.first_refused) {
+      result.refused_distance_m = bound->distance_m(found.first_refused->camera_from_world);
     }
     relocalized = estimate.has_value();
     if (relocalized) last_relocalization_frame_ = frame.index;
